@@ -19,6 +19,19 @@ NAME = "calibration"
 TITLE = "Calibration: ~3000 traversals in 10 h and Eqs. 10-11 (MVA of the paper scenario)"
 
 
+def _fit_claim(record: dict) -> Claim:
+    """How well the shipped queueing model fits the spatial measurement it came from."""
+    worst = max((abs(v) for k, v in record.items() if k.startswith("rel_error_")), default=None)
+    if worst is None:
+        return Claim("§5.3", "the queueing model is fitted to the spatial simulation", "-",
+                     "no spatial fit recorded in the scenario", "reported", "info",
+                     must_hold=False)
+    return Claim("§5.3", "the queueing model is fitted to the spatial simulation's c[k, n]",
+                 "-", f"rms relative error {record['rms_relative_error']:.3f}, worst "
+                 f"{worst:.3f} (n = 1..6, both circuits)", "reported, no criterion", "info",
+                 must_hold=False)
+
+
 @timed
 def run(ctx: Context) -> CheckResult:
     """MVA of ``models/scenarios/paper_base.toml``: t[k, n], traversals, Eqs. 10 and 11."""
@@ -44,7 +57,7 @@ def run(ctx: Context) -> CheckResult:
             "six robots make about 3000 traversals in a 10-h trial",
             f"{P.TRAVERSALS_PER_TRIAL}",
             f"{per_trial:.0f} (MVA, 3:3)",
-            "calibration target: one service term is fitted to it, so this is not a test",
+            "calibration target (the spatial dwell is tuned to t3 = 72 s), so not a test",
             "info",
             must_hold=False,
         ),
@@ -64,6 +77,7 @@ def run(ctx: Context) -> CheckResult:
             "r[high,3] / r[low,3] > 1",
             verdict(eq["eq11"]),
         ),
+        _fit_claim(dict(scenario.queueing_params.calibration)),
     ]
     notes = [f"Scenario provenance: {scenario.queueing_params.provenance}"]
     return CheckResult(NAME, TITLE, claims, tables={"traversal_times": table}, notes=notes)

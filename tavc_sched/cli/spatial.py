@@ -2,9 +2,10 @@
 
 ``tavc calibrate SCENARIO`` measures ``c[k, n]`` and traversal times in the spatial
 simulation for ``n = 1..N`` robots dedicated to each circuit, fits the queueing model
-to them (:mod:`tavc_sched.simulation.spatial.calibrate`) and writes a model file: the
-scenario with the fitted ``[queueing]`` table (provenance, seed, version, fit error per
-``n``). With ``--tune-layout`` it first chooses ``[spatial] dwell`` and
+to them (:mod:`tavc_sched.simulation.spatial.calibrate`), checks the fitted model on
+the queueing backend and writes a model file: the scenario with the fitted
+``[queueing]`` table (provenance, seed, version, fit error per ``n``, measured and
+modelled traversal times). With ``--tune-layout`` it first chooses ``[spatial] dwell`` and
 ``avoid_margin`` so that ``t[k, 3]`` is the paper's 72 s and ``t[k, 4] / t[k, 3]`` the
 requested ratio.
 
@@ -35,9 +36,13 @@ def register(subparsers) -> None:
                      help="simulated hours per trial and n (default 2)")
     cal.add_argument("--trials", type=int, default=2, help="trials per n (default 2)")
     cal.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
-    cal.add_argument("--distribution", default="lognormal",
+    cal.add_argument("--distribution", default="exponential",
                      choices=("exponential", "lognormal", "gamma", "deterministic"),
-                     help="time distribution written to [queueing] (default lognormal)")
+                     help="time distribution of the fitted model (default exponential, where "
+                          "MVA is exact; the others are fitted on the queueing backend)")
+    cal.add_argument("--model-hours", type=float, default=10.0,
+                     help="hours per trial and n when the queueing backend fits or checks "
+                          "the model (default 10)")
     cal.add_argument("--tune-layout", action="store_true",
                      help="first choose [spatial] dwell and avoid_margin (see docs/spatial.md)")
     cal.add_argument("--target-traversal", type=float, default=None,
@@ -98,8 +103,12 @@ def _calibrate(args: argparse.Namespace) -> int:
     _say(f"measuring c[k, n] for n = 1..{args.max_robots} ({args.trials} x {args.hours:g} h each)")
     m = measure_circuits(scenario, args.max_robots, hours=args.hours, trials=args.trials,
                          rng=seed, progress=_say)
-    fit = fit_queueing(scenario, m, distribution=args.distribution)
-    table = m.table(names).merge(fit.table(names)[["circuit", "n", "predicted_c", "rel_error"]])
+    _say(f"fitting {args.distribution} times; the queueing backend checks the fit "
+         f"({args.trials} x {args.model_hours:g} h per n)")
+    fit = fit_queueing(scenario, m, distribution=args.distribution, hours=args.model_hours,
+                       trials=args.trials, rng=seed, progress=_say)
+    cols = ["circuit", "n", "predicted_c", "rel_error", "model_t_s", "model_sd_s"]
+    table = m.table(names).merge(fit.table(names)[cols])
     print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     if args.max_robots >= 4:
         chk = check_eq10_eq11(m.t, [c.value for c in scenario.circuits])
@@ -117,6 +126,7 @@ def _calibrate(args: argparse.Namespace) -> int:
             for n in range(1, args.max_robots + 1):
                 q["calibration"][f"measured_t_{name}_n{n}"] = float(m.t[k, n])
                 q["calibration"][f"measured_c_{name}_n{n}"] = float(m.c[k, n])
+                q["calibration"][f"measured_sd_{name}_n{n}"] = float(m.sd[k, n])
         data["queueing"] = q
         Path(args.out).write_text(tomli_w.dumps(data), encoding="utf-8")
         _say(f"wrote {args.out}")

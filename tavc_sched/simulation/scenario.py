@@ -222,7 +222,9 @@ class Event:
     """Something that happens ``at_hours`` into a trial.
 
     * ``remove_robot``: the robot named ``robot``, or a uniformly random robot whose last
-      target was on ``circuit``; its learner state is dropped, it leaves any queue.
+      target was on ``circuit``; its learner state is dropped, it leaves any queue. If
+      there is no such robot the event is skipped and logged as skipped (the paper
+      checks flag every trial where that happened).
     * ``add_robot``: a new robot ``name`` (optional) of ``speed`` and ``group`` standing at
       the sink of ``circuit`` (optional, default the first circuit).
     * ``set_value``: ``circuit`` is worth ``value`` for traversals completed from now on.

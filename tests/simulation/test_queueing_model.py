@@ -215,14 +215,9 @@ def test_calibration_hits_its_target_and_reports_the_prediction():
     assert cal["fit_robots"] == 3
 
 
-def test_paper_base_file_is_what_the_calibration_computes():
+def test_paper_base_file_keeps_the_paper_setup():
+    # Its [queueing] table is the spatial fit (tests/spatial/test_calibration_record.py).
     data = tomllib.loads(PAPER_BASE.read_text())
-    names = [c["name"] for c in data["circuits"]]
-    stored = QueueingParams.from_mapping(data["queueing"], file=str(PAPER_BASE),
-                                         circuits=names)
-    fresh = first_principles_params([CircuitGeometry(c["name"], c["source"], c["sink"],
-                                                     c["value"]) for c in data["circuits"]])
-    assert stored == fresh
     assert data["scenario"]["name"] == "paper-base"
     assert [c["value"] for c in data["circuits"]] == [2200.0, 2000.0]
     assert data["robots"] == {"count": 6, "speed": 0.25}

@@ -52,7 +52,7 @@ def test_fit_recovers_known_queueing_parameters():
                          "duration_s": t[0, 1] + np.array([-1.0, 1.0])})
     m = CircuitMeasurement(c, t, np.zeros_like(c), np.ones_like(c, dtype=int), trav, 1.0,
                            None, 0.0)
-    fit = fit_queueing(Scenario.from_mapping(ONE), m)
+    fit = fit_queueing(Scenario.from_mapping(ONE), m, validate=False)
     assert fit.params.service["a"]["source"] == pytest.approx(6.0, rel=1e-4)
     assert fit.params.congestion == pytest.approx(0.08, rel=1e-3)
     assert fit.rms_relative_error < 1e-6
@@ -102,3 +102,21 @@ def test_cli_render_and_errors(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(tomli_w.dumps({**ONE, "spatial": {"dt": 5.0}}))
     assert main(["render", str(bad), "--out", str(tmp_path / "x.png")]) == 2
+
+
+def test_deterministic_fit_runs_on_the_queueing_backend_and_bad_backend_is_refused():
+    from tavc_sched.simulation.spatial.calibrate import measure_circuits, with_queueing
+
+    # Deterministic times, one robot: a traversal is exactly 2 legs + 2 services,
+    # legs (5 m - 1 m reach) / 0.25 m/s = 16 s each, services 5 s: 42 s, c = 3600/42.
+    truth = QueueingParams(distribution="deterministic", service={"a": {"source": 5.0,
+                                                                        "sink": 5.0}})
+    sc = with_queueing(Scenario.from_mapping(ONE), truth)
+    m = measure_circuits(sc, 2, hours=1.0, trials=1, rng=1, backend="queueing", warmup_s=60)
+    assert m.t[0, 1] == pytest.approx(42.0)
+    fit = fit_queueing(sc, m, distribution="deterministic", hours=1.0, trials=1, rng=2)
+    assert fit.params.cv == 0.0 and fit.params.distribution == "deterministic"
+    assert fit.params.service["a"]["sink"] == pytest.approx(5.0, rel=0.02)
+    assert np.abs(fit.relative_error[0, 1:]).max() < 0.01
+    with pytest.raises(ModelError, match="backend must be one of spatial, queueing"):
+        measure_circuits(sc, 1, hours=0.1, backend="warp")

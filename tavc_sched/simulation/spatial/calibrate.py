@@ -1,30 +1,37 @@
 """Calibration both ways between the spatial simulation and the queueing model.
 
-1. **Layout to the paper** (:func:`tune_dwell`). The paper reports about 3000
-   traversals by six robots in 10 h, i.e. ``t[k, 3] = 6 * 36000 / 3000 = 72 s`` in the
-   3:3 state. Pure driving in a 12 m x 8 m arena at 250 mm/s is faster than that, and the
-   paper does not say where the rest of the time went; we attribute it to handling at
-   the targets (``[spatial] dwell``: the robot stands still within reach while it picks
-   up or delivers). The procedure: with the layout fixed, find ``dwell`` by Brent's
-   method such that the measured mean traversal time of 3 + 3 dedicated robots equals
-   the target, using common random numbers (the same seeds for every candidate) so the
-   measured function is nearly smooth. The result is then *checked*, not tuned, against
-   Eqs. 10 and 11 (``t[k, 4] / t[k, 3] > 1.1``).
+1. **Layout to the paper** (:func:`tune_dwell`, :func:`tune_layout`). The paper reports
+   about 3000 traversals by six robots in 10 h, i.e. ``t[k, 3] = 6 * 36000 / 3000 = 72 s``
+   in the 3:3 state, and chose w = 2200 / 2000 so that Eqs. 10 and 11 hold, which needs
+   ``t[k, 4] / t[k, 3] > 1.1``. It gives neither its layout nor its handling times. Two
+   spatial parameters carry what it leaves out: ``[spatial] dwell`` (the robot stands
+   still within reach while it picks up or delivers), which adds the same time to every
+   traversal, and ``avoid_margin`` (personal space), which changes how much robots hinder
+   each other. :func:`tune_dwell` finds the dwell by Brent's method so that ``t[k, 3]``
+   is on target; :func:`tune_layout` wraps it in an outer Brent search on the margin for
+   a target ratio ``t[k, 4] / t[k, 3]``. Both use common random numbers (the same seeds
+   for every candidate), so the measured function is nearly smooth. Eq. 10 is thus a
+   calibration target of the spatial layout, as it was of the paper's reward values;
+   the ratio to aim at (default 1.14) is the first-principles queueing model's
+   prediction for the paper's geometry (``docs/mva.md``), not a free choice.
 
 2. **Simulation to the queueing model** (:func:`measure_circuits`, :func:`fit_queueing`).
    For ``n = 1..N`` robots dedicated to one circuit alone in the arena, measure
-   completions per hour ``c[k, n]`` and the traversal-time distribution; then fit the
-   queueing model's per-circuit target service time and leg congestion by least squares
-   (:func:`scipy.optimize.least_squares`) of the relative error between ``c[k, n]`` and
-   the MVA prediction (:func:`~tavc_sched.simulation.queueing_model.completion_frequencies`).
-   MVA uses means only, so the coefficient of variation is estimated separately by the
-   method of moments from the single-robot traversal times.
+   completions per hour ``c[k, n]`` and the traversal-time distribution in the spatial
+   simulation; then fit the queueing model's per-circuit target service time, leg
+   congestion and (for lognormal and gamma times) coefficient of variation by least
+   squares (:func:`scipy.optimize.least_squares`) of the relative error between the
+   measured ``c[k, n]`` and the model's. The model's ``c[k, n]`` come from exact MVA for
+   exponential times; for any other distribution MVA is only an approximation, so the
+   fit runs the queueing discrete-event backend itself (:func:`measure_circuits` with
+   ``backend="queueing"``, common random numbers), i.e. it fits the model that the
+   experiments then run. Either way the fitted model is validated by the queueing
+   backend on fresh seeds, mean and spread of the traversal times per ``n``.
 """
 
 from __future__ import annotations
 
 import importlib.metadata
-import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -36,6 +43,7 @@ from scipy.optimize import brentq, least_squares
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, as_seed_sequence
+from tavc_sched.simulation.engine import simulate
 from tavc_sched.simulation.queueing_model import (
     CircuitGeometry,
     CircuitLayout,
@@ -53,9 +61,15 @@ __all__ = [
     "measure_dedicated",
     "measure_circuits",
     "fit_queueing",
+    "with_queueing",
     "tune_dwell",
+    "tune_layout",
     "PAPER_TRAVERSAL_S",
+    "BACKENDS",
 ]
+
+#: Where :func:`measure_circuits` measures: the 2-D simulation or the queueing model.
+BACKENDS = ("spatial", "queueing")
 
 #: The paper's ~3000 traversals by six robots in 10 h: seconds per traversal per robot.
 PAPER_TRAVERSAL_S = 6 * 10 * 3600.0 / 3000.0
@@ -73,7 +87,8 @@ def dedicated_scenario(scenario: Scenario, counts: Sequence[int], *,
     """A copy of ``scenario`` with ``counts[k]`` robots standing at circuit k's sink.
 
     Robots take the speed of the scenario's first robot (0.25 m/s if it has none); no
-    events. ``spatial`` entries override ``[spatial]``.
+    events; the learner is the hand-coded ``fixed`` allocation ``counts``, so both
+    backends keep every robot on its circuit. ``spatial`` entries override ``[spatial]``.
 
     Examples
     --------
@@ -92,7 +107,7 @@ def dedicated_scenario(scenario: Scenario, counts: Sequence[int], *,
                       for k, c in enumerate(scenario.circuits) for i in range(counts[k])]
     data["events"] = []
     data["spatial"] = {**data.get("spatial", {}), **(spatial or {})}
-    data["learner"] = {"kind": "random"}
+    data["learner"] = {"kind": "fixed", "counts": [int(n) for n in counts]}
     return Scenario.from_mapping(data, file=scenario.file)
 
 
@@ -101,15 +116,23 @@ def _stay(trial: SpatialTrial, robot: int, state: int) -> int:
     return int(trial.rows[robot]["start_circuit"])
 
 
+def _check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise ModelError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}",
+                         key="backend")
+
+
 def measure_dedicated(scenario: Scenario, counts: Sequence[int], *, hours: float,
                       seeds: Sequence[RngLike], warmup_s: float = 300.0,
                       spatial: dict[str, Any] | None = None,
-                      workers: int = 2) -> pd.DataFrame:
+                      workers: int = 2, backend: str = "spatial") -> pd.DataFrame:
     """Traversals of robots dedicated to circuits (``counts[k]`` on circuit k).
 
-    Runs one trial per seed (in threads) and returns the traversals that started after
-    ``warmup_s`` (the start positions are packed around the sinks, which is not the
-    steady state), with a ``trial`` column.
+    Runs one trial per seed (spatial trials in threads; the numba kernel releases the
+    GIL) and returns the traversals that started after ``warmup_s`` (the start
+    positions are packed around the sinks, which is not the steady state), with a
+    ``trial`` column. ``backend="queueing"`` measures the queueing model instead, with
+    the scenario's ``[queueing]`` parameters.
 
     Examples
     --------
@@ -120,18 +143,25 @@ def measure_dedicated(scenario: Scenario, counts: Sequence[int], *, hours: float
     >>> bool(df["duration_s"].between(25, 35).all())
     True
     """
+    _check_backend(backend)
     sc = dedicated_scenario(scenario, counts, spatial=spatial)
 
     def one(i: int) -> pd.DataFrame:
-        trial = SpatialTrial(sc, seeds[i], hours=hours, decide=_stay)
-        trial.run_until(trial.horizon_step)
-        df = trial.finish().traversals
+        if backend == "queueing":
+            df = simulate(sc, seeds[i], hours=hours).traversals
+        else:
+            trial = SpatialTrial(sc, seeds[i], hours=hours, decide=_stay)
+            trial.run_until(trial.horizon_step)
+            df = trial.finish().traversals
         df = df[df["start_s"] >= warmup_s].copy()
         df["trial"] = i
         return df
 
-    with ThreadPoolExecutor(max_workers=max(1, min(workers, len(seeds)))) as pool:
-        frames = list(pool.map(one, range(len(seeds))))
+    if backend == "queueing":  # pure Python: threads would only contend for the GIL
+        frames = [one(i) for i in range(len(seeds))]
+    else:
+        with ThreadPoolExecutor(max_workers=max(1, min(workers, len(seeds)))) as pool:
+            frames = list(pool.map(one, range(len(seeds))))
     return pd.concat(frames, ignore_index=True)
 
 
@@ -153,6 +183,7 @@ class CircuitMeasurement:
     hours: float
     seed: int | None
     warmup_s: float
+    backend: str = "spatial"
 
     def table(self, names: Sequence[str]) -> pd.DataFrame:
         """Tidy table: circuit, n, c_per_hour, t_mean_s, t_sd_s, count."""
@@ -164,7 +195,7 @@ class CircuitMeasurement:
 
 def measure_circuits(scenario: Scenario, max_robots: int, *, hours: float = 2.0,
                      trials: int = 2, rng: int | np.random.SeedSequence | None = None,
-                     warmup_s: float = 300.0, workers: int = 2,
+                     warmup_s: float = 300.0, workers: int = 2, backend: str = "spatial",
                      progress: Callable[[str], None] | None = None) -> CircuitMeasurement:
     """Measure ``c[k, n]`` and ``t[k, n]`` for ``n = 1..max_robots`` on every circuit.
 
@@ -172,7 +203,9 @@ def measure_circuits(scenario: Scenario, max_robots: int, *, hours: float = 2.0,
     is the definition of ``c[k, n]`` for spatially classifiable circuits. Completions
     per hour are ``n * 3600 / t[k, n]``: each robot completes one traversal per mean
     traversal time (this uses every measured traversal, unlike counting deliveries in
-    a window, which has edge effects).
+    a window, which has edge effects). ``backend="queueing"`` measures the scenario's
+    queueing model the same way (same seeds, same warm-up), so the two compare like
+    with like.
 
     Examples
     --------
@@ -185,6 +218,7 @@ def measure_circuits(scenario: Scenario, max_robots: int, *, hours: float = 2.0,
     """
     if max_robots < 1:
         raise ModelError(f"max_robots must be at least 1, got {max_robots}")
+    _check_backend(backend)
     ss = as_seed_sequence(rng)
     n_circ = len(scenario.circuits)
     shape = (n_circ, max_robots + 1)
@@ -198,7 +232,7 @@ def measure_circuits(scenario: Scenario, max_robots: int, *, hours: float = 2.0,
             counts[k] = n
             seeds = children[k * max_robots + n - 1].spawn(trials)
             df = measure_dedicated(scenario, counts, hours=hours, seeds=seeds,
-                                   warmup_s=warmup_s, workers=workers)
+                                   warmup_s=warmup_s, workers=workers, backend=backend)
             if len(df) == 0:
                 raise ModelError(f"no traversal of circuit {scenario.circuits[k].name!r} with "
                                  f"{n} robots in {hours} h; run longer", key="hours")
@@ -212,12 +246,19 @@ def measure_circuits(scenario: Scenario, max_robots: int, *, hours: float = 2.0,
                          f"(sd {sd[k, n]:.1f}, {len(d)} traversals), c = {c[k, n]:.1f}/h")
     return CircuitMeasurement(c, t, sd, count, pd.concat(frames, ignore_index=True), hours,
                               None if isinstance(rng, np.random.SeedSequence) else rng,
-                              warmup_s)
+                              warmup_s, backend)
 
 
 @dataclass(frozen=True)
 class QueueingFit:
-    """Result of :func:`fit_queueing`: parameters, predictions and per-``n`` errors."""
+    """Result of :func:`fit_queueing`.
+
+    ``params`` the fitted model; ``predicted`` its ``c[k, n]`` as the fit saw them
+    (exact MVA, or the queueing backend with the fit's seeds); ``measured`` the
+    spatial ``c[k, n]``; ``relative_error`` ``(predicted - measured) / measured``;
+    ``validation`` the fitted model measured by the queueing backend on fresh seeds
+    (mean and spread of the traversal times, ``None`` if not asked for).
+    """
 
     params: QueueingParams
     predicted: np.ndarray
@@ -225,14 +266,24 @@ class QueueingFit:
     relative_error: np.ndarray
     rms_relative_error: float
     extra: dict[str, Any] = field(default_factory=dict)
+    validation: CircuitMeasurement | None = None
 
     def table(self, names: Sequence[str]) -> pd.DataFrame:
-        """Tidy table: circuit, n, measured, predicted (completions/h), rel_error."""
-        rows = [(names[k], n, self.measured[k, n], self.predicted[k, n],
-                 self.relative_error[k, n])
-                for k in range(self.measured.shape[0]) for n in range(1, self.measured.shape[1])]
-        return pd.DataFrame(rows, columns=["circuit", "n", "measured_c", "predicted_c",
-                                           "rel_error"])
+        """Tidy table: circuit, n, measured_c, predicted_c, rel_error and, with a
+        validation, model_c, model_t_s, model_sd_s and model_rel_error."""
+        rows = []
+        for k in range(self.measured.shape[0]):
+            for n in range(1, self.measured.shape[1]):
+                row = {"circuit": names[k], "n": n, "measured_c": self.measured[k, n],
+                       "predicted_c": self.predicted[k, n],
+                       "rel_error": self.relative_error[k, n]}
+                if self.validation is not None:
+                    v = self.validation
+                    row.update(model_c=v.c[k, n], model_t_s=v.t[k, n], model_sd_s=v.sd[k, n],
+                               model_rel_error=(v.c[k, n] - self.measured[k, n])
+                               / self.measured[k, n])
+                rows.append(row)
+        return pd.DataFrame(rows)
 
 
 def _robot_speed(scenario: Scenario, params: QueueingParams) -> float:
@@ -246,16 +297,36 @@ def _layout(scenario: Scenario, params: QueueingParams) -> CircuitLayout:
     return CircuitLayout(circuits, params, (_robot_speed(scenario, params),))
 
 
+def with_queueing(scenario: Scenario, params: QueueingParams) -> Scenario:
+    """A copy of ``scenario`` whose ``[queueing]`` table is ``params``."""
+    data = scenario.to_mapping()
+    data["queueing"] = params.to_mapping()
+    return Scenario.from_mapping(data, file=scenario.file)
+
+
 def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
-                 distribution: str = "lognormal", reach: float | None = None) -> QueueingFit:
-    """Fit per-circuit service time and a shared congestion to measured ``c[k, n]``.
+                 distribution: str = "exponential", reach: float | None = None,
+                 hours: float = 10.0, trials: int = 2, rng: int | None = 0,
+                 validate: bool = True,
+                 progress: Callable[[str], None] | None = None) -> QueueingFit:
+    """Fit the queueing model to completion frequencies ``c[k, n]`` measured in the
+    spatial simulation.
 
     Unknowns: ``s_k`` (mean seconds per target visit of circuit k at the reference
     speed; source and sink get the same value, since completion frequencies cannot
-    tell them apart) and ``congestion`` (``beta >= 0``). Residuals: ``(c_MVA - c) / c``
-    for every circuit and ``n``; :func:`scipy.optimize.least_squares` with bounds.
-    ``cv`` by the method of moments: single-robot traversal variance = ``cv^2`` times
-    the sum of the squared means of its four stages.
+    tell them apart), ``congestion`` (``beta >= 0``) and, for ``lognormal`` and
+    ``gamma`` times, ``cv``. Residuals: ``(c_model - c) / c`` for every circuit and
+    ``n``, minimised by :func:`scipy.optimize.least_squares` with bounds.
+
+    ``c_model`` is exact MVA for ``exponential`` times. MVA uses means only and
+    assumes exponential service, so for the other distributions it would fit a model
+    that the queueing backend does not run: there the MVA solution is only the start,
+    and the fit itself measures the queueing backend (``trials`` x ``hours`` per
+    ``n``, the same seeds for every candidate). The spread of the traversal times is
+    not a residual: a single ``cv`` for every stage cannot give the spatial
+    simulation's almost deterministic lone robot together with its interference-driven
+    spread at ``n >= 3`` (``docs/spatial.md``), so it is reported by the validation
+    (``validate``: the fitted model on the queueing backend with fresh seeds).
 
     Examples
     --------
@@ -263,70 +334,113 @@ def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
     ...     "circuits": [{"name": "a", "value": 1.0, "source": [3, 6.5], "sink": [3, 1.5]}],
     ...     "robots": {"count": 1, "speed": 0.25}})
     >>> m = measure_circuits(sc, 2, hours=0.1, trials=1, rng=1, warmup_s=60)
-    >>> fit = fit_queueing(sc, m)
-    >>> fit.predicted.shape, fit.params.congestion >= 0.0
-    ((1, 3), True)
+    >>> fit = fit_queueing(sc, m, hours=0.5, trials=1)
+    >>> fit.predicted.shape, fit.params.congestion >= 0.0, fit.params.distribution
+    ((1, 3), True, 'exponential')
+    >>> bool(abs(fit.validation.t[0, 1] - m.t[0, 1]) < 3.0)   # seconds, one robot
+    True
     """
     names = [c.name for c in scenario.circuits]
     base = scenario.queueing_params
     reach = base.reach if reach is None else reach
     n_circ, width = measurement.c.shape
     speed = _robot_speed(scenario, base)
+    free_cv = distribution in ("lognormal", "gamma")
+    fit_seed, val_seed = (int(x) for x in as_seed_sequence(rng).generate_state(2))
 
-    def params_of(theta: np.ndarray) -> QueueingParams:
+    def params_of(theta: np.ndarray, **extra: Any) -> QueueingParams:
+        cv = float(theta[n_circ + 1]) if free_cv else (1.0 if distribution == "exponential"
+                                                       else 0.0)
         return QueueingParams(
-            distribution=distribution, cv=base.cv, reach=reach, congestion=float(theta[-1]),
+            distribution=distribution, cv=cv, reach=reach, congestion=float(theta[n_circ]),
             reference_speed=speed,
             service={names[k]: {"source": float(theta[k]), "sink": float(theta[k])}
-                     for k in range(n_circ)})
+                     for k in range(n_circ)}, **extra)
 
-    def predict(theta: np.ndarray) -> np.ndarray:
+    def mva_c(theta: np.ndarray) -> np.ndarray:
         return completion_frequencies(_layout(scenario, params_of(theta)), width - 1,
                                       speed=speed)
 
+    def des(theta: np.ndarray, seed: int) -> CircuitMeasurement:
+        return measure_circuits(with_queueing(scenario, params_of(theta)), width - 1,
+                                hours=hours, trials=trials, rng=seed,
+                                warmup_s=measurement.warmup_s, backend="queueing")
+
     meas = measurement.c
 
-    def residuals(theta: np.ndarray) -> np.ndarray:
-        return ((predict(theta) - meas)[:, 1:] / meas[:, 1:]).ravel()
+    def relative(pred: np.ndarray) -> np.ndarray:
+        return ((pred - meas)[:, 1:] / meas[:, 1:]).ravel()
 
-    # Start: services that make the single-robot prediction exact, no congestion.
-    lay0 = _layout(scenario, params_of(np.zeros(n_circ + 1)))
+    # Start: services that make the single-robot prediction exact, no congestion; a
+    # first fit by MVA (exponential times, where it is exact).
+    lay0 = _layout(scenario, params_of(np.zeros(n_circ + 2)))
     legs = np.array([2 * lay0.params.leg_distance(c.source, c.sink) / speed
                      for c in lay0.circuits])
     s0 = np.maximum(0.0, (measurement.t[:, 1] - legs) / 2.0)
-    theta0 = np.concatenate([s0, [0.05]])
-    sol = least_squares(residuals, theta0, bounds=(0.0, np.inf), x_scale="jac")
-    pred = predict(sol.x)
+    theta = np.concatenate([s0, [0.05], [1.0]])
+    sol = least_squares(lambda th: relative(mva_c(np.append(th, 1.0))), theta[:-1],
+                        bounds=(0.0, np.inf), x_scale="jac")
+    theta = np.append(sol.x, 1.0)
+    method = "exact MVA"
+    if distribution != "exponential":
+        evaluations = []
+
+        def residuals(th: np.ndarray) -> np.ndarray:
+            r = relative(des(th, fit_seed).c)
+            evaluations.append(float(np.sqrt(np.mean(r**2))))
+            if progress:
+                progress(f"fit evaluation {len(evaluations)}: rms relative error "
+                         f"{evaluations[-1]:.4f}")
+            return r
+
+        upper = [np.inf] * (n_circ + 1) + ([3.0] if free_cv else [])
+        x0 = theta if free_cv else theta[:-1]
+        # Finite differences of 5 %: well above the seed noise of a trials x hours run.
+        sol = least_squares(residuals, x0, bounds=(0.0, upper), diff_step=0.05,
+                            max_nfev=60)
+        theta = sol.x if free_cv else np.append(sol.x, 0.0)
+        method = (f"the queueing backend ({trials} x {hours:g} h per n, seed {fit_seed}, "
+                  f"{len(evaluations)} evaluations)")
+        pred = des(theta, fit_seed).c
+    else:
+        pred = mva_c(theta)
+    # An estimate on its bound comes back as 1e-20 or so; write the bound itself.
+    theta = np.where(theta < 1e-9, 0.0, theta)
     rel = np.zeros_like(meas)
     rel[:, 1:] = (pred[:, 1:] - meas[:, 1:]) / meas[:, 1:]
-    # cv by moments from n = 1: stages are two legs (legs/2 each) and two services.
-    cvs = []
-    for k in range(n_circ):
-        d = measurement.traversals.query("circuit == @k and n == 1")["duration_s"].to_numpy()
-        means = np.array([legs[k] / 2, legs[k] / 2, sol.x[k], sol.x[k]])
-        if len(d) > 1:
-            cvs.append(float(d.std(ddof=1) / math.sqrt((means**2).sum())))
-    cv = float(np.mean(cvs)) if cvs else base.cv
     rms = float(np.sqrt(np.mean(rel[:, 1:] ** 2)))
-    errors = {f"rel_error_{names[k]}_n{n}": float(rel[k, n])
-              for k in range(n_circ) for n in range(1, width)}
-    calibration = {"hours_per_n": measurement.hours, "warmup_s": measurement.warmup_s,
-                   "rms_relative_error": rms, **errors}
+    validation = des(theta, val_seed) if validate else None
+    calibration: dict[str, Any] = {"hours_per_n": measurement.hours,
+                                   "warmup_s": measurement.warmup_s,
+                                   "rms_relative_error": rms}
     if measurement.seed is not None:
         calibration["seed"] = int(measurement.seed)
+    for k in range(n_circ):
+        for n in range(1, width):
+            calibration[f"rel_error_{names[k]}_n{n}"] = float(rel[k, n])
+    check = ""
+    if validation is not None:
+        calibration["validation_seed"] = val_seed
+        val_rel = (validation.c[:, 1:] - meas[:, 1:]) / meas[:, 1:]
+        for k in range(n_circ):
+            for n in range(1, width):
+                calibration[f"model_t_{names[k]}_n{n}"] = float(validation.t[k, n])
+                calibration[f"model_sd_{names[k]}_n{n}"] = float(validation.sd[k, n])
+        check = (f"; checked on the queueing backend ({trials} x {hours:g} h per n, fresh "
+                 f"seed {val_seed}): rms relative error "
+                 f"{float(np.sqrt(np.mean(val_rel**2))):.3f}")
     provenance = (
         f"tavc calibrate (tavc-sched {_version()}): least-squares fit of per-circuit target "
-        f"service and leg congestion to completion frequencies c[k, n], n = 1..{width - 1}, "
-        f"measured in the spatial simulation ({measurement.hours:g} h per n, warm-up "
-        f"{measurement.warmup_s:g} s, seed {measurement.seed}); rms relative error "
-        f"{rms:.3f}; cv {cv:.3f} by moments from single-robot traversal times; "
-        f"{distribution} times (MVA uses means only).")
-    params = QueueingParams(distribution=distribution, cv=cv, reach=reach,
-                            congestion=float(sol.x[-1]), reference_speed=speed,
-                            service=params_of(sol.x).service, provenance=provenance,
-                            calibration=calibration)
+        f"service{', leg congestion and cv' if free_cv else ' and leg congestion'} to "
+        f"completion frequencies "
+        f"c[k, n], n = 1..{width - 1}, measured in the spatial simulation "
+        f"({measurement.hours:g} h per n, warm-up {measurement.warmup_s:g} s, seed "
+        f"{measurement.seed}), the model's c[k, n] by {method}; {distribution} times; rms "
+        f"relative error {rms:.3f}{check}.")
+    params = params_of(theta, provenance=provenance, calibration=calibration)
     return QueueingFit(params, pred, meas, rel, rms,
-                       {"success": bool(sol.success), "cost": float(sol.cost)})
+                       {"success": bool(sol.success), "cost": float(sol.cost),
+                        "method": method}, validation)
 
 
 def tune_dwell(scenario: Scenario, *, target_s: float = PAPER_TRAVERSAL_S, n: int = 3,
