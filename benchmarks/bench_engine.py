@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -25,6 +24,7 @@ from simpy_circuits import simpy_trial  # noqa: E402
 
 from tavc_sched.simulation.engine import simulate  # noqa: E402
 from tavc_sched.simulation.scenario import load_scenario  # noqa: E402
+from tavc_sched.sweeps.summary import t_interval  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,9 +53,9 @@ def measure(label, sc, trials, hours):
           f"{np.mean(sim_n):.0f} traversals/trial")
     print(f"ratio engine/simpy events/s: {e_rate / s_rate:.1f}x")
 
-    def ci(x):  # 95 % t interval over trials
-        x = np.asarray(x)
-        return x.mean(), stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+    def ci(x):  # mean and half-width of the 95 % t interval over trials
+        mean, _, hi, _ = t_interval(x, level=0.95)
+        return mean, hi - mean
 
     (a, ha), (b, hb) = ci(eng_dur), ci(sim_dur)
     print(f"mean traversal s: engine {a:.2f} +- {ha:.2f}, simpy {b:.2f} +- {hb:.2f}")

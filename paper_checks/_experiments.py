@@ -8,17 +8,42 @@ the report says so.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Set
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from paper_checks._framework import CheckResult, Claim, Context, models_fingerprint
+from tavc_sched.simulation.metrics import total_variation
 
 #: ``--quick``: trials per run and hours per trial (convergence scales in proportion).
 QUICK_TRIALS = 5
 QUICK_HOURS = {"base": 4.0, "vacancy": 4.0, "no-vacancy": 4.0, "hand-coded": 4.0, "heterogeneous": 8.0}
+
+
+def trials_dir(ctx: Context, backend: str, *, cross: bool = False) -> Path:
+    """Where the trials of ``backend`` are stored: ``DIR/trials/<backend>/<kind>-<fp>``.
+
+    ``kind`` is ``quick`` or ``full`` for the reproduce run's own experiments and
+    ``cross-quick`` or ``cross`` for the other backend's base run of the backends check,
+    which has other trial counts and hours and so needs a directory of its own (a trial
+    store refuses to resume a different run).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> ctx = Context(out=Path("D"), quick=True)
+    >>> [trials_dir(ctx, "spatial", cross=c).parent.as_posix() for c in (False, True)]
+    ['D/trials/spatial', 'D/trials/spatial']
+    >>> [trials_dir(ctx, "spatial", cross=c).name.rsplit("-", 1)[0] for c in (False, True)]
+    ['quick', 'cross-quick']
+    """
+    mode = "quick" if ctx.quick else "full"
+    if cross:
+        mode = "cross-quick" if ctx.quick else "cross"
+    return ctx.out / "trials" / backend / f"{mode}-{models_fingerprint()}"
 
 
 def experiment(ctx: Context, name: str):
@@ -28,26 +53,13 @@ def experiment(ctx: Context, name: str):
     cache = ctx.shared("experiment-cache", dict)
 
     def make():
-        options = {"backend": ctx.backend, "jobs": ctx.jobs, "progress": True, "cache": cache}
-        mode = "quick" if ctx.quick else "full"
-        options["out"] = ctx.out / "trials" / ctx.backend / f"{mode}-{models_fingerprint()}"
+        options = {"backend": ctx.backend, "jobs": ctx.jobs, "progress": True, "cache": cache,
+                   "out": trials_dir(ctx, ctx.backend)}
         if ctx.quick:
             options.update(trials=QUICK_TRIALS, hours=QUICK_HOURS[name])
         return run_experiment(name, **options)
 
     return ctx.shared(f"experiment:{name}", make)
-
-
-def total_variation(p: Mapping[str, float], q: Mapping[str, float]) -> float:
-    """Total-variation distance between two distributions given in percent (in points).
-
-    Examples
-    --------
-    >>> total_variation({"a": 60, "b": 40}, {"a": 50, "b": 50})
-    10.0
-    """
-    keys = set(p) | set(q)
-    return 0.5 * sum(abs(p.get(k, 0.0) - q.get(k, 0.0)) for k in keys)
 
 
 def side_by_side(result, run: str, paper: Mapping[str, list], prefix: str) -> pd.DataFrame:
@@ -71,10 +83,16 @@ def tv_claim(source: str, what: str, frame: pd.DataFrame, prefix: str) -> Claim:
                  f"TV = {tv:.1f} points", "reported, no criterion", "info", must_hold=False)
 
 
-def experiment_claims(source: str, result, ctx: Context) -> list[Claim]:
-    """The experiment's own measured claims (``checks`` frame) as report claims."""
+def experiment_claims(source: str, result, *, skip: Set[str] = frozenset()) -> list[Claim]:
+    """The experiment's own measured claims (``checks`` frame) as report claims.
+
+    Claims whose text is in ``skip`` are left out (a check reporting two experiments
+    drops those the other experiment already makes about the same runs).
+    """
     claims = []
     for row in result.checks.itertuples(index=False):
+        if str(row.claim) in skip:
+            continue
         claims.append(
             Claim(source, str(row.claim), str(row.expected), str(row.observed),
                   "as stated (Student's t at 90 %)" if "p <" in str(row.expected) else "as stated",
@@ -111,7 +129,7 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
         frame = side_by_side(result, run, paper, prefix)
         tables[f"{run}_vs_paper"] = frame
         claims.append(tv_claim(source, run, frame, prefix))
-    claims = experiment_claims(source, result, ctx) + claims
+    claims = experiment_claims(source, result) + claims
     tables["statistics"] = result.statistics
     if len(result.traversal_times):
         tables["traversal_times"] = result.traversal_times

@@ -21,6 +21,8 @@ from typing import Any
 
 import pandas as pd
 
+from tavc_sched.simulation.backends import BACKENDS
+
 #: Verdicts. ``pass``/``fail`` for claims, ``erratum`` for a confirmed error of the paper,
 #: ``info`` for a figure reported without a criterion.
 VERDICTS = ("pass", "fail", "erratum", "info")
@@ -176,12 +178,15 @@ def models_fingerprint() -> str:
     return digest.hexdigest()[:12]
 
 
-def timed(run: Callable[[Context], CheckResult]) -> Callable[[Context], CheckResult]:
-    """Decorator: fill in ``runtime_s`` and ``settings`` of a check's result."""
+def timed(run: Callable[..., CheckResult]) -> Callable[..., CheckResult]:
+    """Decorator: fill in ``runtime_s`` and ``settings`` of a check's result.
 
-    def wrapper(ctx: Context) -> CheckResult:
+    Keyword arguments after the context are passed through to the check.
+    """
+
+    def wrapper(ctx: Context, **kwargs: Any) -> CheckResult:
         start = time.perf_counter()
-        result = run(ctx)
+        result = run(ctx, **kwargs)
         result.runtime_s = time.perf_counter() - start
         result.settings = ctx.settings()
         return result
@@ -203,7 +208,7 @@ def main_for(module_name: str, argv: list[str] | None = None) -> int:
     module = importlib.import_module(module_name)
     parser = argparse.ArgumentParser(prog=f"python -m {module_name}", description=module.TITLE)
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--backend", default="queueing", choices=["queueing", "spatial"])
+    parser.add_argument("--backend", default="queueing", choices=list(BACKENDS))
     parser.add_argument("--out", default=f"paper-check-{module.NAME}")
     parser.add_argument("--jobs", type=int, default=None)
     args = parser.parse_args(argv)

@@ -12,12 +12,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from paper_checks._experiments import experiment, total_variation
-from paper_checks._framework import CheckResult, Claim, Context, models_fingerprint, timed, verdict
+from paper_checks._experiments import experiment, trials_dir
+from paper_checks._framework import CheckResult, Claim, Context, timed, verdict
 from paper_checks.check_predictions import pbr_distribution
 from tavc_sched.games import slot_report
 from tavc_sched.model import model_path
-from tavc_sched.simulation.metrics import measured_completion_frequencies
+from tavc_sched.simulation.metrics import (
+    measured_completion_frequencies,
+    modal_state,
+    total_variation,
+)
 from tavc_sched.simulation.scenario import load_scenario
 
 NAME = "backends"
@@ -33,7 +37,7 @@ def _base(ctx: Context, backend: str):
     from tavc_sched.simulation.experiments import run_experiment
 
     trials, hours = OTHER_RUN[ctx.quick]
-    out = ctx.out / "trials" / backend / f"{'quick' if ctx.quick else 'cross'}-{models_fingerprint()}"
+    out = trials_dir(ctx, backend, cross=True)
     return ctx.shared(f"cross:{backend}", lambda: run_experiment(
         "base", backend=backend, trials=trials, hours=hours, jobs=ctx.jobs, out=out, progress=True))
 
@@ -51,7 +55,7 @@ def run(ctx: Context) -> CheckResult:
     states = sorted(set(dists["queueing"]) | set(dists["spatial"]), key=lambda s: -int(s.split(":")[0]))
     table = pd.DataFrame({"state": states,
                           **{f"{b}_mean_pct": [dists[b].get(s, 0.0) for s in states] for b in dists}})
-    modal = {b: max(d, key=d.get) for b, d in dists.items()}
+    modal = {b: modal_state(r.run_table("base")) for b, r in results.items()}
     tv = total_variation(dists["queueing"], dists["spatial"])
     n_trials = {b: int(r.run_table("base")["n_trials"].max()) for b, r in results.items()}
     claims = [

@@ -9,22 +9,12 @@ import pandas as pd
 
 from paper_checks import paper_data as P
 from paper_checks._framework import CheckResult, Claim, Context, timed
-from tavc_sched.games.from_problem import game_from_problem
-from tavc_sched.games.game import Game
+from paper_checks._games import cost_game, profile_label
 from tavc_sched.games.pure import pure_equilibria
 from tavc_sched.model import load_problem, model_path
 
 NAME = "errata"
 TITLE = "The paper's internal errors, with evidence"
-
-
-def _cost_game(problem) -> Game:
-    """The processing-time game of a table problem (payoffs are the times g)."""
-    return game_from_problem(problem, payoff="cost")
-
-
-def _label(profile) -> str:
-    return "[" + ", ".join(f"k{s + 1}" for s in profile) + "]"
 
 
 def _erratum(source: str, statement: str, paper: str, ours: str, criterion: str, confirmed: bool) -> Claim:
@@ -59,21 +49,17 @@ def _eq12_fraction() -> Claim:
 
 
 def _eq14_vs_table5() -> tuple[Claim, pd.DataFrame]:
-    t5 = load_problem(model_path("paper/table5.toml"))
-    e14 = load_problem(model_path("paper/eq14.toml"))
-    g5, g14 = _cost_game(t5), _cost_game(e14)
-    ne5 = [_label(p) for p in pure_equilibria(g5)]
-    ne14 = [_label(p) for p in pure_equilibria(g14)]
-    rows = []
-    for r in range(2):
-        for c in range(2):
-            rows.append(
-                {
-                    "allocation": _label((r, c)),
-                    "table5": "/".join(f"{v:g}" for v in g5.payoff((r, c))),
-                    "eq14_as_printed": "/".join(f"{v:g}" for v in g14.payoff((r, c))),
-                }
-            )
+    g5, g14 = cost_game("table5"), cost_game("eq14")
+    ne5 = [profile_label(g5, p) for p in pure_equilibria(g5)]
+    ne14 = [profile_label(g14, p) for p in pure_equilibria(g14)]
+    rows = [
+        {
+            "allocation": profile_label(g5, p),
+            "table5": "/".join(f"{v:g}" for v in g5.payoff(p)),
+            "eq14_as_printed": "/".join(f"{v:g}" for v in g14.payoff(p)),
+        }
+        for p in g5.profiles()
+    ]
     claim = _erratum(
         "Eq. 14 vs Table 5",
         "Eq. 14 as printed swaps Table 5's off-diagonal; Table 5 governs",
@@ -86,7 +72,7 @@ def _eq14_vs_table5() -> tuple[Claim, pd.DataFrame]:
 
 
 def _table6_roles() -> Claim:
-    g = _cost_game(load_problem(model_path("paper/table6.toml")))
+    g = cost_game("table6")
     # m1's best response to m2's class: does m1 follow m2 (same class) or avoid it?
     m1_follows = all(int(np.argmin(g.payoffs[0][:, c])) == c for c in range(2))
     m2_avoids = all(int(np.argmin(g.payoffs[1][r, :])) != r for r in range(2))

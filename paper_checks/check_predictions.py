@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from paper_checks._experiments import experiment, mean_share, quick_note, total_variation
+from paper_checks._experiments import experiment, mean_share, quick_note
 from paper_checks._framework import CheckResult, Claim, Context, timed, verdict
 from tavc_sched.games import (
     by_counts,
@@ -22,7 +22,11 @@ from tavc_sched.games import (
 )
 from tavc_sched.games.slots import average_rewards
 from tavc_sched.model import model_path
-from tavc_sched.simulation.metrics import measured_completion_frequencies, modal_state
+from tavc_sched.simulation.metrics import (
+    measured_completion_frequencies,
+    modal_state,
+    total_variation,
+)
 from tavc_sched.simulation.queueing_model import completion_frequencies
 from tavc_sched.simulation.scenario import load_scenario
 
@@ -94,7 +98,8 @@ def run(ctx: Context) -> CheckResult:
                             f"modal {learned[run_name]} ({mean_share(result, run_name, learned[run_name]):.1f} %)",
                             "modal state = prediction", verdict(learned[run_name] == want)))
     pbr = pbr_distribution(sources["MVA"], w, 6)
-    ours = dict(zip(base.run_table("base")["state"], base.run_table("base")["mean"], strict=True))
+    base_table = base.run_table("base")
+    ours = dict(zip(base_table["state"], base_table["mean"], strict=True))
     dist = pd.DataFrame({"state": list(pbr), "perturbed_best_response_pct": list(pbr.values()),
                          "tavc_measured_pct": [float(ours.get(s, 0.0)) for s in pbr]})
     claims.append(Claim("Part 3", f"perturbed best response (ε = {EPSILON}) predicts the base distribution",

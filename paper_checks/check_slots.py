@@ -75,9 +75,11 @@ def run(ctx: Context) -> CheckResult:
         verdict(all(x.holds for x in e11))))
     rate = game_from_problem(problem, "reward", values=np.ones(2))
     rr = ratio_range(rate, (0, 0, 0, 1, 1, 1))
+    bounds = f"[t3/t4, t4/t3] = [{t[0, 2] / t[0, 3]:.4f}, {t[0, 3] / t[0, 2]:.4f}]"
     claims.append(Claim(
         "§5.3", "w1 / w2 = 1.1 keeps 3:3 an equilibrium (reward-design LP)", "1.1",
-        f"feasible w1/w2 in [{rr[0]:.4f}, {rr[1]:.4f}] (= [t3/t4, t4/t3] = [{t[0, 2] / t[0, 3]:.4f}, {t[0, 3] / t[0, 2]:.4f}])",
+        f"no feasible w1/w2 ({bounds})" if rr is None
+        else f"feasible w1/w2 in [{rr[0]:.4f}, {rr[1]:.4f}] (= {bounds})",
         "1.1 inside the range", verdict(rr is not None and rr[0] < ratio < rr[1])))
     high = predict_vacancy(c, w, (3, 3), 0)
     low = predict_vacancy(c, w, (3, 3), 1)

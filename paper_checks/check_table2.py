@@ -20,8 +20,23 @@ def run(ctx: Context) -> CheckResult:
                   "performance": "Fig. 7: performance of TAVC, random and hand-coded control"},
     )
     hand = experiment(ctx, "hand-coded")
-    result.claims += experiment_claims("Fig. 7 (hand-coded)", hand, ctx)
+    result.claims += experiment_claims("Fig. 7 (hand-coded)", hand,
+                                       skip=_shared_claims(hand, experiment(ctx, "vacancy")))
     return result
+
+
+def _shared_claims(hand, vacancy) -> set[str]:
+    """Claims of the hand-coded experiment that the vacancy experiment makes on the same runs.
+
+    Both use ``vacancy-random`` as their random control (so "random matches the binomial
+    baseline" is the same measurement) and both contain the breakdown runs, so only the
+    claims about the hand-coded run itself are specific to it.
+    """
+    shared_runs = set(hand.logs) & set(vacancy.logs)
+    skip = {f"breakdown removed a robot in every trial of {run}" for run in shared_runs}
+    if hand.spec.control == vacancy.spec.control:
+        skip.add("random matches the binomial baseline")
+    return skip & set(vacancy.checks["claim"])
 
 
 if __name__ == "__main__":

@@ -4,8 +4,8 @@ Table 5 read as processing times (costs): a prisoner's dilemma whose only equili
 [k2, k2] (total time 8) is worse than [k1, k1] (total 6), and which perturbed best
 response (ε-greedy-like revision) spends most of its time in for ε < 0.5. Table 6: no
 pure equilibrium; the better-response graph is one closed cycle through all four
-profiles; the mixed equilibrium is (1/2, 1/2) for both robots. Eq. 14 as printed is
-reported beside Table 5 (it conflicts with it; DESIGN.md: Table 5 governs).
+profiles; the mixed equilibrium is (1/2, 1/2) for both robots. Eq. 14 as printed
+conflicts with Table 5 (DESIGN.md: Table 5 governs); the errata check reports it.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import pandas as pd
 
 from paper_checks import paper_data as P
 from paper_checks._framework import CheckResult, Claim, Context, timed, verdict
+from paper_checks._games import cost_game, profile_label
 from tavc_sched.games.bimatrix import all_equilibria
 from tavc_sched.games.classify import classify
 from tavc_sched.games.congestion import congestion_structure
@@ -31,18 +32,10 @@ TITLE = "Tables 5 and 6 (§7.2): prisoner's dilemma and an unstable game"
 EPSILONS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.49)
 
 
-def _lab(game, p) -> str:
-    return "[" + ", ".join(game.label(p)) + "]"
-
-
-def _cost_game(name: str):
-    return game_from_problem(load_problem(model_path(f"paper/{name}.toml")), "cost")
-
-
 def _table5(ctx: Context) -> tuple[list[Claim], dict[str, pd.DataFrame], list[str]]:
-    g = _cost_game("table5")
+    g = cost_game("table5")
     printed = {k: tuple(v) for k, v in P.TABLE5.items()}
-    ours = {_lab(g, p): g.payoff(p) for p in g.profiles()}
+    ours = {profile_label(g, p): g.payoff(p) for p in g.profiles()}
     eqs = pure_equilibria(g)
     rep = welfare_report(g)
     cl = classify(g)
@@ -50,11 +43,11 @@ def _table5(ctx: Context) -> tuple[list[Claim], dict[str, pd.DataFrame], list[st
         Claim("Table 5", "model file reproduces the printed matrix", str(printed), str(ours), "equal",
               verdict(ours == {k: tuple(float(x) for x in v) for k, v in printed.items()})),
         Claim("Table 5", "unique pure equilibrium (robots defect to k2)", "[k2, k2]",
-              ", ".join(_lab(g, p) for p in eqs), "exactly [k2, k2]", verdict(eqs == [(1, 1)])),
+              ", ".join(profile_label(g, p) for p in eqs), "exactly [k2, k2]", verdict(eqs == [(1, 1)])),
         Claim("Table 5", "total processing time at the equilibrium", "8 (4 + 4)",
               f"{rep.worst_equilibrium:g}", "= 8", verdict(rep.worst_equilibrium == 8)),
         Claim("§7.2", "optimal allocation [k1, k1], total time 6", "[k1, k1]",
-              f"{', '.join(_lab(g, p) for p in rep.optimal_profiles)} total {rep.optimum:g}",
+              f"{', '.join(profile_label(g, p) for p in rep.optimal_profiles)} total {rep.optimum:g}",
               "[k1, k1] only, total 6", verdict(rep.optimal_profiles == [(0, 0)] and rep.optimum == 6)),
         Claim("§7.2", "a prisoner's dilemma", "prisoner's dilemma",
               f"labels: {', '.join(cl.labels)}",
@@ -65,10 +58,11 @@ def _table5(ctx: Context) -> tuple[list[Claim], dict[str, pd.DataFrame], list[st
     ]
     rows = []
     for eps in EPSILONS:
-        pi = stationary_distribution(g, eps)
-        for state, share in by_counts(g, pi).items():
+        counts = by_counts(g, stationary_distribution(g, eps))
+        for state, share in counts.items():
             rows.append({"epsilon": eps, "state_k1:k2": state, "share": share})
-        rows.append({"epsilon": eps, "state_k1:k2": "[k2, k2]", "share": float(pi[1, 1])})
+        # [k2, k2] is the only profile with no robot on k1 and two on k2.
+        rows.append({"epsilon": eps, "state_k1:k2": "[k2, k2]", "share": counts["0:2"]})
     df = pd.DataFrame(rows)
     shares = df[df["state_k1:k2"] == "[k2, k2]"]["share"]
     claims.append(Claim(
@@ -78,14 +72,14 @@ def _table5(ctx: Context) -> tuple[list[Claim], dict[str, pd.DataFrame], list[st
     ))
     ss = stochastically_stable(g)
     claims.append(Claim("§7.2", "[k1, k1] is not returned to (stochastic stability)", "[k2, k2] persists",
-                        f"stochastically stable: {', '.join(_lab(g, p) for p in ss.stable)}",
+                        f"stochastically stable: {', '.join(profile_label(g, p) for p in ss.stable)}",
                         "only [k2, k2]", verdict(ss.stable == [(1, 1)])))
     # Table 5 read as reward rates 1/g instead: the throughput optimum moves.
     rg = game_from_problem(load_problem(model_path("paper/table5.toml")), "reward")
     rr = welfare_report(rg)
     notes = [
         "Read as reward rates w/g (Eq. 8, w = 1) instead of times, Table 5's throughput optimum is "
-        + ", ".join(_lab(rg, p) for p in rr.optimal_profiles)
+        + ", ".join(profile_label(rg, p) for p in rr.optimal_profiles)
         + f" (1/5 + 1/2 = {rr.optimum:.3f} > 2/3 at [k1, k1]); the equilibrium is still [k2, k2] "
         f"and the price of anarchy {rr.price_of_anarchy:.3f}. The paper's 'optimal' is total time.",
         "Perturbed best response: one uniformly chosen robot revises; best reply w.p. 1 - ε, "
@@ -95,20 +89,22 @@ def _table5(ctx: Context) -> tuple[list[Claim], dict[str, pd.DataFrame], list[st
 
 
 def _table6() -> tuple[list[Claim], list[str]]:
-    g = _cost_game("table6")
+    g = cost_game("table6")
     eqs = pure_equilibria(g)
     sc = sink_components(g)
     G = response_graph(g)
     loops = []
     for comp in sc.cycles:  # show one directed cycle of each closed component, in order
         arcs = nx.find_cycle(G.subgraph(comp), source=comp[0])
-        loops.append(" -> ".join(_lab(g, a) for a, _ in arcs) + f" -> {_lab(g, arcs[0][0])}")
+        loops.append(" -> ".join(profile_label(g, a) for a, _ in arcs)
+                     + f" -> {profile_label(g, arcs[0][0])}")
     mixed = all_equilibria(g)
     half = ((0.5, 0.5), (0.5, 0.5))
     got = [tuple(tuple(float(x) for x in s) for s in e.strategies) for e in mixed.extreme]
     cs = congestion_structure(g)
     claims = [
-        Claim("Table 6", "no (pure) Nash equilibrium", "none", ", ".join(_lab(g, p) for p in eqs) or "none",
+        Claim("Table 6", "no (pure) Nash equilibrium", "none",
+              ", ".join(profile_label(g, p) for p in eqs) or "none",
               "no pure equilibrium", verdict(eqs == [])),
         Claim("Table 6", "a constant state of change", "never settles",
               "closed cycle: " + "; ".join(loops),
@@ -127,22 +123,6 @@ def _table6() -> tuple[list[Claim], list[str]]:
     return claims, notes
 
 
-def _eq14() -> tuple[list[Claim], pd.DataFrame]:
-    g5, g14 = _cost_game("table5"), _cost_game("eq14")
-    rows = [{"allocation": _lab(g5, p), "table5": "/".join(f"{v:g}" for v in g5.payoff(p)),
-             "eq14_as_printed": "/".join(f"{v:g}" for v in g14.payoff(p))} for p in g5.profiles()]
-    eq = pure_equilibria(g14)
-    rep = welfare_report(g14)
-    cl = classify(g14)
-    claim = Claim(
-        "Eq. 14", "Eq. 14 as printed, analysed like Table 5", "leads to a suboptimal allocation",
-        f"unique equilibrium {', '.join(_lab(g14, p) for p in eq)} = optimum (total {rep.optimum:g}); "
-        f"prisoner's dilemma: {'prisoners_dilemma' in cl.labels}",
-        "info: conflicts with Table 5, which governs", "info", must_hold=False,
-    )
-    return [claim], pd.DataFrame(rows)
-
-
 def _figures(ctx: Context) -> dict[str, str]:
     import matplotlib
 
@@ -154,7 +134,7 @@ def _figures(ctx: Context) -> dict[str, str]:
     out = {}
     for name in ("table5", "table6"):
         fig, ax = plt.subplots(figsize=(6, 5))
-        draw_response_graph(_cost_game(name), "better", ax)
+        draw_response_graph(cost_game(name), "better", ax)
         ax.set_title(f"{name}: better-response graph (processing times)")
         path = ctx.figure_path(f"{NAME}_{name}_response")
         fig.savefig(path, dpi=110, bbox_inches="tight")
@@ -165,7 +145,6 @@ def _figures(ctx: Context) -> dict[str, str]:
 
 def _played(ctx: Context) -> tuple[list[Claim], pd.DataFrame]:
     """Tables 5 and 6 played in continuous time by the paper's Q-learners (epsilon 0.1)."""
-    from tavc_sched.model import load_problem, model_path
     from tavc_sched.simulation.play import play
 
     trials, completions = (4, 10_000) if ctx.quick else (10, 20_000)
@@ -195,14 +174,12 @@ def _played(ctx: Context) -> tuple[list[Claim], pd.DataFrame]:
 
 @timed
 def run(ctx: Context) -> CheckResult:
-    """Tables 5 and 6 and Eq. 14: equilibria, optimum, dilemma, cycles, mixed equilibrium."""
+    """Tables 5 and 6: equilibria, optimum, dilemma, cycles, mixed equilibrium."""
     c5, tables, notes5 = _table5(ctx)
     c6, notes6 = _table6()
-    c14, t14 = _eq14()
     cp, tp = _played(ctx)
-    tables["eq14_vs_table5"] = t14
     tables["played_by_tavc"] = tp
-    return CheckResult(NAME, TITLE, c5 + c6 + c14 + cp, tables=tables, figures=_figures(ctx),
+    return CheckResult(NAME, TITLE, c5 + c6 + cp, tables=tables, figures=_figures(ctx),
                        notes=notes5 + notes6)
 
 

@@ -19,12 +19,12 @@ for ``tavc reproduce``.
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from paper_checks._framework import CheckResult, Claim, Context, timed, verdict
 from tavc_sched._rng import RngLike, as_generator
 from tavc_sched.scheduling.brute_force import brute_force
 from tavc_sched.scheduling.reductions import (
@@ -89,10 +89,13 @@ def run(ctx: Any = None, *, rng: RngLike = None, n_instances: int | None = None)
     """Without ``ctx``: :func:`agreement` as a dict. With a ``Context``: a ``CheckResult``."""
     if ctx is None:
         return agreement(rng=rng, n_instances=10 if n_instances is None else n_instances)
-    from paper_checks._framework import CheckResult, Claim, verdict
+    return _check(ctx, rng=rng, n_instances=n_instances)
 
+
+@timed
+def _check(ctx: Context, *, rng: RngLike = None, n_instances: int | None = None) -> CheckResult:
+    """The ``CheckResult`` of :func:`run` with a ``Context`` (timed by the framework)."""
     count = n_instances or (3 if ctx.quick else 10)
-    start = time.perf_counter()
     out = agreement(rng=ctx.seed if rng is None else rng, n_instances=count)
     table = pd.DataFrame(out["rows"])
     claims = []
@@ -114,10 +117,7 @@ def run(ctx: Any = None, *, rng: RngLike = None, n_instances: int | None = None)
         "The reduced instances use a 'function' interaction that reads the job's own machine "
         "from the allocation, so the solvers treat them as interaction-dependent (B&B).",
     ]
-    result = CheckResult(NAME, TITLE, claims, tables={"theorem1": table}, notes=notes)
-    result.runtime_s = time.perf_counter() - start
-    result.settings = ctx.settings()
-    return result
+    return CheckResult(NAME, TITLE, claims, tables={"theorem1": table}, notes=notes)
 
 
 def _report(out: dict[str, Any]) -> str:

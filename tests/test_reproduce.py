@@ -12,11 +12,11 @@ from tavc_sched.cli.reproduce import CHECKS
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     status = main(["reproduce", "--quick", "--out", str(out), "--jobs", "2"])
-    return out, status, None
+    return out, status
 
 
 def test_quick_reproduce_writes_a_report(quick_run):
-    out, status, _ = quick_run
+    out, status = quick_run
     # 0: every required claim held; 1: some paper claim failed (reported, not an error).
     assert status in (0, 1)
     report = (out / "report.md").read_text()
@@ -35,7 +35,7 @@ def test_quick_reproduce_writes_a_report(quick_run):
 
 
 def test_rerun_resumes_from_stored_results(quick_run, capsys):
-    out, status, _ = quick_run
+    out, status = quick_run
     before = {n: (out / "checks" / n.removeprefix("check_") / "result.json").read_text() for n in CHECKS}
     again = main(["reproduce", "--quick", "--out", str(out), "--jobs", "1"])
     assert again == status

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from tavc_sched.simulation.backends import BACKENDS
+
 #: Check modules in report order.
 CHECKS = (
     "check_theorem1",
@@ -36,7 +38,7 @@ CHECKS = (
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reproduce", help="run every paper check and write a report")
-    p.add_argument("--backend", choices=["queueing", "spatial"], default="queueing")
+    p.add_argument("--backend", choices=list(BACKENDS), default="queueing")
     p.add_argument("--quick", action="store_true", help="fewer and shorter trials (about a minute)")
     p.add_argument("--out", default="reproduce-out", help="output directory (default: reproduce-out)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")

@@ -19,6 +19,7 @@ from typing import Any
 import pandas as pd
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation.backends import BACKENDS
 
 
 def _positive_int(text: str) -> int:
@@ -36,7 +37,7 @@ def _positive_float(text: str) -> float:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--backend", choices=("queueing", "spatial"), default="queueing",
+    p.add_argument("--backend", choices=list(BACKENDS), default="queueing",
                    help="simulation backend (default: queueing)")
     p.add_argument("--trials", type=_positive_int, help="number of trials")
     p.add_argument("--hours", type=_positive_float, help="length of each trial in hours")

@@ -121,13 +121,7 @@ def _calibrate(args: argparse.Namespace) -> int:
           + f", cv {fit.params.cv:.3f}; rms relative error {fit.rms_relative_error:.4f}")
     if args.out:
         data = scenario.to_mapping()
-        q = fit.params.to_mapping()
-        for k, name in enumerate(names):
-            for n in range(1, args.max_robots + 1):
-                q["calibration"][f"measured_t_{name}_n{n}"] = float(m.t[k, n])
-                q["calibration"][f"measured_c_{name}_n{n}"] = float(m.c[k, n])
-                q["calibration"][f"measured_sd_{name}_n{n}"] = float(m.sd[k, n])
-        data["queueing"] = q
+        data["queueing"] = fit.params.to_mapping()
         Path(args.out).write_text(tomli_w.dumps(data), encoding="utf-8")
         _say(f"wrote {args.out}")
     return 0

@@ -15,7 +15,7 @@ import numpy as np
 
 from tavc_sched._errors import SolverError, TooLargeError
 from tavc_sched.games.bimatrix import all_equilibria
-from tavc_sched.games.classify import classify
+from tavc_sched.games.classify import MAX_GRAPH_PROFILES, classify
 from tavc_sched.games.congestion import congestion_structure
 from tavc_sched.games.correlated import correlated_equilibrium
 from tavc_sched.games.dynamics import by_counts, count_label, stochastically_stable
@@ -29,7 +29,10 @@ from tavc_sched.games.welfare import welfare, welfare_report
 MAX_LISTED = 1000
 
 #: Size limits of the optional parts (profiles).
-LIMITS = {"correlated": 20_000, "dynamics": 20_000, "potential_values": 64, "graph": 200_000}
+#: ``graph`` is classify's limit, so the cycles reported here and its closed-cycle label agree.
+LIMITS = {
+    "correlated": 20_000, "dynamics": 20_000, "potential_values": 64, "graph": MAX_GRAPH_PROFILES,
+}
 
 
 def _frac(x: Fraction) -> str:
@@ -114,6 +117,7 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
         skipped.append(f"pure_equilibria: only the first {MAX_LISTED} of {len(eqs)} listed")
     out["mixed_equilibria"] = mixed
     # response graph
+    sc = None
     if game.n_profiles <= LIMITS["graph"]:
         sc = sink_components(game, "better")
         out["cycles"] = [[game.label(p) for p in c] for c in sc.cycles]
@@ -128,7 +132,8 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
     if phi is not None and game.n_profiles <= LIMITS["potential_values"]:
         pot["values"] = [{"profile": game.label(p), "phi": float(phi[p])} for p in np.ndindex(*game.shape)]
     out["potential"] = pot
-    cl = classify(game)
+    cl = classify(game, max_graph_profiles=LIMITS["graph"], equilibria=exact_eqs, welfare=rep,
+                  potential=phi, congestion=cs, sinks=sc)
     out["classification"] = {
         "labels": cl.labels,
         "notes": cl.notes,

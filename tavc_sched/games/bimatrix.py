@@ -231,7 +231,7 @@ def _make_equilibrium(game, x, y, a, b, sa, sb) -> MixedEquilibrium:
     if not game.maximize:
         pa, pb = -pa, -pb
     regret = float(game.regret([np.array(x, float), np.array(y, float)]).max())
-    if regret > 1e-9 * max(1.0, float(np.abs(game.payoffs).max())):
+    if regret > 1e-9 * game.scale:
         # Exact arithmetic should never get here; refuse rather than report a non-equilibrium.
         raise SolverError(f"internal error: candidate equilibrium has regret {regret}")
     return MixedEquilibrium((x, y), (pa, pb), regret)

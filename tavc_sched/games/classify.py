@@ -24,12 +24,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tavc_sched.games.congestion import congestion_structure
+from tavc_sched.games.congestion import CongestionStructure, congestion_structure
 from tavc_sched.games.game import Game, Profile
 from tavc_sched.games.potential import exact_potential
 from tavc_sched.games.pure import pure_equilibria
-from tavc_sched.games.response_graph import sink_components
-from tavc_sched.games.welfare import welfare_report
+from tavc_sched.games.response_graph import SinkComponents, sink_components
+from tavc_sched.games.welfare import WelfareReport, welfare_report
+
+#: Above this many profiles the closed-cycle test (better-response graph) is skipped.
+MAX_GRAPH_PROFILES = 200_000
+
+#: Marks a keyword argument that was not given (``None`` is a valid exact potential result).
+_NOT_GIVEN = object()
 
 
 @dataclass(frozen=True)
@@ -74,7 +80,15 @@ def dominant_strategy_profile(game: Game) -> Profile | None:
 
 
 def classify(
-    game: Game, *, max_graph_profiles: int = 200_000, max_pareto_checks: int = 20_000_000
+    game: Game,
+    *,
+    max_graph_profiles: int = MAX_GRAPH_PROFILES,
+    max_pareto_checks: int = 20_000_000,
+    equilibria: list[Profile] | None = None,
+    welfare: WelfareReport | None = None,
+    potential: np.ndarray | None | object = _NOT_GIVEN,
+    congestion: CongestionStructure | None = None,
+    sinks: SinkComponents | None = None,
 ) -> Classification:
     """Classify a game.
 
@@ -82,6 +96,12 @@ def classify(
     it is skipped (and a note says so). The prisoner's-dilemma test compares every pure
     equilibrium with every profile; it is skipped when ``equilibria x profiles`` exceeds
     ``max_pareto_checks`` (identical robots can have tens of thousands of equilibria).
+
+    Results the caller already has can be passed in so they are not computed again:
+    ``equilibria`` (``pure_equilibria(game)``, exact), ``welfare``
+    (``welfare_report(game, equilibria)``), ``potential`` (``exact_potential(game)``,
+    ``None`` included), ``congestion`` (``congestion_structure(game)``) and ``sinks``
+    (``sink_components(game, "better")``; used whatever the game's size).
 
     Examples
     --------
@@ -93,7 +113,7 @@ def classify(
     >>> "no_pure_equilibrium" in classify(t6).labels
     True
     """
-    eqs = pure_equilibria(game)
+    eqs = pure_equilibria(game) if equilibria is None else equilibria
     labels: list[str] = []
     notes: list[str] = []
     if not eqs:
@@ -113,21 +133,24 @@ def classify(
             labels.append("prisoners_dilemma")
     else:
         notes.append(f"prisoner's-dilemma test skipped: {len(eqs)} equilibria x {game.n_profiles} profiles")
-    rep = welfare_report(game, eqs)
+    rep = welfare_report(game, eqs) if welfare is None else welfare
     tol = game.tolerance * game.n_players
     if eqs and abs(rep.worst_equilibrium - rep.optimum) > tol:
         labels.append("suboptimal_equilibria")
-    if exact_potential(game) is not None:
+    phi = exact_potential(game) if potential is _NOT_GIVEN else potential
+    if phi is not None:
         labels.append("potential_game")
-    cs = congestion_structure(game)
+    cs = congestion_structure(game) if congestion is None else congestion
     if cs.kind == "congestion":
         labels.append("congestion_game")
     elif cs.kind == "player_specific":
         labels.append("player_specific_congestion_game")
     if cs.kind is not None:
         notes.append(cs.reason)
-    if game.n_profiles <= max_graph_profiles:
-        if sink_components(game, "better").cycles:
+    if sinks is None and game.n_profiles <= max_graph_profiles:
+        sinks = sink_components(game, "better")
+    if sinks is not None:
+        if sinks.cycles:
             labels.append("closed_cycle")
     else:
         notes.append(f"closed-cycle test skipped: {game.n_profiles} profiles > {max_graph_profiles}")

@@ -50,8 +50,12 @@ class CongestionStructure:
     kind: str | None
     tables: np.ndarray | None
     monotone: bool
-    pure_equilibrium_guaranteed: bool
     rosenthal_potential: np.ndarray | None
+
+    @property
+    def pure_equilibrium_guaranteed(self) -> bool:
+        """Rosenthal (congestion game) or Milchtaich (monotone player-specific) applies."""
+        return self.kind == "congestion" or (self.kind == "player_specific" and self.monotone)
 
     @property
     def reason(self) -> str:
@@ -82,7 +86,7 @@ def congestion_structure(game: Game) -> CongestionStructure:
     >>> cs.tables[0, :, 1:].tolist()   # m1: alone 4, with m2 2, on both classes
     [[4.0, 2.0], [4.0, 2.0]]
     """
-    none = CongestionStructure(None, None, False, False, None)
+    none = CongestionStructure(None, None, False, None)
     shape = game.shape
     n = game.n_players
     if len(set(shape)) != 1:
@@ -113,7 +117,7 @@ def congestion_structure(game: Game) -> CongestionStructure:
         cum = np.cumsum(f, axis=1)  # cum[k, n] = sum_{m=1..n} f_k(m)  (f_k(0) = 0)
         phi = sum(cum[k][counts[k]] for k in range(K))
     kind = "congestion" if same else "player_specific"
-    return CongestionStructure(kind, tables, monotone, same or monotone, phi)
+    return CongestionStructure(kind, tables, monotone, phi)
 
 
 def count_game(f: np.ndarray, *, maximize: bool = True, strategy_names=None) -> Game:

@@ -85,7 +85,7 @@ def correlated_equilibrium(game: Game, objective: str = "best") -> CorrelatedEqu
     util_welfare = game.utilities.sum(axis=0).ravel()
     p = cp.Variable(game.n_profiles, nonneg=True)
     # Scale the constraints to O(1) so solver tolerances mean the same for any payoffs.
-    scale = max(1.0, float(np.abs(game.payoffs).max()))
+    scale = game.scale
     cons = [cp.sum(p) == 1]
     if M.shape[0]:
         cons.append((M / scale) @ p <= 0)

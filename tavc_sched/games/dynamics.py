@@ -31,6 +31,7 @@ import scipy.sparse.linalg as spla
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.games.game import Game, Profile
+from tavc_sched.model.interaction import class_counts
 
 
 def transition_matrix(game: Game, epsilon: float) -> sp.csr_matrix:
@@ -146,8 +147,7 @@ def count_label(game: Game, profile: Profile) -> str:
     """
     counts = game.class_counts(profile)
     if counts is None:
-        k = max(game.shape)
-        counts = tuple(sum(1 for s in profile if s == c) for c in range(k))
+        counts = tuple(int(c) for c in class_counts(tuple(profile), max(game.shape)))
     return ":".join(str(c) for c in counts)
 
 

@@ -103,11 +103,6 @@ def game_from_problem(
     )
 
 
-def class_values_of(problem) -> np.ndarray:
-    """Class values ``w_k`` of a problem."""
-    return problem.values
-
-
 def frequencies_of(problem) -> np.ndarray:
     """``c[k, n]`` (``n = 0..m``) of a count-based problem (``interaction.kind == "count"``)."""
     if problem.interaction.kind != "count":

@@ -71,8 +71,7 @@ def gambit_equilibria(
         if game.n_players != 2:
             raise ModelError("enummixed is for two-player games")
         res = gbt.nash.enummixed_solve(g, rational=True)
-    scale = max(1.0, float(np.abs(game.payoffs).max()))
-    tol = (1e-6 if max_regret is None else max_regret) * scale
+    tol = (1e-6 if max_regret is None else max_regret) * game.scale
     out = []
     for eq in res.equilibria:
         probs = tuple(

@@ -19,11 +19,13 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from itertools import product
 
 import numpy as np
 
 from tavc_sched._errors import ModelError
+from tavc_sched.model.interaction import class_counts as _class_counts
 
 Profile = tuple[int, ...]
 
@@ -133,10 +135,15 @@ class Game:
         """Payoffs oriented so that higher is better (negated for cost games)."""
         return self.payoffs if self.maximize else -self.payoffs
 
+    @cached_property
+    def scale(self) -> float:
+        """Payoff scale ``max(1, max |payoff|)``, for tolerances relative to the payoffs."""
+        return max(1.0, float(np.abs(self.payoffs).max()))
+
     @property
     def tolerance(self) -> float:
         """Absolute tolerance for payoff comparisons: :data:`REL_TOL` times the payoff scale."""
-        return REL_TOL * max(1.0, float(np.abs(self.payoffs).max()))
+        return REL_TOL * self.scale
 
     def profiles(self) -> Iterator[Profile]:
         """All pure profiles in C (row-major) order, i.e. the order of ``np.ndindex``."""
@@ -211,14 +218,16 @@ class Game:
         """Unit vectors of a pure profile."""
         return [np.eye(s)[p] for s, p in zip(self.shape, profile, strict=True)]
 
+    @cached_property
+    def n_classes(self) -> int | None:
+        """Number of classes in the class map (highest class index + 1), ``None`` without one."""
+        if self.strategy_classes is None:
+            return None
+        return 1 + max((k for cl in self.strategy_classes for k in cl if k is not None), default=-1)
+
     def class_counts(self, profile: Sequence[int]) -> tuple[int, ...] | None:
         """Robots per class of a profile (``None`` if the game has no class map)."""
         if self.strategy_classes is None:
             return None
-        k_max = max((k for cl in self.strategy_classes for k in cl if k is not None), default=-1)
-        counts = [0] * (k_max + 1)
-        for i, s in enumerate(profile):
-            k = self.strategy_classes[i][s]
-            if k is not None:
-                counts[k] += 1
-        return tuple(counts)
+        alloc = tuple(self.strategy_classes[i][s] for i, s in enumerate(profile))
+        return tuple(int(c) for c in _class_counts(alloc, self.n_classes))

@@ -38,7 +38,7 @@ def candidate_potential(game: Game) -> np.ndarray:
     for i in range(n):
         ui = game.payoffs[i]
         # u_i with players after i fixed at strategy 0: shape (s_1..s_i, 1, ..., 1)
-        head = ui[(Ellipsis,)] if i == n - 1 else ui[(slice(None),) * (i + 1) + (0,) * (n - i - 1)]
+        head = ui[(slice(None),) * (i + 1) + (0,) * (n - i - 1)]
         head = head.reshape(shape[: i + 1] + (1,) * (n - i - 1))
         step = head - np.take(head, [0], axis=i)
         phi = phi + step

@@ -76,7 +76,7 @@ def response_arcs(game: Game, kind: str = "better") -> ResponseArcs:
             ok = gain > tol
             if kind == "best":
                 ok &= alt >= best - tol
-            ok &= own != b
+            # no arc to one's own strategy: there alt == ui exactly, so gain = 0 <= tol
             idx = flat[ok]
             src.append(idx)
             dst.append(idx + (b - own[ok]) * strides[i])
@@ -170,7 +170,8 @@ def sink_components(game: Game, kind: str = "better") -> SinkComponents:
         (eq if size[comp] == 1 else cycles).append(members if size[comp] > 1 else members[0])
     eq.sort()
     cycles.sort()
-    return SinkComponents(eq, cycles, acyclic=bool(n_comp == n and not np.any(arcs.source == arcs.target)))
+    # No self-loops exist (every arc changes one strategy), so acyclic = all components singletons.
+    return SinkComponents(eq, cycles, acyclic=bool(n_comp == n))
 
 
 def has_finite_improvement_property(game: Game) -> bool:

@@ -32,6 +32,7 @@ from math import comb
 import numpy as np
 
 from tavc_sched._errors import ModelError, TooLargeError
+from tavc_sched.model.interaction import completion_frequencies
 
 Counts = tuple[int, ...]
 
@@ -61,8 +62,7 @@ def frequencies_from_times(t: Sequence[Sequence[float]]) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     if t.ndim != 2 or np.any(t <= 0):
         raise ModelError("traversal times must be a (K, N) table of positive numbers", key="t")
-    n = np.arange(1, t.shape[1] + 1)
-    return np.hstack([np.zeros((t.shape[0], 1)), n / t])
+    return completion_frequencies(t)
 
 
 def slot_values(c: np.ndarray, w: Sequence[float] | None = None) -> np.ndarray:
@@ -111,8 +111,12 @@ class Saturation:
     """Which tasks are saturated at an allocation (all unfilled slots negative)."""
 
     tasks: tuple[bool, ...]
-    system: bool
     first_negative: tuple[int | None, ...]
+
+    @property
+    def system(self) -> bool:
+        """The system is saturated when every task is."""
+        return all(self.tasks)
 
 
 def saturation(s: np.ndarray, counts: Sequence[int] | None = None) -> Saturation:
@@ -144,7 +148,7 @@ def saturation(s: np.ndarray, counts: Sequence[int] | None = None) -> Saturation
         while n > 0 and neg[n - 1]:
             n -= 1
         first.append(n + 1)
-    return Saturation(tasks, all(tasks), tuple(first))
+    return Saturation(tasks, tuple(first))
 
 
 def compositions(total: int, parts: int, *, allow_less: bool = False) -> Iterator[Counts]:

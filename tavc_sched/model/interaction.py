@@ -65,6 +65,21 @@ def class_counts(class_alloc: Allocation, n_classes: int) -> np.ndarray:
     return counts
 
 
+def completion_frequencies(times: np.ndarray) -> np.ndarray:
+    """Completion frequencies ``c[k, n] = n / t[k, n-1]`` with a leading ``c[k, 0] = 0`` column.
+
+    ``times[k, n-1]`` is a class-k unit's time with ``n`` machines on class k.
+
+    Examples
+    --------
+    >>> completion_frequencies(np.array([[2.0, 4.0]])).tolist()
+    [[0.0, 0.5, 0.5]]
+    """
+    t = np.asarray(times, dtype=float)
+    n = np.arange(1, t.shape[1] + 1)
+    return np.hstack([np.zeros((t.shape[0], 1)), n / t])
+
+
 def _check_time(value: float, key: str, *, allow_zero: bool = False) -> float:
     try:
         v = float(value)
@@ -201,8 +216,7 @@ class CountBased(Interaction):
 
     def frequencies(self) -> np.ndarray:
         """Completion frequencies ``c[k, n] = n / t[k, n]`` with a leading ``c[k, 0] = 0`` column."""
-        n = np.arange(1, self.times.shape[1] + 1)
-        return np.hstack([np.zeros((self.times.shape[0], 1)), n / self.times])
+        return completion_frequencies(self.times)
 
     def to_mapping(self, problem: Problem) -> dict:
         return {

@@ -172,13 +172,28 @@ def _times_from(source: str, raw: Any, key: str, m: int) -> list[float]:
     return [n / c for n, c in enumerate(values, start=1)]
 
 
-def _count_times(spec: Mapping, key: str, m: int) -> list[float]:
+def _count_source(spec: Mapping, key: str) -> str:
+    """Which of 'times' or 'frequencies' a count-based table gives (exactly one)."""
     if "times" in spec and "frequencies" in spec:
         raise ModelError("give either 'times' or 'frequencies', not both", key=key)
     source = "frequencies" if "frequencies" in spec else "times"
     if source not in spec:
         raise ModelError("missing key 'times' (or 'frequencies')", key=key)
+    return source
+
+
+def _count_times(spec: Mapping, key: str, m: int) -> list[float]:
+    source = _count_source(spec, key)
     return _times_from(source, spec[source], f"{key}.{source}", m)
+
+
+def _machine_rows(table: Any, key: str, machines, m_index: Mapping[str, int]) -> np.ndarray:
+    """An (m, m) block of per-unit times: for every machine a row for n = 1..m."""
+    m = len(machines)
+    block = np.empty((m, m))
+    for j, row in _per_name(table, m_index, key, "machine").items():
+        block[j] = _times_from("times", row, f"{key}.{machines[j].name}", m)
+    return block
 
 
 def _interaction(spec: Mapping, machines, classes, jobs) -> Interaction:
@@ -213,11 +228,7 @@ def _interaction(spec: Mapping, machines, classes, jobs) -> Interaction:
             table = np.array([[jobs[i].work for _ in range(m)] for i in range(len(jobs))]) / table
         return Unrelated(table)
     if kind == "count":
-        if "frequencies" in spec and "times" in spec:
-            raise ModelError("give either 'times' or 'frequencies', not both", key="interaction")
-        source = "frequencies" if "frequencies" in spec else "times"
-        if source not in spec:
-            raise ModelError("missing key 'times' (or 'frequencies')", key="interaction")
+        source = _count_source(spec, "interaction")
         rows = _per_name(spec[source], c_index, f"interaction.{source}", "class")
         times = np.empty((len(classes), m))
         for k, row in rows.items():
@@ -229,13 +240,7 @@ def _interaction(spec: Mapping, machines, classes, jobs) -> Interaction:
         per_class = _per_name(spec["times"], c_index, "interaction.times", "class")
         times = np.empty((len(classes), m, m))
         for k, block in per_class.items():
-            key = f"interaction.times.{classes[k].name}"
-            per_machine = _per_name(block, m_index, key, "machine")
-            for j, row in per_machine.items():
-                vals = _number_list(row, f"{key}.{machines[j].name}")
-                if len(vals) != m:
-                    raise ModelError(f"expected {m} entries (n = 1..{m}), got {len(vals)}", key=f"{key}.{machines[j].name}")
-                times[k, j] = vals
+            times[k] = _machine_rows(block, f"interaction.times.{classes[k].name}", machines, m_index)
         return MachineCount(times)
     if kind == "table":
         entries: dict[tuple, tuple[float, ...]] = {}
@@ -264,13 +269,7 @@ def _interaction(spec: Mapping, machines, classes, jobs) -> Interaction:
             components.append(("count", tuple(_count_times(comp, key, m))))
         elif ckind == "machine_count":
             _keys(comp, {"kind", "times"}, key)
-            per_machine = _per_name(comp.get("times", {}), m_index, f"{key}.times", "machine")
-            block = np.empty((m, m))
-            for j, row in per_machine.items():
-                vals = _number_list(row, f"{key}.times.{machines[j].name}")
-                if len(vals) != m:
-                    raise ModelError(f"expected {m} entries (n = 1..{m}), got {len(vals)}", key=f"{key}.times.{machines[j].name}")
-                block[j] = vals
+            block = _machine_rows(comp.get("times", {}), f"{key}.times", machines, m_index)
             components.append(("machine_count", block))
         elif ckind == "subset":
             _keys(comp, {"kind", "entries"}, key)

@@ -248,10 +248,6 @@ class Problem:
         """A validated copy with some fields changed (``dataclasses.replace``)."""
         return dataclasses.replace(self, **changes)
 
-    def with_interaction(self, interaction: Interaction) -> Problem:
-        """A validated copy with another interaction function."""
-        return self.replace(interaction=interaction)
-
     @classmethod
     def from_completion_frequencies(
         cls,

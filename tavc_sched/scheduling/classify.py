@@ -14,9 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from tavc_sched.scheduling.solvers import choose_solver
+from tavc_sched.scheduling.solvers._common import equal_weights
 
 __all__ = ["Classification", "classify"]
 
@@ -88,8 +87,7 @@ def classify(problem: Any) -> Classification:
     polynomial: O(n log n) by Smith's rule (WSPT)
     """
     m, n = problem.m, problem.n
-    w = np.array([float(job.weight) for job in problem.jobs])
-    unit = n == 0 or bool(np.allclose(w, w[0], rtol=1e-12, atol=0.0))
+    unit = equal_weights(problem.weights)
     gamma = "ΣCj" if unit else "ΣwjCj"
     letter = _environment(problem)
     if m == 1:

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
-from tavc_sched._rng import RngLike, as_seed_sequence
+from tavc_sched._rng import RngLike, child_seeds, seed_record
 from tavc_sched.simulation.learners import make_learner
 from tavc_sched.simulation.log import TrialLog, frame
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
@@ -63,11 +63,8 @@ def trial_streams(seed: RngLike) -> tuple[np.random.SeedSequence, np.random.Seed
     """
     if isinstance(seed, np.random.Generator):
         raise ModelError("expected an int or SeedSequence seed for a trial (not a Generator)", key="seeds")
-    ss = as_seed_sequence(seed)
-    return tuple(  # type: ignore[return-value]
-        np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, i), pool_size=ss.pool_size)
-        for i in (0, 1)
-    )
+    timing, learner = child_seeds(seed, 2)
+    return timing, learner
 
 
 def check_starts(seeds: Sequence[Any], starts: Sequence[Any] | None) -> None:
@@ -84,12 +81,6 @@ def check_starts(seeds: Sequence[Any], starts: Sequence[Any] | None) -> None:
     """
     if starts is not None and len(starts) != len(seeds):
         raise ModelError(f"expected {len(seeds)} starts (one per seed), got {len(starts)}", key="starts")
-
-
-def _seed_meta(seed: Any) -> Any:
-    if isinstance(seed, np.random.SeedSequence):
-        return {"entropy": str(seed.entropy), "spawn_key": list(seed.spawn_key)}
-    return seed if seed is None else int(seed)
 
 
 def simulate(
@@ -578,7 +569,7 @@ def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, sta
     meta = {
         "backend": "queueing",
         "scenario": scenario.name,
-        "seed": _seed_meta(seed),
+        "seed": seed_record(seed),
         "hours": horizon / 3600.0,
         "convergence_hours": scenario.convergence_hours,
         "circuits": list(names),

@@ -228,6 +228,13 @@ def run_summary(logs: Sequence[Any], window: tuple[float, float]) -> dict[str, A
     dist = metrics.state_time_distribution(logs, start_h=start_h, end_h=end_h)
     summary = metrics.summarize_state_time(dist)
     perf = metrics.performance(logs, start_h=start_h, end_h=end_h)["value_per_hour"]
+    return _summary_json(logs, window, summary, perf)
+
+
+def _summary_json(logs: Sequence[Any], window: tuple[float, float], summary: pd.DataFrame,
+                  perf: pd.Series) -> dict[str, Any]:
+    """:func:`run_summary` from a run's state-time summary and value per hour."""
+    start_h, end_h = window
     n_trav = [len(log.traversals) for log in logs]
     return {
         "trials": len(logs),
@@ -305,15 +312,21 @@ class ExperimentResult:
 
     def to_json(self) -> dict[str, Any]:
         """JSON-able dict: the main run's public keys, then every run, stats and checks."""
-        runs = {name: run_summary(logs, self.windows[name]) for name, logs in self.logs.items()}
+        # The frames analyse() built hold what run_summary would recompute.
+        runs = {
+            name: _summary_json(
+                logs, self.windows[name], self.run_table(name),
+                self.performance.loc[self.performance["run"] == name, "value_per_hour"])
+            for name, logs in self.logs.items()
+        }
         out = {"experiment": self.name, "title": self.spec.title, "paper": self.spec.paper,
                "main": self.spec.main, "control": self.spec.control}
         out.update(runs[self.spec.main])
         out["runs"] = runs
         out["baseline"] = {str(s): float(v) for s, v in
                            self.baseline[["state", "binomial_pct"]].itertuples(index=False)}
-        a, b = self.windows[self.spec.main]
-        c = metrics.measured_completion_frequencies(self.logs[self.spec.main], start_h=a, end_h=b)
+        main_times = self.traversal_times[self.traversal_times["run"] == self.spec.main]
+        c = metrics._completion_frequencies_from_summary(main_times, self.logs[self.spec.main])
         out["measured_c"] = [[_num(x) for x in row] for row in c]
         out["statistics"] = _records(self.statistics)
         out["checks"] = _records(self.checks)
@@ -326,15 +339,15 @@ class ExperimentResult:
         8) and, for group states, ``difference`` (Fig. 9)."""
         figs = {
             "state_time": state_time_figure(
-                {_label(self, self.spec.main): self.run_table(self.spec.main),
-                 _label(self, self.spec.control): self.run_table(self.spec.control)},
+                {_label(self.spec.main): self.run_table(self.spec.main),
+                 _label(self.spec.control): self.run_table(self.spec.control)},
                 baseline=self.baseline.set_index("state")["binomial_pct"],
                 title=self.spec.title,
             ),
             "performance": performance_figure(self.performance_over_time, title=self.spec.title,
                                               breaks_h=_breaks(self)),
         }
-        if self.state_time.attrs.get("by") == "group" or self.spec.name == "heterogeneous":
+        if self.state_time.attrs.get("by") == "group":
             figs["difference"] = difference_figure(
                 self.run_table(self.spec.main), self.run_table(self.spec.control),
                 title=self.spec.title)
@@ -380,7 +393,7 @@ def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
     return out
 
 
-def _label(result: ExperimentResult, run: str) -> str:
+def _label(run: str) -> str:
     return {"tavc": "TAVC", "random": "Random", "hand-coded": "Hand-coded"}[RUNS[run].role]
 
 
@@ -648,8 +661,8 @@ def _claims(spec, dists, performance, baseline, logs, windows):
           bool(perf_student["significant"].iloc[0]))
 
     ctrl_mean = metrics.summarize_state_time(d_ctrl).set_index("state")["mean"]
-    expected = baseline.set_index("state")["binomial_pct"]
-    tv = 0.5 * float(sum(abs(ctrl_mean.get(s, 0.0) - v) for s, v in expected.items()))
+    tv = metrics.total_variation(ctrl_mean.to_dict(),
+                                 baseline.set_index("state")["binomial_pct"].to_dict())
     n_diff = int(base_rows["significant"].sum())
     check("random matches the binomial baseline", "total-variation distance < 5 points",
           f"TV = {tv:.2f} points; {n_diff} of {len(base_rows)} states differ at 90 %", tv < 5.0)

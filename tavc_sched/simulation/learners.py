@@ -221,7 +221,6 @@ class RandomLearner:
     def __init__(self, spec: LearnerSpec, n_actions: int, robots: Sequence[int], rng: RngLike):
         self.n_actions = n_actions
         self._u = _Uniforms(as_generator(rng))
-        self._robots: set[int] = set(robots)
 
     def choose(self, robot: int, state: int) -> int:
         return min(int(self._u() * self.n_actions), self.n_actions - 1)
@@ -230,10 +229,10 @@ class RandomLearner:
         pass
 
     def add_robot(self, robot: int, state: Mapping[str, Any] | None = None) -> None:
-        self._robots.add(robot)
+        pass
 
     def remove_robot(self, robot: int) -> None:
-        self._robots.discard(robot)
+        pass
 
     def q_tables(self) -> None:
         return None

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -45,6 +45,7 @@ __all__ = [
     "state_time_distribution",
     "summarize_state_time",
     "modal_state",
+    "total_variation",
     "performance",
     "performance_over_time",
     "traversal_table",
@@ -535,6 +536,20 @@ def summarize_state_time(distribution: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()
 
 
+def total_variation(p: Mapping[str, float], q: Mapping[str, float]) -> float:
+    """Total-variation distance between two distributions given in percent (in points).
+
+    A state missing from one side has share 0 there.
+
+    Examples
+    --------
+    >>> total_variation({"a": 60, "b": 40}, {"a": 50, "b": 50})
+    10.0
+    """
+    keys = set(p) | set(q)
+    return 0.5 * float(sum(abs(p.get(k, 0.0) - q.get(k, 0.0)) for k in keys))
+
+
 def modal_state(summary_or_distribution: pd.DataFrame) -> str:
     """The state with the largest mean share (first in state order on ties).
 
@@ -804,12 +819,45 @@ def measured_traversal_times(
     [[nan, 70.0], [nan, nan]]
     """
     summary = traversal_time_summary(logs, start_h=start_h, end_h=end_h)
+    return _traversal_time_grid(summary, logs, max_robots)
+
+
+def _traversal_time_grid(summary: pd.DataFrame, logs: Sequence[Any],
+                         max_robots: int | None) -> np.ndarray:
+    """``t[k, n]`` of :func:`measured_traversal_times` from a :func:`traversal_time_summary`."""
     k, max_robots = _grid_size(logs, max_robots)
     t = np.full((k, max_robots + 1), np.nan)
     for circ, n, mean in summary[["circuit", "n_on_circuit", "mean_s"]].itertuples(index=False):
         if 0 < n <= max_robots:
             t[int(circ), int(n)] = float(mean)
     return t
+
+
+def _completion_from_times(t: np.ndarray) -> np.ndarray:
+    n = np.arange(t.shape[1], dtype=float)
+    c = 3600.0 * n / t
+    c[:, 0] = 0.0
+    return c
+
+
+def _completion_frequencies_from_summary(
+    summary: pd.DataFrame, logs: Sequence[Any], *, max_robots: int | None = None
+) -> np.ndarray:
+    """``measured_completion_frequencies(logs, ...)`` (``method="traversal"``) from the
+    :func:`traversal_time_summary` of ``logs`` over the same window, already computed.
+
+    ``logs`` only set the grid size (circuits, robots unless ``max_robots`` is given).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from types import SimpleNamespace
+    >>> log = SimpleNamespace(robots=pd.DataFrame({"robot": [0]}), n_circuits=1)
+    >>> s = pd.DataFrame({"circuit": [0], "n_on_circuit": [1], "mean_s": [70.0]})
+    >>> _completion_frequencies_from_summary(s, [log]).tolist()
+    [[0.0, 51.42857142857143]]
+    """
+    return _completion_from_times(_traversal_time_grid(summary, logs, max_robots))
 
 
 def measured_completion_frequencies(
@@ -845,11 +893,8 @@ def measured_completion_frequencies(
     [0.0, 51.42857142857143]
     """
     if method == "traversal":
-        t = measured_traversal_times(logs, start_h=start_h, end_h=end_h, max_robots=max_robots)
-        n = np.arange(t.shape[1], dtype=float)
-        c = 3600.0 * n / t
-        c[:, 0] = 0.0
-        return c
+        return _completion_from_times(
+            measured_traversal_times(logs, start_h=start_h, end_h=end_h, max_robots=max_robots))
     if method != "time":
         raise ModelError(f"method must be 'traversal' or 'time', got {method!r}", key="method")
     k, max_robots = _grid_size(logs, max_robots)

@@ -35,7 +35,6 @@ Examples
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,6 +44,7 @@ import numpy as np
 import pandas as pd
 
 from tavc_sched._errors import ModelError, SolverError, TooLargeError
+from tavc_sched.simulation.scenario import read_toml
 
 KINDS = ("delay", "fcfs", "ld")
 METHODS = ("auto", "exact", "load-dependent", "schweitzer")
@@ -392,11 +392,6 @@ def mva_sweep(network: ClosedNetwork, max_n: int, method: str = "auto", **kwargs
                   keep_levels=True)[1:]
 
 
-def sweep_frame(results: Sequence[MVAResult]) -> pd.DataFrame:
-    """Concatenate the tidy frames of several results (e.g. of :func:`mva_sweep`)."""
-    return pd.concat([r.to_frame() for r in results], ignore_index=True)
-
-
 def _choose_method(network: ClosedNetwork, pop: np.ndarray, method: str,
                    max_states: int) -> str:
     if method not in METHODS:
@@ -637,8 +632,4 @@ def load_network(path: str | Path) -> ClosedNetwork:
     >>> os.unlink(f.name)
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"not valid TOML: {exc}", file=str(path)) from None
-    return network_from_mapping(data, file=str(path))
+    return network_from_mapping(read_toml(path), file=str(path))

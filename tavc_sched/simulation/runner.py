@@ -37,7 +37,7 @@ import numpy as np
 
 import tavc_sched
 from tavc_sched._errors import ModelError
-from tavc_sched._rng import as_seed_sequence
+from tavc_sched._rng import as_seed_sequence, child_seeds, seed_record
 
 __all__ = [
     "run_trials",
@@ -65,13 +65,7 @@ def trial_seeds(seed: int | np.random.SeedSequence | None, trials: int) -> list[
     >>> a[1].spawn_key == b[1].spawn_key == (1,)
     True
     """
-    root = as_seed_sequence(seed)
-    # spawn() advances the parent's counter; build the children explicitly instead so
-    # that the same root always yields the same trial streams.
-    return [
-        np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, i), pool_size=root.pool_size)
-        for i in range(trials)
-    ]
+    return child_seeds(seed, trials)
 
 
 def _canonical(obj: Any) -> str:
@@ -97,28 +91,32 @@ def _state_hash(start: Any) -> str | None:
     return hashlib.sha256(_canonical(start).encode()).hexdigest()[:16]
 
 
+def package_version() -> str:
+    """The installed ``tavc-sched`` distribution's version (``"unknown"`` if none)."""
+    try:
+        return importlib.metadata.version("tavc-sched")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def git_output(*args: str, cwd: Path) -> str:
+    """Stripped output of ``git args...`` run in ``cwd`` (``""`` if git fails)."""
+    try:
+        return subprocess.run(
+            ["git", *args], cwd=cwd, capture_output=True, text=True, timeout=5, check=False,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
 def _code_version() -> str:
     # A stale editable install can import the package as a namespace (no __version__);
     # the installed distribution's metadata still knows the version.
     version = getattr(tavc_sched, "__version__", None)
     if version is None:
-        try:
-            version = importlib.metadata.version("tavc-sched")
-        except importlib.metadata.PackageNotFoundError:
-            version = "unknown"
-    try:
-        rev = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            cwd=Path(__file__).parent,
-            capture_output=True, text=True, timeout=5, check=False,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        rev = ""
+        version = package_version()
+    rev = git_output("rev-parse", "--short", "HEAD", cwd=Path(__file__).parent)
     return f"{version}+{rev}" if rev else version
-
-
-def _seed_record(seq: np.random.SeedSequence) -> dict[str, Any]:
-    return {"entropy": str(seq.entropy), "spawn_key": list(seq.spawn_key)}
 
 
 # --------------------------------------------------------------------------------------
@@ -259,7 +257,7 @@ def _manifest_head(scenario: Any, backend: str, hours: float | None, seed: Any,
         "scenario_hash": scenario_hash(scenario),
         "backend": backend,
         "hours": hours,
-        "seed": _seed_record(root),
+        "seed": seed_record(root),
         "depends_on": depends_on,
         "learner": None if learner is None else repr(learner),
     }
@@ -432,7 +430,7 @@ def run_trials(
         results[index] = log
         if manifest is not None and out_path is not None:
             manifest["trials"][str(index)] = {
-                "seed": _seed_record(seeds[index]),
+                "seed": seed_record(seeds[index]),
                 "start_hash": _state_hash(None if starts is None else starts[index]),
             }
             _write_json_atomic(out_path / MANIFEST, manifest)

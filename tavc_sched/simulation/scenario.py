@@ -13,6 +13,7 @@ extending file over the base: tables merge key by key, arrays (``circuits``, ``r
 from __future__ import annotations
 
 import copy
+import functools
 import importlib
 import math
 import tomllib
@@ -315,9 +316,15 @@ class Scenario:
                 return i
         raise ModelError(f"no circuit named {name!r}", file=self.file, key="circuits")
 
-    @property
+    @functools.cached_property
     def queueing_params(self):  # -> QueueingParams (imported lazily)
-        """The validated :class:`~tavc_sched.simulation.queueing_model.QueueingParams`."""
+        """The validated :class:`~tavc_sched.simulation.queueing_model.QueueingParams`.
+
+        Parsed once: :func:`_build` stores the parameters its validation built, and any
+        other scenario parses ``[queueing]`` on first access (the cache lives in the
+        instance ``__dict__``, outside the dataclass fields, so equality, hashing and
+        :meth:`to_mapping` do not see it).
+        """
         from tavc_sched.simulation.queueing_model import QueueingParams
 
         return QueueingParams.from_mapping(
@@ -579,9 +586,9 @@ def _build(data: dict[str, Any], *, file: str | None) -> Scenario:
 
     queueing = dict(_table(data.get("queueing", {}), file=file, key="queueing"))
     spatial = dict(_table(data.get("spatial", {}), file=file, key="spatial"))
-    _validate_backend_params(queueing, spatial, file=file, circuits=names)
+    params = _validate_backend_params(queueing, spatial, file=file, circuits=names)
 
-    return Scenario(
+    scenario = Scenario(
         name=name,
         hours=hours,
         convergence_hours=conv,
@@ -598,6 +605,10 @@ def _build(data: dict[str, Any], *, file: str | None) -> Scenario:
         file=file,
         source=data,
     )
+    if params is not None:
+        # Prime the cached_property with the parameters validation just built.
+        scenario.__dict__["queueing_params"] = params
+    return scenario
 
 
 def _build_arena(raw: Any, *, file: str | None) -> Arena:
@@ -847,17 +858,22 @@ def _build_events(
 
 def _validate_backend_params(
     queueing: Mapping[str, Any], spatial: Mapping[str, Any], *, file: str | None, circuits: Sequence[str]
-) -> None:
-    """Validate ``[queueing]`` and ``[spatial]`` with their owners' parsers, when present."""
+) -> Any:
+    """Validate ``[queueing]`` and ``[spatial]`` with their owners' parsers, when present.
+
+    Returns the parsed ``QueueingParams`` (``None`` if the queueing model is absent).
+    """
+    params = None
     try:
         qm = importlib.import_module("tavc_sched.simulation.queueing_model")
     except ModuleNotFoundError as exc:
         if exc.name != "tavc_sched.simulation.queueing_model":
             raise
     else:
-        qm.QueueingParams.from_mapping(queueing, file=file, key="queueing", circuits=list(circuits))
+        params = qm.QueueingParams.from_mapping(queueing, file=file, key="queueing",
+                                                circuits=list(circuits))
     if not spatial:
-        return
+        return params
     try:
         sp = importlib.import_module("tavc_sched.simulation.spatial.params")
     except ModuleNotFoundError as exc:
@@ -865,3 +881,4 @@ def _validate_backend_params(
             raise
     else:
         sp.SpatialParams.from_mapping(spatial, file=file, key="spatial")
+    return params

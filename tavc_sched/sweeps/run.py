@@ -21,7 +21,6 @@ the trial index.
 from __future__ import annotations
 
 import datetime
-import hashlib
 import logging
 import os
 import socket
@@ -35,7 +34,7 @@ from tavc_sched._errors import ModelError
 from tavc_sched.simulation.runner import Progress
 from tavc_sched.sweeps.outcomes import Prediction, predict, trial_outcomes
 from tavc_sched.sweeps.spec import ConvergenceSpec, SweepSpec, canonical_json, trial_seed
-from tavc_sched.sweeps.store import TIMING_COLUMNS, ResultStore
+from tavc_sched.sweeps.store import TIMING_COLUMNS, ResultStore, _hash
 
 __all__ = ["TrialTask", "SweepRun", "run_trial", "run_sweep", "trial_tasks", "local_client",
            "TIMING_COLUMNS"]
@@ -144,7 +143,7 @@ def trial_tasks(spec: SweepSpec, preds: Mapping[str, Prediction],
     [(0.2, 0), (0.1, 1), (0.2, 1)]
     """
     skip = skip or {}
-    sweep_id = hashlib.sha256(canonical_json(spec.fingerprint()).encode()).hexdigest()[:12]
+    sweep_id = _hash(spec.fingerprint())[:12]
     return [
         TrialTask(p.id, i, dict(p.params), p.scenario, spec.backend, spec.seed, spec.hours,
                   spec.convergence_hours, spec.outcomes, spec.convergence, preds[p.id],

@@ -58,6 +58,7 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation.backends import BACKENDS
 from tavc_sched.simulation.scenario import Scenario, load_scenario, read_toml
 
 __all__ = [
@@ -92,7 +93,6 @@ _SWEEP_KEYS = (
     "outcomes",
 )
 _TOP_KEYS = ("sweep", "set", "grid", "sample", "convergence")
-_BACKENDS = ("queueing", "spatial")
 
 
 def canonical_json(obj: Any) -> str:
@@ -273,8 +273,8 @@ class SweepSpec:
         if self.trials < 1:
             raise ModelError(f"expected at least 1 trial, got {self.trials}", file=self.file,
                              key="sweep.trials")
-        if self.backend not in _BACKENDS:
-            raise ModelError(f"expected one of {', '.join(_BACKENDS)}, got {self.backend!r}",
+        if self.backend not in BACKENDS:
+            raise ModelError(f"expected one of {', '.join(BACKENDS)}, got {self.backend!r}",
                              file=self.file, key="sweep.backend")
         ids = [p.id for p in self.points]
         if len(set(ids)) != len(ids):
@@ -453,8 +453,8 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
         raise ModelError(f"expected 0 <= convergence_hours < hours = {hours:g}, got {conv:g}",
                          file=file, key="sweep.convergence_hours")
     backend = head.get("backend", "queueing")
-    if backend not in _BACKENDS:
-        raise _type_error(f"one of {', '.join(_BACKENDS)}", backend, file=file,
+    if backend not in BACKENDS:
+        raise _type_error(f"one of {', '.join(BACKENDS)}", backend, file=file,
                           key="sweep.backend")
     outcomes = head.get("outcomes", list(OUTCOMES))
     if not isinstance(outcomes, list) or not outcomes:

@@ -24,10 +24,8 @@ from __future__ import annotations
 
 import datetime as _dt
 import hashlib
-import importlib.metadata
 import json
 import os
-import subprocess
 import uuid
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -39,6 +37,8 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation.runner import git_output, scenario_hash
+from tavc_sched.simulation.runner import package_version as _package_version
 from tavc_sched.sweeps.spec import SweepSpec, canonical_json
 
 __all__ = ["ResultStore", "MANIFEST", "TIMING_COLUMNS", "code_version", "load_results",
@@ -53,13 +53,6 @@ _FORMAT = 1
 _KIND = "tavc-sweep"
 
 
-def _package_version() -> str:
-    try:
-        return importlib.metadata.version("tavc-sched")
-    except importlib.metadata.PackageNotFoundError:
-        return "unknown"
-
-
 def code_version() -> str:
     """Package version plus the git commit (``+dirty`` with uncommitted changes), if any.
 
@@ -68,15 +61,9 @@ def code_version() -> str:
     >>> code_version().startswith(_package_version())
     True
     """
-    try:
-        # The package's own directory, not the working directory: the commit of the code.
-        rev = subprocess.run(
-            ["git", "describe", "--always", "--dirty", "--abbrev=12"],
-            cwd=Path(__file__).resolve().parent, capture_output=True, text=True, timeout=5,
-            check=False,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        rev = ""
+    # The package's own directory, not the working directory: the commit of the code.
+    rev = git_output("describe", "--always", "--dirty", "--abbrev=12",
+                     cwd=Path(__file__).resolve().parent)
     version = _package_version()
     return f"{version}+{rev}" if rev else version
 
@@ -265,7 +252,7 @@ class ResultStore:
         for p in spec.points:
             entry = manifest["points"].setdefault(p.id, {})
             entry["params"] = dict(p.params)
-            entry["scenario_hash"] = _hash(p.scenario.to_mapping())
+            entry["scenario_hash"] = scenario_hash(p.scenario)
             entry["values"] = {c.name: c.value for c in p.scenario.circuits}
             entry["seed"] = {"entropy": [spec.seed, int(p.id, 16)],
                              "spawn_key": "(trial index,)"}

@@ -25,7 +25,7 @@ import pandas as pd
 from scipy import stats
 
 from tavc_sched._errors import ModelError
-from tavc_sched.sweeps.store import load_manifest, load_results
+from tavc_sched.sweeps.store import ResultStore, load_manifest
 
 __all__ = ["random_share", "t_interval", "point_table", "state_table", "plot_heatmaps",
            "plot_scatter", "write_summary",
@@ -148,7 +148,7 @@ def state_table(results: pd.DataFrame, *, level: float = 0.9) -> pd.DataFrame:
 
 
 def point_table(results: pd.DataFrame, manifest: Mapping[str, Any], *,
-                level: float = 0.9) -> pd.DataFrame:
+                level: float = 0.9, states: pd.DataFrame | None = None) -> pd.DataFrame:
     """One row per sweep point: parameters, predictions, outcome means with t intervals.
 
     Columns: the parameters, ``w1/w2``, ``n_trials``, ``modal_state`` (of the mean
@@ -157,7 +157,8 @@ def point_table(results: pd.DataFrame, manifest: Mapping[str, Any], *,
     slot-optimal one) and, for each numeric outcome ``x`` (and ``robots_first``, the
     time-average number of robots on the first circuit), ``x_mean``, ``x_sd``,
     ``x_ci_low``, ``x_ci_high``; ``converged_pct`` is the percentage of trials with a
-    finite convergence time (``convergence_h_*`` are over those trials).
+    finite convergence time (``convergence_h_*`` are over those trials). ``states``:
+    :func:`state_table` of ``results`` if the caller has it already.
     """
     if results.empty:
         raise ModelError("the store holds no finished trials", key="points")
@@ -165,7 +166,7 @@ def point_table(results: pd.DataFrame, manifest: Mapping[str, Any], *,
     df = _with_ratio(results, manifest)
     modal_mean = {}
     if "state_time_json" in df.columns:
-        st = state_table(df, level=level)
+        st = states if states is not None else state_table(df, level=level)
         for point, g in st.groupby("point", sort=False):
             modal_mean[point] = str(g.loc[g["mean"].idxmax(), "state"])
     if "state_time_json" in df.columns:
@@ -382,15 +383,16 @@ def write_summary(root: str | os.PathLike[str], out: str | os.PathLike[str] | No
     are skipped otherwise, or with ``plots=False``. Returns the written paths by name.
     """
     manifest = load_manifest(root)
-    results = load_results(root)
-    table = point_table(results, manifest, level=level)
+    results = ResultStore(root).read()  # the manifest is checked just above
+    states = state_table(results, level=level) if "state_time_json" in results.columns else None
+    table = point_table(results, manifest, level=level, states=states)
     out_dir = Path(out) if out is not None else Path(root) / "summary"
     out_dir.mkdir(parents=True, exist_ok=True)
     written = {"points": out_dir / "points.csv"}
     table.to_csv(written["points"], index=False)
     if "state_time_json" in results.columns:
         written["states"] = out_dir / "states.csv"
-        state_table(results, level=level).to_csv(written["states"], index=False)
+        states.to_csv(written["states"], index=False)
     dx, dy = default_axes(table, manifest.get("parameters", []))
     x, y = x or dx, y or dy
     for axis, flag in ((x, "--x"), (y, "--y")):

@@ -83,11 +83,21 @@ def test_pure_extreme_equilibria_are_the_pure_equilibria():
 
 
 def test_regret_of_every_reported_equilibrium_is_zero():
+    # Recomputed here from the payoff matrices, in exact rationals (a float is one): for
+    # each player, best pure reply's expected payoff minus the equilibrium payoff.
     rng = np.random.default_rng(9)
     for _ in range(20):
-        g = random_game(rng, (3, 3))
+        g = random_game(rng, (3, 3))  # rewards: higher is better
+        a = [[F(v) for v in row] for row in g.payoffs[0].tolist()]
+        b = [[F(v) for v in row] for row in g.payoffs[1].tolist()]
         for e in all_equilibria(g).extreme:
-            assert e.regret < 1e-9
+            x, y = e.strategies
+            row_replies = [sum(a[i][j] * y[j] for j in range(3)) for i in range(3)]
+            col_replies = [sum(x[i] * b[i][j] for i in range(3)) for j in range(3)]
+            pay_a = sum(x[i] * row_replies[i] for i in range(3))
+            pay_b = sum(y[j] * col_replies[j] for j in range(3))
+            assert max(row_replies) - pay_a == 0 and max(col_replies) - pay_b == 0
+            assert e.payoffs == (pay_a, pay_b)
 
 
 def _nashpy(method, a, b):

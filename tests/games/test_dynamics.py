@@ -4,10 +4,12 @@ from games_helpers import TABLE5, TABLE6, random_game
 
 from tavc_sched.games.dynamics import (
     by_counts,
+    count_label,
     stationary_distribution,
     stochastically_stable,
     transition_matrix,
 )
+from tavc_sched.games.game import Game
 
 
 @pytest.mark.parametrize("eps", [0.01, 0.1, 0.3, 0.49])
@@ -48,3 +50,15 @@ def test_hl_notation():
     d = by_counts(TABLE5, stationary_distribution(TABLE5, 0.1))
     # eps = 0.1: a = 1/400, b = 19/400, c = 361/400
     assert d == pytest.approx({"2:0": 1 / 400, "1:1": 38 / 400, "0:2": 361 / 400})
+
+
+def test_class_counts_and_count_labels():
+    # three robots, strategies (high, low, idle) -> classes (0, 1, None)
+    g = Game(np.zeros((3, 3, 3, 3)), strategy_classes=((0, 1, None),) * 3)
+    assert g.n_classes == 2
+    assert g.class_counts((0, 2, 0)) == (2, 0) and g.class_counts((2, 2, 2)) == (0, 0)
+    assert count_label(g, (1, 0, 1)) == "1:2"
+    # without a class map strategy indices are the classes, up to the widest player
+    h = Game(np.zeros((2, 2, 3)))
+    assert h.class_counts((0, 2)) is None and h.n_classes is None
+    assert count_label(h, (0, 2)) == "1:0:1" and count_label(TABLE5, (1, 1)) == "0:2"

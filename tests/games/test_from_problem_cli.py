@@ -7,7 +7,31 @@ import pytest
 from tavc_sched._errors import ModelError
 from tavc_sched.cli import main
 from tavc_sched.games.from_problem import game_from_problem
-from tavc_sched.model import load_problem, model_path
+from tavc_sched.model import load_problem, model_path, problem_from_mapping
+
+# Heterogeneous sc (interaction kind "machine_count"): three robots whose times differ per
+# robot, class and load, and unequal class values, so the vectorised branch of
+# game_from_problem is checked entry by entry against the class_time loop below.
+MACHINE_COUNT = {
+    "problem": {"name": "machine_count_3x2"},
+    "machines": [{"name": "fast"}, {"name": "mid"}, {"name": "slow"}],
+    "classes": [{"name": "high", "value": 3.0}, {"name": "low", "value": 2.0}],
+    "interaction": {
+        "kind": "machine_count",
+        "times": {
+            "high": {"fast": [1.0, 1.5, 2.5], "mid": [1.2, 1.4, 3.0], "slow": [2.0, 2.2, 4.0]},
+            "low": {"fast": [1.1, 1.3, 1.9], "mid": [1.6, 2.5, 2.6], "slow": [1.7, 1.8, 3.5]},
+        },
+    },
+}
+
+
+def _problem(name):
+    if name == "inline:machine_count":
+        p = problem_from_mapping(MACHINE_COUNT)
+        assert p.interaction.kind == "machine_count"
+        return p
+    return load_problem(model_path(name))
 
 
 def _loop_game(problem, payoff, idle=False):
@@ -26,10 +50,11 @@ def _loop_game(problem, payoff, idle=False):
 
 
 @pytest.mark.parametrize("name", ["paper/table5.toml", "paper/table6.toml", "paper/eq14.toml",
-                                  "teaching/circuits_cn.toml", "teaching/synergy.toml"])
+                                  "teaching/circuits_cn.toml", "teaching/synergy.toml",
+                                  "inline:machine_count"])
 @pytest.mark.parametrize("payoff", ["reward", "cost"])
 def test_vectorised_game_matches_class_time_loop(name, payoff):
-    p = load_problem(model_path(name))
+    p = _problem(name)
     g = game_from_problem(p, payoff)
     assert np.allclose(g.payoffs, _loop_game(p, payoff))
     assert g.maximize == (payoff == "reward")

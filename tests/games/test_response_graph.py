@@ -1,3 +1,5 @@
+import itertools
+
 import networkx as nx
 import numpy as np
 import pytest
@@ -50,13 +52,40 @@ def test_sparse_sinks_match_networkx_condensation(kind):
             assert sc.cycles == cyc
 
 
-def test_best_response_arcs_are_a_subset_and_gain():
+def _loop_arcs(g, kind):
+    """Oracle: every profile, player and other strategy, compared with plain Python loops."""
+    out = set()
+    for prof in itertools.product(*(range(s) for s in g.shape)):
+        for i, s_i in enumerate(g.shape):
+            def util(b, prof=prof, i=i):
+                dev = list(prof)
+                dev[i] = b
+                v = float(g.payoffs[(i, *dev)])
+                return v if g.maximize else -v
+            top = max(util(b) for b in range(s_i))
+            for b in range(s_i):
+                gain = util(b) - util(prof[i])
+                if b != prof[i] and gain > 0 and (kind == "better" or util(b) == top):
+                    dev = list(prof)
+                    dev[i] = b
+                    src = int(np.ravel_multi_index(prof, g.shape))
+                    dst = int(np.ravel_multi_index(dev, g.shape))
+                    out.add((src, dst, i, gain))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["better", "best"])
+def test_response_arcs_match_a_loop_over_profiles(kind):
+    # integer payoffs (values=3) make ties, so "best" keeps every tied best reply
     rng = np.random.default_rng(3)
-    g = random_game(rng, (3, 3, 3))
-    better = set(zip(response_arcs(g).source.tolist(), response_arcs(g).target.tolist(), strict=True))
-    best = response_arcs(g, "best")
-    assert set(zip(best.source.tolist(), best.target.tolist(), strict=True)) <= better
-    assert np.all(best.gain > 0)
+    for shape, values, maximize in [((3, 3, 3), None, True), ((3, 3, 3), 3, True),
+                                    ((2, 3, 2), 3, False), ((4, 2), None, False)]:
+        g = random_game(rng, shape, values=values, maximize=maximize)
+        arcs = response_arcs(g, kind)
+        got = set(zip(arcs.source.tolist(), arcs.target.tolist(), arcs.player.tolist(),
+                      arcs.gain.tolist(), strict=True))
+        assert len(got) == arcs.source.size  # no arc listed twice
+        assert got == _loop_arcs(g, kind)
 
 
 def test_potential_games_have_the_finite_improvement_property():

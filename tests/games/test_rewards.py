@@ -41,9 +41,31 @@ def test_margin_design_makes_target_a_strict_equilibrium():
     # symmetric times -> equal values maximise the margin: min(w/66 - w/75) with w = 1/2
     assert d.values == pytest.approx([0.5, 0.5], abs=1e-7)
     assert d.margin == pytest.approx(0.5 / 66 - 0.5 / 75, rel=1e-6)
-    # check with the game itself: payoffs w_k / t is an equilibrium at the target
-    rg = g.with_payoffs(g.payoffs * np.where(np.indices(g.shape)[np.arange(6)] == 0, d.values[0], d.values[1]))
-    assert (0, 0, 0, 1, 1, 1) in pure_equilibria(rg)
+
+
+def _valued(rate_game, w):
+    """The reward game with class values w: each robot's rate 1 / t times its class's value."""
+    return rate_game.with_payoffs(rate_game.payoffs * np.asarray(w)[np.indices(rate_game.shape)])
+
+
+def test_margin_design_on_different_circuits_is_checked_by_the_game():
+    # Two robots, a fast circuit 0 (times 1 alone, 2 together) and a slow circuit 1 (4, 5).
+    # Target: one robot on each, (0, 1). Staying gains, per robot:
+    #   robot on 0: w0 / 1 - w1 / 5        robot on 1: w1 / 4 - w0 / 2
+    # Equal values (1/2, 1/2): the second is 1/8 - 1/4 < 0, the slow robot joins the fast
+    # circuit, so the target is no equilibrium. The margin LP (w0 + w1 = 1) equalises the two
+    # gains: w0 - w1/5 = w1/4 - w0/2 -> 1.5 w0 = 0.45 w1 -> w0 = 3/13, w1 = 10/13, and the
+    # margin is 3/13 - 2/13 = 1/13 > 0 (strict).
+    times = np.array([[1.0, 2.0], [4.0, 5.0]])
+    f = np.zeros((2, 3))
+    f[:, 1:] = 1 / times
+    g = count_game(f)
+    d = design_rewards(g, (0, 1))
+    assert d.strict
+    assert d.values == pytest.approx([3 / 13, 10 / 13], abs=1e-6)
+    assert d.margin == pytest.approx(1 / 13, abs=1e-6)
+    assert (0, 1) in pure_equilibria(_valued(g, d.values))
+    assert (0, 1) not in pure_equilibria(_valued(g, [0.5, 0.5]))
 
 
 def test_cheapest_design_has_unit_margin():

@@ -139,7 +139,8 @@ def test_vacancy_chain_over_three_classes():
     start = optimal_allocation(c, w, 6).counts
     v = predict_vacancy(c, w, start, 0)
     assert v.vacancy
-    assert v.throughput_optimal == pytest.approx(brute_force_allocations(c, w, 5)[0].throughput)
+    # predict_vacancy finds its target by brute force; check it with the independent DP
+    assert v.throughput_optimal == pytest.approx(dp_allocation(c, w, 5).throughput)
     # replaying the moves from `after` reaches the target
     cur = list(v.after)
     for a, b in v.optimal_moves:

@@ -89,3 +89,34 @@ def test_one_strategy_games_are_handled():
     g = Game(np.array([[[2.0]], [[3.0]]]).reshape(2, 1, 1))
     assert correlated_equilibrium(g).welfare == pytest.approx(5)
     assert classify(g).pure_equilibria == [(0, 0)]
+
+
+def test_classify_with_precomputed_results_matches_and_analyse_computes_each_once(monkeypatch):
+    import importlib
+
+    # (the package re-exports functions under these names, so fetch the modules themselves)
+    analysis_mod = importlib.import_module("tavc_sched.games.analysis")
+    classify_mod = importlib.import_module("tavc_sched.games.classify")
+    from tavc_sched.games.congestion import congestion_structure
+    from tavc_sched.games.potential import exact_potential
+    from tavc_sched.games.pure import pure_equilibria
+    from tavc_sched.games.response_graph import sink_components
+
+    rng = np.random.default_rng(5)
+    for g in (TABLE5, TABLE6, CHICKEN, random_game(rng, (2, 2, 2), values=2)):
+        eqs = pure_equilibria(g)
+        given = classify(g, equilibria=eqs, welfare=welfare_report(g, eqs), potential=exact_potential(g),
+                         congestion=congestion_structure(g), sinks=sink_components(g, "better"))
+        assert given == classify(g)
+    # analyse hands its results to classify, so classify's own calls are never made
+    expected = [(g, classify(g)) for g in (TABLE5, TABLE6)]
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("computed a second time")
+
+    for name in ("pure_equilibria", "welfare_report", "exact_potential", "congestion_structure",
+                 "sink_components"):
+        monkeypatch.setattr(classify_mod, name, refuse)
+    for g, c in expected:
+        r = analysis_mod.analyse(g)["classification"]
+        assert r["labels"] == c.labels and r["notes"] == c.notes

@@ -53,7 +53,12 @@ def test_every_shipped_problem_loads_and_round_trips(path, tmp_path):
     dump_problem(p, out)
     q = load_problem(out)
     assert q.interaction.to_mapping(q) == p.interaction.to_mapping(p)
-    assert [j.name for j in q.jobs] == [j.name for j in p.jobs]
+    # Not only the serialiser against itself: every field, and the times it implies.
+    assert (q.machines, q.classes, q.jobs) == (p.machines, p.classes, p.jobs)
+    for i in range(p.n):
+        for j in range(p.m):
+            alone = tuple(i if jj == j else None for jj in range(p.m))
+            assert q.time(i, j, alone) == p.time(i, j, alone)
 
 
 @pytest.mark.parametrize(

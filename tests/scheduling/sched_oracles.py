@@ -10,24 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from tavc_sched.model import (
-    Problem,
-)
-from tavc_sched.scheduling import instances
 from tavc_sched.scheduling.brute_force import brute_force as brute_force_class
 from tavc_sched.scheduling.brute_force import brute_force_classical
 
 __all__ = ["brute_force_class", "brute_force_classical"]
-
-
-def random_count_problem(rng: np.random.Generator, n: int, m: int, K: int = 2) -> Problem:
-    """Count-based (homogeneous sc) instance; times may fall (synergy) or rise with n."""
-    return instances.random_count_problem(rng, n, m, K)
-
-
-def random_table_problem(rng: np.random.Generator, n: int, m: int, K: int = 2) -> Problem:
-    """A 'table' instance with arbitrary per-allocation, per-machine times (classes coupled)."""
-    return instances.random_table_problem(rng, n, m, K)
 
 
 def random_unrelated(rng: np.random.Generator, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sched_oracles import brute_force_class, random_count_problem, random_table_problem
+from sched_oracles import brute_force_class
 
 from tavc_sched._errors import TooLargeError
 from tavc_sched.model import (
@@ -17,6 +17,7 @@ from tavc_sched.model import (
     load_problem,
     model_path,
 )
+from tavc_sched.scheduling.instances import random_count_problem, random_table_problem
 from tavc_sched.scheduling.schedule import Schedule
 from tavc_sched.scheduling.semantics import evaluate
 from tavc_sched.scheduling.solvers import solve

@@ -191,24 +191,34 @@ def test_multi_class_single_station_by_hand():
 
 
 @pytest.mark.parametrize("population", [[3], [2, 3], [1, 2, 2]])
-def test_laws_little_utilisation_and_population(population):
+def test_random_networks_with_think_time_match_ctmc(population):
+    # Random class-dependent demands, a load-dependent station with a non-integer
+    # alpha and per-class think times. In the oracle the network is a cycle
+    # d -> q1 -> q2 -> m -> think -> d (one visit each, so service time = demand) and
+    # the think time is a fifth, delay, station.
     rng = np.random.default_rng(4)
     c = len(population)
+    demand = {"d": rng.uniform(1, 3, c), "q1": rng.uniform(0.5, 2, c),
+              "q2": rng.uniform(0.5, 2, c), "m": rng.uniform(0.5, 2, c)}
+    think = rng.uniform(0, 2, c)
+    alpha = [1, 1.8, 2.5]
     net = ClosedNetwork(
-        [Station("d", "delay", demand=rng.uniform(1, 3, c)),
-         Station("q1", "fcfs", demand=rng.uniform(0.5, 2, c)),
-         Station("q2", "fcfs", demand=rng.uniform(0.5, 2, c)),
-         Station("m", "ld", demand=rng.uniform(0.5, 2, c), rate_multiplier=[1, 1.8, 2.5])],
-        think_time=rng.uniform(0, 2, c))
+        [Station("d", "delay", demand=demand["d"]),
+         Station("q1", "fcfs", demand=demand["q1"]),
+         Station("q2", "fcfs", demand=demand["q2"]),
+         Station("m", "ld", demand=demand["m"], rate_multiplier=alpha)],
+        think_time=think)
+    service = [*demand.values(), think]
+    cycle = np.roll(np.eye(5), 1, axis=1)
+    thr, queue, busy = ctmc_oracle(["delay", "fcfs", "fcfs", "ld", "delay"], service,
+                                   [cycle] * c, population,
+                                   alphas={3: lambda n: alpha[min(n, len(alpha)) - 1]})
     res = mva(net, population, method="exact")
-    # Little's law at each station: Q = X R
-    np.testing.assert_allclose(res.queue_length, res.throughput * res.response_time)
-    # Utilisation law at fcfs stations: U = X D
-    np.testing.assert_allclose(res.utilisation[1:3], res.throughput * net.demands[1:3])
-    # Little's law on the whole cycle: customers at stations + thinking = N
-    np.testing.assert_allclose(res.queue_length.sum(axis=0) + res.throughput * net.think,
-                               population)
-    np.testing.assert_allclose(res.cycle_time, np.array(population) / res.throughput)
+    np.testing.assert_allclose(res.throughput, thr, rtol=1e-9)
+    np.testing.assert_allclose(res.queue_length, queue[:4], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(res.throughput * net.think, queue[4], rtol=1e-9)
+    np.testing.assert_allclose(res.utilisation[1:4].sum(axis=1), busy[1:4], rtol=1e-9)
+    np.testing.assert_allclose(res.cycle_time, np.array(population) / thr, rtol=1e-9)
 
 
 def test_exact_equals_load_dependent_without_ld_stations():

@@ -199,15 +199,16 @@ def test_target_service_time_by_hand():
 def test_calibration_hits_its_target_and_reports_the_prediction():
     p = first_principles_params()
     cal = p.calibration
+    # The target: 3000 traversals in 10 h by six robots, 6 x 36000 s / 3000 = 72 s.
     assert cal["t3_s"] == pytest.approx(72.0, abs=1e-6)
     assert cal["extra_s"] > 0
     lay = CircuitLayout(PAPER_CIRCUITS, p, (0.25,))
     t = traversal_times(lay, 6)
     out = check_eq10_eq11(t, [c.value for c in PAPER_CIRCUITS])
-    # 3000 traversals in 10 h by six robots: 6 x 36000 s / 72 s
-    assert 6 * 36000 / t[0, 3] == pytest.approx(3000.0, rel=1e-6)
+    # The returned parameters give the recorded prediction in a layout of their own.
     assert out["t4_over_t3"][0] == pytest.approx(cal["t4_over_t3"])
-    assert out["eq10"] == (cal["t4_over_t3"] > 1.1)
+    assert cal["t4_over_t3"] > 1.1
+    assert out["eq10"]
     assert out["eq11"]
     raw = first_principles_params(target_traversal_s=None)
     assert raw.calibration["extra_s"] == 0.0
@@ -234,13 +235,28 @@ def test_check_eq10_eq11_by_hand():
     assert not check_eq10_eq11(t2, [2200, 2000])["eq11"]      # 2200/70 < 2000/60
 
 
-def test_mixed_traversal_table_rows_match_mixed_mva():
+def test_mixed_traversal_table_rows_match_product_form():
     table = mixed_traversal_table(LAYOUT, {0.2: 2, 0.3: 1})
     # Mixes (slow, fast) with 0..2 slow and 0..1 fast robots, not both zero: (1,0),
     # (2,0), (0,1) give one row each, (1,1), (2,1) two (one per speed): 7 rows per circuit.
     assert len(table) == 2 * 7
-    row = table[(table.circuit == "a") & (table["n_0.2"] == 2) & (table["n_0.3"] == 1)
-                & (table.speed == 0.3)].iloc[0]
-    res = mixed_circuit_mva(LAYOUT, "a", {0.2: 2, 0.3: 1})
-    assert row.traversal_s == pytest.approx(res.cycle_time[1])
-    assert row.completions_per_hour == pytest.approx(3600 * res.throughput[1])
+
+    def row(n_slow, n_fast, speed):
+        return table[(table.circuit == "a") & (table["n_0.2"] == n_slow)
+                     & (table["n_0.3"] == n_fast) & (table.speed == speed)].iloc[0]
+
+    # One slow robot alone, by hand: legs 4 m / 0.2 m/s = 20 s each, services scaled by
+    # 0.25 / 0.2 = 1.25 from the 0.25 m/s reference, 7.5 s and 12.5 s: 60 s, 60 per hour.
+    alone = row(1, 0, 0.2)
+    assert alone.traversal_s == pytest.approx(60.0)
+    assert alone.completions_per_hour == pytest.approx(60.0)
+    # Two slow and one fast robot: the product-form oracle (no MVA code) gives each
+    # class's throughput X; a robot's traversal is robots / X by Little's law.
+    d = np.array([[4 / 0.2, 4 / 0.3], [6 * 1.25, 6 / 1.2], [4 / 0.2, 4 / 0.3],
+                  [10 * 1.25, 10 / 1.2]])
+    x = oracle_throughput(d, ["delay", "queue", "delay", "queue"], [2, 1])
+    for speed, robots, x_c in ((0.2, 2, x[0]), (0.3, 1, x[1])):
+        r = row(2, 1, speed)
+        assert r.robots == robots
+        assert r.traversal_s == pytest.approx(robots / x_c, rel=1e-10)
+        assert r.completions_per_hour == pytest.approx(3600 * x_c, rel=1e-10)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from tavc_sched.simulation.spatial.behaviours import beam_directions
 from tavc_sched.simulation.spatial.sensing import (
     INF,
     build_grid,
@@ -53,7 +54,9 @@ def test_laser_sees_walls_and_a_robot():
     # sqrt 2 (the box is 4 m long, so x = 2 < 4).
     pose = np.array([[2.5, 1.0, 0.0]])
     r = np.empty(5)
-    laser_scan(1.0, 1.0, 0.0, math.pi, 5.0, BOX, pose, 0.2, np.array([0]), 1, r)
+    cos_b, sin_b = np.empty(5), np.empty(5)
+    beam_directions(math.pi, cos_b, sin_b)   # -90, -45, 0, 45, 90 degrees
+    laser_scan(1.0, 1.0, 1.0, 0.0, cos_b, sin_b, 5.0, BOX, pose, 0.2, np.array([0]), 1, r)
     assert r == pytest.approx([1.0, math.sqrt(2), 1.3, math.sqrt(2), 1.0])
 
 

@@ -118,5 +118,5 @@ def test_deterministic_fit_runs_on_the_queueing_backend_and_bad_backend_is_refus
     assert fit.params.cv == 0.0 and fit.params.distribution == "deterministic"
     assert fit.params.service["a"]["sink"] == pytest.approx(5.0, rel=0.02)
     assert np.abs(fit.relative_error[0, 1:]).max() < 0.01
-    with pytest.raises(ModelError, match="backend must be one of spatial, queueing"):
+    with pytest.raises(ModelError, match="unknown backend 'warp'"):
         measure_circuits(sc, 1, hours=0.1, backend="warp")

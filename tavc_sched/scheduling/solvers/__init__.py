@@ -16,9 +16,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
-
 from tavc_sched._errors import ModelError
+from tavc_sched.scheduling.solvers._common import equal_weights
 from tavc_sched.scheduling.solvers.result import STATUSES, Result
 
 __all__ = ["solve", "choose_solver", "SOLVERS", "Result", "STATUSES"]
@@ -42,6 +41,7 @@ def choose_solver(problem: Any) -> str:
 
     Examples
     --------
+    >>> import numpy as np
     >>> from tavc_sched.scheduling.reductions import unrelated_problem
     >>> choose_solver(unrelated_problem(np.ones((12, 4)), np.arange(1.0, 13.0)))
     'enumerate+milp'
@@ -50,8 +50,7 @@ def choose_solver(problem: Any) -> str:
         return "bnb"
     if problem.m == 1:
         return "wspt"
-    w = np.array([float(job.weight) for job in problem.jobs])
-    if problem.n == 0 or np.allclose(w, w[0], rtol=1e-12, atol=0.0):
+    if equal_weights(problem.weights):
         return "assignment"
     return "enumerate" if problem.m**problem.n <= AUTO_ENUMERATE_MAX else "enumerate+milp"
 

@@ -29,8 +29,18 @@ def classical_data(problem: Any, solver: str) -> tuple[np.ndarray, np.ndarray]:
             key="interaction.kind",
         )
     p = np.asarray(problem.processing_matrix(), dtype=float).reshape(problem.n, problem.m)
-    w = np.array([float(job.weight) for job in problem.jobs], dtype=float)
-    return p, w
+    return p, problem.weights
+
+
+def equal_weights(w: np.ndarray) -> bool:
+    """Whether every weight equals the first (relative 1e-12): the unweighted ΣC case.
+
+    Examples
+    --------
+    >>> equal_weights(np.array([2.0, 2.0])), equal_weights(np.array([1.0, 2.0]))
+    (True, False)
+    """
+    return len(w) == 0 or bool(np.allclose(w, w[0], rtol=1e-12, atol=0.0))
 
 
 def wspt_order(p: np.ndarray, w: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ from tavc_sched.scheduling.solvers._common import (
     CLASSICAL_CLASS,
     Limits,
     classical_data,
+    equal_weights,
     sequence_cost,
 )
 from tavc_sched.scheduling.solvers.result import Result
@@ -43,7 +44,7 @@ def solve_assignment(
     limits = Limits(time_limit, node_limit)
     p, w = classical_data(problem, "assignment")
     n, m = p.shape
-    if n and not np.allclose(w, w[0], rtol=1e-12, atol=0.0):
+    if not equal_weights(w):
         raise ModelError(
             "solver 'assignment' is exact only when all job weights are equal (R||ΣC); "
             "use 'enumerate' or 'milp' for weighted problems",

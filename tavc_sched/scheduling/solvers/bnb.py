@@ -36,7 +36,10 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import TavcError, TooLargeError
+from tavc_sched.model.interaction import class_counts
+from tavc_sched.scheduling.reductions import OwnMachineTime
 from tavc_sched.scheduling.schedule import Schedule, Step
+from tavc_sched.scheduling.semantics import _SIMULTANEOUS  # the same ties as evaluate()
 from tavc_sched.scheduling.solvers._common import Limits, identical_machine_groups
 from tavc_sched.scheduling.solvers.result import Result
 
@@ -52,7 +55,6 @@ BNB_CLASS = (
 DEFAULT_MAX_SIZE = 10**11
 
 _CLASS_BASED = ("count", "machine_count", "table", "composition")
-_SIMULTANEOUS = 1e-12  # same tolerance as semantics.evaluate
 _KEY_DIGITS = 9  # remaining work is rounded to this many digits in dominance keys
 
 
@@ -70,18 +72,21 @@ def search_size(n: int, m: int) -> int:
     return math.factorial(n) * math.comb(n + m - 1, m - 1) * 2**n
 
 
-def _class_alloc_feasible(calloc: tuple[int | None, ...], jobs_per_class: list[int]) -> bool:
-    counts: dict[int, int] = {}
-    for k in calloc:
-        if k is not None:
-            counts[k] = counts.get(k, 0) + 1
-    return all(c <= jobs_per_class[k] for k, c in counts.items())
+def _fixed_times(problem: Any) -> np.ndarray | None:
+    """``p[i, j]`` when a job's time on a machine does not depend on the other jobs:
+    classical kinds and Theorem 1's reduction (:class:`OwnMachineTime`); else ``None``."""
+    if problem.is_classical:
+        return np.asarray(problem.processing_matrix(), dtype=float).reshape(problem.n, problem.m)
+    fn = getattr(problem.interaction, "fn", None)
+    if isinstance(fn, OwnMachineTime):
+        return np.asarray(fn.p, dtype=float)
+    return None
 
 
 def min_times(problem: Any, max_evaluations: int = 2_000_000) -> np.ndarray:
     """``q[i, j]``: the least time job i can take on machine j under any allocation.
 
-    Classical kinds: ``p_ij``. Class-based kinds (count, machine_count, table,
+    Classical kinds and Theorem 1's reduction: ``p_ij``. Class-based kinds (count, machine_count, table,
     composition): ``work_i`` times the least class time over every class-allocation the
     job set can realise. Other kinds (``function``): minimum over every job-allocation,
     or 0 (a valid but weak bound) if there are more than ``max_evaluations`` of them.
@@ -94,8 +99,9 @@ def min_times(problem: Any, max_evaluations: int = 2_000_000) -> np.ndarray:
     [[2.0, 2.0], [4.0, 4.0], [1.0, 1.0], [1.0, 1.0]]
     """
     n, m = problem.n, problem.m
-    if problem.is_classical:
-        return np.asarray(problem.processing_matrix(), dtype=float).reshape(n, m)
+    fixed = _fixed_times(problem)
+    if fixed is not None:
+        return fixed
     kind = problem.interaction.kind
     q = np.full((n, m), math.inf)
     if kind in _CLASS_BASED:
@@ -105,13 +111,13 @@ def min_times(problem: Any, max_evaluations: int = 2_000_000) -> np.ndarray:
             for k in range(problem.K):
                 if not per_class[k]:
                     continue
-                need = per_class.copy()
+                need = np.array(per_class)
                 need[k] -= 1  # the job itself occupies machine j
-                for j in range(m):
-                    for others in itertools.product([None, *range(problem.K)], repeat=m - 1):
+                for others in itertools.product([None, *range(problem.K)], repeat=m - 1):
+                    if np.any(class_counts(others, problem.K) > need):
+                        continue  # more machines on a class than it has jobs left
+                    for j in range(m):
                         calloc = (*others[:j], k, *others[j:])
-                        if not _class_alloc_feasible(others, need):
-                            continue
                         try:
                             best[k, j] = min(
                                 best[k, j], problem.interaction.class_time(problem, k, j, calloc)
@@ -143,16 +149,11 @@ def min_times(problem: Any, max_evaluations: int = 2_000_000) -> np.ndarray:
 
 def _job_groups(problem: Any) -> list[int]:
     """Per job, the index of the first interchangeable job."""
-    kind = problem.interaction.kind
-    if problem.is_classical:
-        p = problem.processing_matrix()
+    p = _fixed_times(problem)
+    if p is not None:
         keys = [(tuple(p[i]), job.weight) for i, job in enumerate(problem.jobs)]
-    elif kind in _CLASS_BASED:
+    elif problem.interaction.kind in _CLASS_BASED:
         keys = [(job.cls, job.work, job.weight) for job in problem.jobs]
-    elif kind == "function" and hasattr(problem.interaction.fn, "p"):
-        # Theorem 1's reduction: the time is a fixed row of p.
-        p = np.asarray(problem.interaction.fn.p)
-        keys = [(tuple(p[i]), job.weight) for i, job in enumerate(problem.jobs)]
     else:
         return list(range(problem.n))
     first: dict[Any, int] = {}
@@ -161,15 +162,11 @@ def _job_groups(problem: Any) -> list[int]:
 
 def _machine_groups(problem: Any) -> list[int]:
     """Per machine, the index of the first interchangeable machine."""
-    kind = problem.interaction.kind
-    if problem.is_classical:
-        return identical_machine_groups(
-            np.asarray(problem.processing_matrix(), dtype=float).reshape(problem.n, problem.m)
-        )
+    p = _fixed_times(problem)
+    if p is not None:
+        return identical_machine_groups(p)
     if problem.is_homogeneous_sc:
         return [0] * problem.m
-    if kind == "function" and hasattr(problem.interaction.fn, "p"):
-        return identical_machine_groups(np.asarray(problem.interaction.fn.p, dtype=float))
     return list(range(problem.m))
 
 
@@ -216,7 +213,7 @@ def solve_bnb(
     if search.best_path is None:
         return Result(
             math.inf,
-            status if status != "optimal" else "infeasible",
+            status,
             search.bound(),
             None,
             "bnb",
@@ -237,7 +234,7 @@ class _Search:
         self.problem = problem
         self.limits = limits
         self.n, self.m = problem.n, problem.m
-        self.w = np.array([float(job.weight) for job in problem.jobs])
+        self.w = problem.weights
         self.wl = [float(x) for x in self.w]  # Python floats: faster scalars, plain results
         self.q = min_times(problem)
         self.q_job = self.q.min(axis=1) if self.n else np.zeros(0)

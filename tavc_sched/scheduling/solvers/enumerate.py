@@ -33,6 +33,7 @@ from tavc_sched.scheduling.solvers._common import (
     classical_data,
     identical_machine_groups,
     schedule_from_assignment,
+    sequence_cost,
     wspt_order,
 )
 from tavc_sched.scheduling.solvers.result import Result
@@ -107,7 +108,7 @@ def eei_bound(p: np.ndarray, w: np.ndarray, m: int) -> float:
     if len(p) == 0:
         return 0.0
     order = wspt_order(p, w)
-    z1 = float(w[order] @ np.cumsum(p[order]))
+    z1 = sequence_cost(p[order], w[order])
     return z1 / m + (m - 1) / (2 * m) * float(w @ p)
 
 
@@ -177,7 +178,7 @@ def solve_enumerate(
             f"enumeration would examine up to m^n = {m}^{n} = {float(size):.3g} assignments "
             f"(limit {float(max_assignments):.3g}); use solver 'milp' or give a time or node limit"
         )
-    assign, best, bound, nodes = _search(p, w, limits)
+    assign, bound, nodes = _search(p, w, limits)
     schedule, cost = schedule_from_assignment(p, w, assign)
     status = limits.hit or "optimal"
     if status == "optimal":
@@ -194,11 +195,11 @@ def solve_enumerate(
     )
 
 
-def _search(p: np.ndarray, w: np.ndarray, limits: Limits) -> tuple[np.ndarray, float, float, int]:
-    """Depth-first branch and bound; returns (assignment, cost, lower bound, nodes)."""
+def _search(p: np.ndarray, w: np.ndarray, limits: Limits) -> tuple[np.ndarray, float, int]:
+    """Depth-first branch and bound; returns (assignment, lower bound, nodes)."""
     n, m = p.shape
     if n == 0:
-        return np.zeros(0, dtype=int), 0.0, 0.0, 0
+        return np.zeros(0, dtype=int), 0.0, 0
     pc = pair_costs(p, w)
     group = identical_machine_groups(p)
     # Heavy, long jobs first: their placement moves the bound most.
@@ -225,7 +226,7 @@ def _search(p: np.ndarray, w: np.ndarray, limits: Limits) -> tuple[np.ndarray, f
     while stack:
         if limits.exceeded(nodes):
             open_bound = min(entry[4] for entry in stack)
-            return best_assign, best, min(best, open_bound), nodes
+            return best_assign, min(best, open_bound), nodes
         d, assign, ins, cost, lb = stack.pop()
         if lb >= best - 1e-9 * max(1.0, best):
             continue
@@ -269,4 +270,4 @@ def _search(p: np.ndarray, w: np.ndarray, limits: Limits) -> tuple[np.ndarray, f
         # Cheapest bound last on the stack, so it is explored first.
         for c_lb, c_d, c_assign, c_ins, c_cost in sorted(children, key=lambda c: -c[0]):
             stack.append((c_d, c_assign, c_ins, c_cost, c_lb))
-    return best_assign, best, best, nodes
+    return best_assign, best, nodes

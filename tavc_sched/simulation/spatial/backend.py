@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
-from tavc_sched._rng import RngLike
+from tavc_sched._rng import RngLike, seed_record
 from tavc_sched.simulation.engine import check_starts, trial_streams
 from tavc_sched.simulation.learners import Learner, make_learner
 from tavc_sched.simulation.log import TrialLog, frame
@@ -39,12 +39,6 @@ __all__ = ["run_trials", "simulate", "SpatialTrial"]
 
 _TARGET = ("source", "sink")
 _VISIT_BUFFER = 4096
-
-
-def _seed_meta(seed: Any) -> Any:
-    if isinstance(seed, np.random.SeedSequence):
-        return {"entropy": str(seed.entropy), "spawn_key": list(seed.spawn_key)}
-    return seed if seed is None else int(seed)
 
 
 class SpatialTrial:
@@ -349,7 +343,7 @@ class SpatialTrial:
                      "values": list(self.values), "learner_kind": self.spec.kind,
                      "next_robot": len(self.rows), "robots": end_robots}
         meta = {"backend": "spatial", "scenario": self.scenario.name,
-                "seed": _seed_meta(self.seed), "hours": now / 3600.0,
+                "seed": seed_record(self.seed), "hours": now / 3600.0,
                 "convergence_hours": self.scenario.convergence_hours,
                 "circuits": list(self.names), "values": [c.value for c in self.scenario.circuits],
                 "learner": self.spec.to_mapping(self.names),

@@ -74,6 +74,15 @@ def beam_angle(b, n, fov):
 
 
 @njit(cache=True)
+def beam_directions(fov, cos_b, sin_b):
+    """Fill ``cos_b[b], sin_b[b]`` with the robot-frame unit vector of every beam."""
+    n = cos_b.shape[0]
+    for b in range(n):
+        cos_b[b] = math.cos(beam_angle(b, n, fov))
+        sin_b[b] = math.sin(beam_angle(b, n, fov))
+
+
+@njit(cache=True)
 def hit_points(ranges, cos_b, sin_b, hx, hy):
     """Robot-frame points ``(hx, hy)`` where the beams hit (``ranges * (cos, sin)``)."""
     for b in range(ranges.shape[0]):

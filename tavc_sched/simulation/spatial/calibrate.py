@@ -43,6 +43,7 @@ from scipy.optimize import brentq, least_squares
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, as_seed_sequence
+from tavc_sched.simulation.backends import get_backend
 from tavc_sched.simulation.engine import simulate
 from tavc_sched.simulation.queueing_model import (
     CircuitGeometry,
@@ -65,11 +66,7 @@ __all__ = [
     "tune_dwell",
     "tune_layout",
     "PAPER_TRAVERSAL_S",
-    "BACKENDS",
 ]
-
-#: Where :func:`measure_circuits` measures: the 2-D simulation or the queueing model.
-BACKENDS = ("spatial", "queueing")
 
 #: The paper's ~3000 traversals by six robots in 10 h: seconds per traversal per robot.
 PAPER_TRAVERSAL_S = 6 * 10 * 3600.0 / 3000.0
@@ -116,12 +113,6 @@ def _stay(trial: SpatialTrial, robot: int, state: int) -> int:
     return int(trial.rows[robot]["start_circuit"])
 
 
-def _check_backend(backend: str) -> None:
-    if backend not in BACKENDS:
-        raise ModelError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}",
-                         key="backend")
-
-
 def measure_dedicated(scenario: Scenario, counts: Sequence[int], *, hours: float,
                       seeds: Sequence[RngLike], warmup_s: float = 300.0,
                       spatial: dict[str, Any] | None = None,
@@ -143,7 +134,7 @@ def measure_dedicated(scenario: Scenario, counts: Sequence[int], *, hours: float
     >>> bool(df["duration_s"].between(25, 35).all())
     True
     """
-    _check_backend(backend)
+    get_backend(backend)  # an unknown name is a ModelError naming the backends
     sc = dedicated_scenario(scenario, counts, spatial=spatial)
 
     def one(i: int) -> pd.DataFrame:
@@ -218,7 +209,7 @@ def measure_circuits(scenario: Scenario, max_robots: int, *, hours: float = 2.0,
     """
     if max_robots < 1:
         raise ModelError(f"max_robots must be at least 1, got {max_robots}")
-    _check_backend(backend)
+    get_backend(backend)
     ss = as_seed_sequence(rng)
     n_circ = len(scenario.circuits)
     shape = (n_circ, max_robots + 1)
@@ -349,17 +340,13 @@ def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
     fit_seed, val_seed = (int(x) for x in as_seed_sequence(rng).generate_state(2))
 
     def params_of(theta: np.ndarray, **extra: Any) -> QueueingParams:
-        cv = float(theta[n_circ + 1]) if free_cv else (1.0 if distribution == "exponential"
-                                                       else 0.0)
+        # theta = (s_1, ..., s_K, beta[, cv]); cv is free only for lognormal and gamma.
+        cv = float(theta[n_circ + 1]) if free_cv else float(distribution == "exponential")
         return QueueingParams(
             distribution=distribution, cv=cv, reach=reach, congestion=float(theta[n_circ]),
             reference_speed=speed,
             service={names[k]: {"source": float(theta[k]), "sink": float(theta[k])}
                      for k in range(n_circ)}, **extra)
-
-    def mva_c(theta: np.ndarray) -> np.ndarray:
-        return completion_frequencies(_layout(scenario, params_of(theta)), width - 1,
-                                      speed=speed)
 
     def des(theta: np.ndarray, seed: int) -> CircuitMeasurement:
         return measure_circuits(with_queueing(scenario, params_of(theta)), width - 1,
@@ -372,15 +359,15 @@ def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
         return ((pred - meas)[:, 1:] / meas[:, 1:]).ravel()
 
     # Start: services that make the single-robot prediction exact, no congestion; a
-    # first fit by MVA (exponential times, where it is exact).
-    lay0 = _layout(scenario, params_of(np.zeros(n_circ + 2)))
-    legs = np.array([2 * lay0.params.leg_distance(c.source, c.sink) / speed
-                     for c in lay0.circuits])
+    # first fit by MVA (exponential times, where it is exact; MVA ignores cv).
+    leg_distance = QueueingParams(reach=reach).leg_distance
+    legs = np.array([2 * leg_distance(c.source, c.sink) / speed for c in scenario.circuits])
     s0 = np.maximum(0.0, (measurement.t[:, 1] - legs) / 2.0)
-    theta = np.concatenate([s0, [0.05], [1.0]])
-    sol = least_squares(lambda th: relative(mva_c(np.append(th, 1.0))), theta[:-1],
-                        bounds=(0.0, np.inf), x_scale="jac")
-    theta = np.append(sol.x, 1.0)
+    x0 = np.concatenate([s0, [0.05], [1.0] if free_cv else []])
+    sol = least_squares(
+        lambda th: relative(completion_frequencies(_layout(scenario, params_of(th)),
+                                                   width - 1, speed=speed)),
+        x0, bounds=(0.0, np.inf), x_scale="jac")
     method = "exact MVA"
     if distribution != "exponential":
         evaluations = []
@@ -394,20 +381,17 @@ def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
             return r
 
         upper = [np.inf] * (n_circ + 1) + ([3.0] if free_cv else [])
-        x0 = theta if free_cv else theta[:-1]
         # Finite differences of 5 %: well above the seed noise of a trials x hours run.
-        sol = least_squares(residuals, x0, bounds=(0.0, upper), diff_step=0.05,
+        sol = least_squares(residuals, sol.x, bounds=(0.0, upper), diff_step=0.05,
                             max_nfev=60)
-        theta = sol.x if free_cv else np.append(sol.x, 0.0)
         method = (f"the queueing backend ({trials} x {hours:g} h per n, seed {fit_seed}, "
                   f"{len(evaluations)} evaluations)")
-        pred = des(theta, fit_seed).c
-    else:
-        pred = mva_c(theta)
     # An estimate on its bound comes back as 1e-20 or so; write the bound itself.
-    theta = np.where(theta < 1e-9, 0.0, theta)
+    theta = np.where(sol.x < 1e-9, 0.0, sol.x)
+    # sol.fun holds the relative errors at the solution: no need to run the model again.
     rel = np.zeros_like(meas)
-    rel[:, 1:] = (pred[:, 1:] - meas[:, 1:]) / meas[:, 1:]
+    rel[:, 1:] = sol.fun.reshape(n_circ, width - 1)
+    pred = meas * (1.0 + rel)
     rms = float(np.sqrt(np.mean(rel[:, 1:] ** 2)))
     validation = des(theta, val_seed) if validate else None
     calibration: dict[str, Any] = {"hours_per_n": measurement.hours,
@@ -421,14 +405,19 @@ def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
     check = ""
     if validation is not None:
         calibration["validation_seed"] = val_seed
-        val_rel = (validation.c[:, 1:] - meas[:, 1:]) / meas[:, 1:]
         for k in range(n_circ):
             for n in range(1, width):
                 calibration[f"model_t_{names[k]}_n{n}"] = float(validation.t[k, n])
                 calibration[f"model_sd_{names[k]}_n{n}"] = float(validation.sd[k, n])
         check = (f"; checked on the queueing backend ({trials} x {hours:g} h per n, fresh "
                  f"seed {val_seed}): rms relative error "
-                 f"{float(np.sqrt(np.mean(val_rel**2))):.3f}")
+                 f"{float(np.sqrt(np.mean(relative(validation.c)**2))):.3f}")
+    # The measurement itself, so that the record can be refitted from the file alone.
+    for k in range(n_circ):
+        for n in range(1, width):
+            calibration[f"measured_t_{names[k]}_n{n}"] = float(measurement.t[k, n])
+            calibration[f"measured_c_{names[k]}_n{n}"] = float(measurement.c[k, n])
+            calibration[f"measured_sd_{names[k]}_n{n}"] = float(measurement.sd[k, n])
     provenance = (
         f"tavc calibrate (tavc-sched {_version()}): least-squares fit of per-circuit target "
         f"service{', leg congestion and cv' if free_cv else ' and leg congestion'} to "

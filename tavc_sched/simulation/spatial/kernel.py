@@ -38,6 +38,7 @@ from tavc_sched.simulation.spatial.behaviours import (
     MODE_VISIBLE,
     MODE_WAIT,
     MODE_WALL,
+    beam_directions,
     hit_points,
     steer,
     wall_follow_heading,
@@ -63,8 +64,8 @@ from tavc_sched.simulation.spatial.params import (
 )
 from tavc_sched.simulation.spatial.sensing import (
     build_grid,
-    cast,
     gather,
+    laser_scan,
     line_of_sight,
     overlaps,
 )
@@ -227,9 +228,7 @@ def advance(step, stop_step, pose, est, speed, istate, memory, targets, walls, p
     hy = np.empty(n_beams)
     cos_b = np.empty(n_beams)
     sin_b = np.empty(n_beams)
-    for b in range(n_beams):
-        cos_b[b] = math.cos(-0.5 * fov + b * fov / (n_beams - 1))
-        sin_b[b] = math.sin(-0.5 * fov + b * fov / (n_beams - 1))
+    beam_directions(fov, cos_b, sin_b)
     active = np.zeros(n, np.bool_)
     n_targets = targets.shape[0]
     n_visits = 0
@@ -274,10 +273,8 @@ def advance(step, stop_step, pose, est, speed, istate, memory, targets, walls, p
             # 1. laser (beam directions: the robot-frame unit vectors rotated by theta)
             cth = math.cos(th)
             sth = math.sin(th)
-            for b in range(n_beams):
-                ranges[b] = cast(x, y, cth * cos_b[b] - sth * sin_b[b],
-                                 sth * cos_b[b] + cth * sin_b[b], max_range, walls, pose,
-                                 radius, cands, nc)
+            laser_scan(x, y, cth, sth, cos_b, sin_b, max_range, walls, pose, radius, cands, nc,
+                       ranges)
             hit_points(ranges, cos_b, sin_b, hx, hy)
             # 2. targets: seeing any target resets the estimate (a perfect fix).
             phase = istate[i, I_PHASE]

@@ -36,10 +36,12 @@ _COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 @dataclass(frozen=True)
 class Recording:
-    """Poses sampled from a trial: ``poses[f]`` ``(R, 3)``, ``active[f]``, ``circuit[f]``."""
+    """Poses sampled from a trial: ``poses[f]`` ``(R, 3)``, ``active[f]``, ``circuit[f]``;
+    ``reach`` the pick-up / delivery distance drawn around the targets."""
 
     world: World
     radius: float
+    reach: float
     times: np.ndarray
     poses: np.ndarray
     active: np.ndarray
@@ -76,7 +78,8 @@ def record(scenario: Scenario, *, seconds: float = 120.0, every: float = 0.5,
         if trial.step >= trial.horizon_step:
             break
         trial.run_until(trial.step + stride)
-    return Recording(trial.world, trial.params.radius, np.array(times), np.array(poses),
+    return Recording(trial.world, trial.params.radius, trial.params.reach, np.array(times),
+                     np.array(poses),
                      np.array(active), np.array(circuit), trial.names)
 
 
@@ -93,12 +96,11 @@ def draw_world(ax, rec: Recording, frame: int = -1, *, trail_seconds: float = 30
     ax.clear()
     for x1, y1, x2, y2 in w.walls:
         ax.plot([x1, x2], [y1, y2], color="black", lw=2.5, solid_capstyle="round")
-    reach = 1.0
     for k, name in enumerate(rec.names):
         col = _COLOURS[k % len(_COLOURS)]
         src, snk = w.targets[k]
         for (px, py), label, marker in ((src, "source", "^"), (snk, "sink", "s")):
-            ax.add_patch(Circle((px, py), reach, fill=False, ls=":", lw=0.8, color=col))
+            ax.add_patch(Circle((px, py), rec.reach, fill=False, ls=":", lw=0.8, color=col))
             ax.plot(px, py, marker=marker, ms=11, color=col, mec="black")
             ax.annotate(f"{label} {name}", (px, py), xytext=(0, 12),
                         textcoords="offset points", ha="center", fontsize=8)

@@ -160,8 +160,11 @@ def cast(ox, oy, dx, dy, max_range, walls, pose, radius, cands, n_cands):
 
 
 @njit(cache=True)
-def laser_scan(x, y, theta, fov, max_range, walls, pose, radius, cands, n_cands, ranges):
-    """Fill ``ranges[b]`` for beams at ``theta - fov/2 + b * fov / (B - 1)``.
+def laser_scan(x, y, cth, sth, cos_b, sin_b, max_range, walls, pose, radius, cands, n_cands,
+               ranges):
+    """Fill ``ranges[b]``: beam ``b`` points along the robot-frame unit vector
+    ``(cos_b[b], sin_b[b])`` (``behaviours.beam_directions``) rotated by the heading
+    ``(cth, sth) = (cos theta, sin theta)``. This is the kernel's laser.
 
     Examples
     --------
@@ -170,17 +173,16 @@ def laser_scan(x, y, theta, fov, max_range, walls, pose, radius, cands, n_cands,
 
     >>> import numpy as np
     >>> walls = np.array([[0, 0, 4, 0], [4, 0, 4, 2], [4, 2, 0, 2], [0, 2, 0, 0.]])
+    >>> a = np.array([-np.pi / 2, 0.0, np.pi / 2])
     >>> r = np.empty(3)
-    >>> laser_scan(1.0, 1.0, 0.0, np.pi, 5.0, walls, np.zeros((0, 3)), 0.2,
-    ...            np.zeros(0, np.int64), 0, r)
+    >>> laser_scan(1.0, 1.0, 1.0, 0.0, np.cos(a), np.sin(a), 5.0, walls, np.zeros((0, 3)),
+    ...            0.2, np.zeros(0, np.int64), 0, r)
     >>> [float(round(v, 9)) for v in r]
     [1.0, 3.0, 1.0]
     """
-    n = ranges.shape[0]
-    for b in range(n):
-        a = theta - 0.5 * fov + b * fov / (n - 1)
-        ranges[b] = cast(x, y, math.cos(a), math.sin(a), max_range, walls, pose, radius,
-                         cands, n_cands)
+    for b in range(ranges.shape[0]):
+        ranges[b] = cast(x, y, cth * cos_b[b] - sth * sin_b[b], sth * cos_b[b] + cth * sin_b[b],
+                         max_range, walls, pose, radius, cands, n_cands)
 
 
 @njit(cache=True)
