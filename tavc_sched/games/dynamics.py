@@ -156,9 +156,13 @@ def by_counts(game: Game, distribution: np.ndarray) -> dict[str, float]:
 
     Examples
     --------
+    Table 5's dilemma with ε = 0.1: each player plays its dominant k2 with probability
+    1 - ε/2 = 0.95, so 0:2 has 0.95² = 0.9025, 1:1 has 2 · 0.95 · 0.05 = 0.095 and 2:0 has
+    0.05² = 0.0025 (four decimals: a three-decimal rounding would sit on a tie).
+
     >>> g = Game.from_bimatrix([[3, 5], [2, 4]], [[3, 2], [5, 4]], maximize=False)
-    >>> {k: round(v, 3) for k, v in by_counts(g, stationary_distribution(g, 0.1)).items()}
-    {'2:0': 0.003, '1:1': 0.095, '0:2': 0.902}
+    >>> {k: round(v, 4) for k, v in by_counts(g, stationary_distribution(g, 0.1)).items()}
+    {'2:0': 0.0025, '1:1': 0.095, '0:2': 0.9025}
     """
     out: dict[str, float] = defaultdict(float)
     for prof in np.ndindex(*game.shape):

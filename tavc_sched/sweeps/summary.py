@@ -70,8 +70,8 @@ def random_share(states: str) -> float:
 
     Examples
     --------
-    >>> round(random_share("3:3"), 2), round(random_share("2:4|4:2"), 2)
-    (31.25, 46.88)
+    >>> round(random_share("3:3"), 4), round(random_share("2:4|4:2"), 4)   # 20/64, 30/64
+    (31.25, 46.875)
     """
     from tavc_sched.simulation.metrics import binomial_baseline
 

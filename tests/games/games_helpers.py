@@ -41,3 +41,9 @@ def naive_pure_equilibria(game: Game) -> list[tuple[int, ...]]:
         if ok:
             out.append(prof)
     return out
+
+#: Why the Gambit oracle tests skip when pygambit is absent.
+GAMBIT_MISSING = (
+    "pygambit is not installed: the Gambit oracle tests need the optional extra "
+    "(pip install '.[gambit]'; CI installs it)"
+)

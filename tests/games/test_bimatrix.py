@@ -3,7 +3,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from games_helpers import TABLE5, TABLE6, random_game
+from games_helpers import GAMBIT_MISSING, TABLE5, TABLE6, random_game
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.games.bimatrix import all_equilibria
@@ -19,7 +19,7 @@ def _ours(g):
 
 
 def _gambit(g):
-    gbt = pytest.importorskip("pygambit")
+    gbt = pytest.importorskip("pygambit", reason=GAMBIT_MISSING)
     gg = gbt.Game.from_arrays(*[g.utilities[i] for i in range(2)])
     res = gbt.nash.enummixed_solve(gg, rational=True)
     # set(): Gambit lists a degenerate equilibrium once per basis that reaches it

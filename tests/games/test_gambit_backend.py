@@ -2,14 +2,20 @@ import sys
 
 import numpy as np
 import pytest
-from games_helpers import TABLE6, random_game
+from games_helpers import GAMBIT_MISSING, TABLE6, random_game
 
 from tavc_sched._errors import SolverError
 from tavc_sched.games.gambit_backend import gambit_equilibria, gambit_pure_equilibria
 from tavc_sched.games.game import Game
 from tavc_sched.games.pure import pure_equilibria
 
-pytest.importorskip("pygambit")
+
+
+@pytest.fixture(autouse=True)
+def _needs_pygambit(request):
+    # The error path below runs without pygambit; every other test needs the oracle.
+    if request.node.name != "test_missing_pygambit_is_a_solver_error":
+        pytest.importorskip("pygambit", reason=GAMBIT_MISSING)
 
 
 def test_three_player_matching_pennies_variant():

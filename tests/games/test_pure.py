@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from games_helpers import TABLE5, TABLE6, naive_pure_equilibria, random_game
+from games_helpers import GAMBIT_MISSING, TABLE5, TABLE6, naive_pure_equilibria, random_game
 
 from tavc_sched._errors import ModelError
 from tavc_sched.games.game import Game
@@ -40,7 +40,7 @@ def test_matches_naive_oracle_on_random_games(shape, values):
 
 
 def test_matches_pygambit_enumpure():
-    gbt = pytest.importorskip("pygambit")
+    gbt = pytest.importorskip("pygambit", reason=GAMBIT_MISSING)
     rng = np.random.default_rng(5)
     for shape in [(3, 3), (2, 2, 3), (2, 2, 2, 2)]:
         for _ in range(4):
