@@ -6,6 +6,8 @@ Examples
 >>> p = random_count_problem(np.random.default_rng(0), 5, 3)
 >>> p.interaction.kind, p.m, p.n
 ('count', 3, 5)
+
+:func:`random_twct_problem` draws the classical R||ΣwC benchmark instances.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 
 from tavc_sched.model import AllocationTable, CountBased, Job, Machine, Problem, TaskClass
 from tavc_sched.model.interaction import all_class_allocations
+from tavc_sched.scheduling.reductions import unrelated_problem
 
 
 def random_jobs(rng: np.random.Generator, n: int, K: int, *, max_weight: int = 5,
@@ -63,3 +66,24 @@ def random_table_problem(rng: np.random.Generator, n: int, m: int, K: int = 2, *
     jobs = random_jobs(rng, n, K, max_work=max_work)
     return Problem(**_frame(m, K), jobs=jobs, interaction=AllocationTable(entries),
                    allow_idle=True, name=name)
+
+
+def random_twct_problem(rng: np.random.Generator, n: int = 40, m: int = 4, *,
+                        max_time: int = 30, max_weight: int = 100,
+                        name: str = "random_twct") -> Problem:
+    """A classical ``R||ΣwC`` instance of the standard UPMSP-TWCT generator: ``p_ij``
+    uniform on ``1..max_time``, ``w_j`` uniform on ``1..max_weight`` (integers; times drawn
+    first, as an n x m table, then the weights).
+
+    Examples
+    --------
+    >>> prob = random_twct_problem(np.random.default_rng(0))
+    >>> prob.m, prob.n, prob.interaction.kind
+    (4, 40, 'unrelated')
+    >>> p = prob.processing_matrix()
+    >>> bool(p.min() >= 1 and p.max() <= 30 and prob.weights.max() <= 100)
+    True
+    """
+    p = rng.integers(1, max_time + 1, (n, m)).astype(float)
+    w = rng.integers(1, max_weight + 1, n).astype(float)
+    return unrelated_problem(p, w, name=name)

@@ -116,8 +116,11 @@ def test_auto_choice():
     assert choose_solver(unrelated_problem(np.ones((5, 3)))) == "assignment"
     assert choose_solver(unrelated_problem(np.ones((5, 3)), np.arange(1.0, 6.0))) == "enumerate"
     assert (
-        choose_solver(unrelated_problem(np.ones((30, 4)), np.arange(1.0, 31.0))) == "enumerate+milp"
+        choose_solver(unrelated_problem(np.ones((30, 4)), np.arange(1.0, 31.0))) == "branch_price"
     )
+    # Times that are not multiples of 0.001 cannot index the pricing DP.
+    thirds = unrelated_problem(np.full((30, 4), 1 / 3), np.arange(1.0, 31.0))
+    assert choose_solver(thirds) == "enumerate+milp"
 
 
 def test_auto_portfolio_proves_a_large_instance():
@@ -128,7 +131,7 @@ def test_auto_portfolio_proves_a_large_instance():
     with pytest.raises(TooLargeError):
         solve_enumerate(prob)
     r = solve(prob)
-    assert r.solver in ("enumerate", "enumerate+milp") and r.status == "optimal"
+    assert r.solver in ("branch_price", "enumerate", "enumerate+milp") and r.status == "optimal"
     assert r.objective == pytest.approx(solve(prob, "milp").objective)
 
 

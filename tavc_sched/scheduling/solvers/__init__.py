@@ -7,6 +7,7 @@ solver           problems                                        exact over
 ``assignment``   classical, equal weights (P/Q/R||ΣC)            all schedules
 ``enumerate``    classical P/Q/R||ΣwC                            all schedules
 ``milp``         classical P/Q/R||ΣwC (cvxpy + HiGHS)            all schedules
+``branch_price`` classical P/Q/R||ΣwC, times multiples of 0.001  all schedules
 ``bnb``          any, in particular R_ID|sc|ΣwC                  starts at 0 or a completion
 ===============  ==============================================  ===========================
 """
@@ -17,25 +18,45 @@ from collections.abc import Callable
 from typing import Any
 
 from tavc_sched._errors import ModelError
-from tavc_sched.scheduling.solvers._common import equal_weights
+from tavc_sched.scheduling.solvers._common import (
+    Progress,
+    ProgressCallback,
+    equal_weights,
+    interrupt_on_sigint,
+)
 from tavc_sched.scheduling.solvers.result import STATUSES, Result
 
-__all__ = ["solve", "choose_solver", "SOLVERS", "Result", "STATUSES"]
+__all__ = ["solve", "choose_solver", "SOLVERS", "Result", "STATUSES", "Progress"]
 
-SOLVERS = ("auto", "enumerate", "milp", "bnb", "wspt", "assignment")
+SOLVERS = ("auto", "enumerate", "milp", "bnb", "wspt", "assignment", "branch_price")
 
 #: ``auto`` enumerates classical instances with at most this many assignments (m^n)...
 AUTO_ENUMERATE_MAX = 2 * 10**6
-#: ...and tries larger ones by enumeration for this many nodes (a few seconds) before
-#: handing over to the MILP.
+#: ...and tries larger ones without branch and price by enumeration for this many nodes
+#: (a few seconds) before handing over to the MILP.
 AUTO_ENUMERATE_NODES = 2 * 10**7
+
+
+def _branch_price_fits(problem: Any) -> bool:
+    """Integral-enough times and a pricing DP of acceptable size (no refusal)."""
+    import numpy as np
+
+    from tavc_sched.scheduling.solvers.branch_price import DEFAULT_MAX_CELLS, dp_cells, time_scale
+
+    p = np.asarray(problem.processing_matrix(), dtype=float).reshape(problem.n, problem.m)
+    scale = time_scale(p)
+    return scale is not None and dp_cells(np.rint(p * scale)) <= DEFAULT_MAX_CELLS
 
 
 def choose_solver(problem: Any) -> str:
     """The solver ``solve(problem, solver="auto")`` uses.
 
     Classical one-machine problems: ``wspt``; classical with equal weights:
-    ``assignment``; other classical: ``enumerate`` up to 2e6 assignments, else
+    ``assignment``; other classical: ``enumerate`` up to 2e6 assignments (m^n; both it
+    and branch and price take milliseconds there, enumeration without the HiGHS start-up),
+    else ``branch_price`` when times are multiples of 0.001 and its pricing DP is not
+    refused (measured on 4 x 20 random R||ΣwC: 0.01-0.3 s against enumeration's
+    0.1-0.7 s; 4 x 40: 0.1-0.3 s, where enumeration and MILP take minutes), else
     ``enumerate+milp`` (enumeration with a node budget, then the MILP);
     interaction-dependent: ``bnb``.
 
@@ -44,6 +65,8 @@ def choose_solver(problem: Any) -> str:
     >>> import numpy as np
     >>> from tavc_sched.scheduling.reductions import unrelated_problem
     >>> choose_solver(unrelated_problem(np.ones((12, 4)), np.arange(1.0, 13.0)))
+    'branch_price'
+    >>> choose_solver(unrelated_problem(np.full((12, 4), 1 / 3), np.arange(1.0, 13.0)))
     'enumerate+milp'
     """
     if not problem.is_classical:
@@ -52,7 +75,9 @@ def choose_solver(problem: Any) -> str:
         return "wspt"
     if equal_weights(problem.weights):
         return "assignment"
-    return "enumerate" if problem.m**problem.n <= AUTO_ENUMERATE_MAX else "enumerate+milp"
+    if problem.m**problem.n <= AUTO_ENUMERATE_MAX:
+        return "enumerate"
+    return "branch_price" if _branch_price_fits(problem) else "enumerate+milp"
 
 
 def _solver_function(name: str) -> Callable[..., Result]:
@@ -65,6 +90,8 @@ def _solver_function(name: str) -> Callable[..., Result]:
         from tavc_sched.scheduling.solvers.enumerate import solve_enumerate as fn
     elif name == "milp":
         from tavc_sched.scheduling.solvers.milp import solve_milp as fn
+    elif name == "branch_price":
+        from tavc_sched.scheduling.solvers.branch_price import solve_branch_price as fn
     else:
         from tavc_sched.scheduling.solvers.bnb import solve_bnb as fn
     return fn
@@ -76,6 +103,7 @@ def solve(
     *,
     time_limit: float | None = None,
     node_limit: int | None = None,
+    progress: ProgressCallback | None = None,
 ) -> Result:
     """Solve ``problem`` (minimise Σ w_i C_i) with the named solver.
 
@@ -89,11 +117,19 @@ def solve(
         Seconds of wall clock; on expiry the status is ``"time_limit"``.
     node_limit
         Search nodes; on expiry the status is ``"node_limit"`` (MILP: HiGHS nodes).
+    progress
+        Called with a :class:`Progress` (incumbent, bound, gap, nodes) 2 s into the search
+        and then once a second, by the solvers that search (``enumerate``, ``bnb``,
+        ``branch_price``; ``milp``: once when HiGHS starts). If it raises
+        ``KeyboardInterrupt`` the search stops with status ``"interrupted"``.
 
     Returns
     -------
     Result
-        ``schedule_class`` states exactly which schedules the optimum is over.
+        ``schedule_class`` states exactly which schedules the optimum is over. While
+        ``solve`` runs, the first Ctrl-C (SIGINT) stops the search the same way:
+        status ``"interrupted"``, the best schedule found, a valid bound (a second
+        Ctrl-C raises ``KeyboardInterrupt``).
 
     Raises
     ------
@@ -115,12 +151,20 @@ def solve(
             f"unknown solver {solver!r}; expected one of {', '.join(SOLVERS)}", key="solver"
         )
     name = choose_solver(problem) if solver == "auto" else solver
-    if name == "enumerate+milp":
-        return _portfolio(problem, time_limit, node_limit)
-    return _solver_function(name)(problem, time_limit=time_limit, node_limit=node_limit)
+    with interrupt_on_sigint():
+        if name == "enumerate+milp":
+            return _portfolio(problem, time_limit, node_limit, progress)
+        return _solver_function(name)(
+            problem, time_limit=time_limit, node_limit=node_limit, progress=progress
+        )
 
 
-def _portfolio(problem: Any, time_limit: float | None, node_limit: int | None) -> Result:
+def _portfolio(
+    problem: Any,
+    time_limit: float | None,
+    node_limit: int | None,
+    progress: ProgressCallback | None,
+) -> Result:
     """Pruned enumeration on a node budget; if it does not prove optimality, the MILP.
 
     Enumeration with its insertion bound is fastest on unrelated machines but has no
@@ -131,11 +175,11 @@ def _portfolio(problem: Any, time_limit: float | None, node_limit: int | None) -
     from tavc_sched.scheduling.solvers.milp import solve_milp
 
     budget = AUTO_ENUMERATE_NODES if node_limit is None else min(node_limit, AUTO_ENUMERATE_NODES)
-    first = solve_enumerate(problem, time_limit=time_limit, node_limit=budget)
-    if first.status == "optimal" or first.status == "time_limit":
+    first = solve_enumerate(problem, time_limit=time_limit, node_limit=budget, progress=progress)
+    if first.status in ("optimal", "time_limit", "interrupted"):
         return first
     remaining = None if time_limit is None else max(time_limit - first.runtime, 1e-3)
-    second = solve_milp(problem, time_limit=remaining, node_limit=node_limit)
+    second = solve_milp(problem, time_limit=remaining, node_limit=node_limit, progress=progress)
     best = min((first, second), key=lambda r: r.objective)
     status = "optimal" if second.status == "optimal" else second.status
     bound = best.objective if status == "optimal" else max(first.best_bound, second.best_bound)

@@ -1,8 +1,15 @@
-"""Helpers the solver modules share: classical data, Smith's rule, limits."""
+"""Helpers the solver modules share: classical data, Smith's rule, limits, progress."""
 
 from __future__ import annotations
 
+import contextlib
+import math
+import os
+import signal
+import sys
+import threading
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -93,14 +100,100 @@ def identical_machine_groups(columns: np.ndarray) -> list[int]:
     return rep
 
 
+@contextlib.contextmanager
+def quiet_stdout() -> Iterator[None]:
+    """Silence file descriptor 1: HiGHS prints its banner from C, past ``output_flag``."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no real stdout (embedded interpreters): nothing to protect
+        yield
+        return
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
+#: Set by the SIGINT handler that :func:`interrupt_on_sigint` installs; every search polls it
+#: through :meth:`Limits.exceeded`, so Ctrl-C stops it like a limit, with a valid bound.
+_INTERRUPT = threading.Event()
+
+
+@contextlib.contextmanager
+def interrupt_on_sigint() -> Iterator[None]:
+    """While active, the first Ctrl-C asks the running search to stop (status ``interrupted``).
+
+    A second Ctrl-C raises ``KeyboardInterrupt`` as usual, so code that never polls (a
+    solver inside C) can still be left. Outside the main thread signals cannot be handled
+    and this does nothing.
+    """
+    _INTERRUPT.clear()
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        if _INTERRUPT.is_set():
+            raise KeyboardInterrupt
+        _INTERRUPT.set()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        _INTERRUPT.clear()
+
+
+@dataclass(frozen=True)
+class Progress:
+    """A snapshot of a running search, passed to the ``progress`` callback.
+
+    Examples
+    --------
+    >>> Progress("enumerate", 120.0, 100.0, 5000, 3.2).gap
+    0.16666666666666666
+    """
+
+    solver: str
+    incumbent: float
+    bound: float
+    nodes: int
+    elapsed: float
+
+    @property
+    def gap(self) -> float:
+        """Relative gap ``(incumbent - bound) / incumbent`` (``inf`` without an incumbent)."""
+        if not math.isfinite(self.incumbent) or self.incumbent == 0:
+            return math.inf
+        return max(0.0, (self.incumbent - self.bound) / abs(self.incumbent))
+
+
+ProgressCallback = Callable[[Progress], None]
+
+
 @dataclass
 class Limits:
-    """Wall-clock and node budgets of one solve; ``hit`` names the one that stopped it."""
+    """Wall-clock and node budgets of one solve; ``hit`` names the one that stopped it.
+
+    ``progress`` (if given) is called by :meth:`report` first ``progress_after`` seconds
+    into the solve and then every ``progress_every`` seconds. A ``KeyboardInterrupt``
+    raised by the callback, or a Ctrl-C under :func:`interrupt_on_sigint`, stops the search
+    with ``hit == "interrupted"``.
+    """
 
     time_limit: float | None = None
     node_limit: int | None = None
     started: float = field(default_factory=time.perf_counter)
     hit: str | None = None
+    progress: ProgressCallback | None = None
+    solver: str = ""
+    progress_after: float = 2.0
+    progress_every: float = 1.0
 
     def __post_init__(self) -> None:
         if self.time_limit is not None and not self.time_limit > 0:
@@ -111,6 +204,7 @@ class Limits:
             raise ModelError(
                 f"expected a node limit >= 1, got {self.node_limit!r}", key="node_limit"
             )
+        self._next_report = self.progress_after
 
     @property
     def unlimited(self) -> bool:
@@ -120,9 +214,27 @@ class Limits:
         return time.perf_counter() - self.started
 
     def exceeded(self, nodes: int) -> bool:
-        """True (and remember why) once a budget is used up."""
-        if self.node_limit is not None and nodes >= self.node_limit:
+        """True (and remember why) once a budget is used up or an interrupt arrived."""
+        if self.hit is not None:
+            return True
+        if _INTERRUPT.is_set():
+            self.hit = "interrupted"
+        elif self.node_limit is not None and nodes >= self.node_limit:
             self.hit = "node_limit"
         elif self.time_limit is not None and self.elapsed() >= self.time_limit:
             self.hit = "time_limit"
         return self.hit is not None
+
+    def report(self, nodes: int, state: Callable[[], tuple[float, float]]) -> None:
+        """Call ``progress`` if one is due; ``state()`` gives (incumbent, bound) lazily."""
+        if self.progress is None:
+            return
+        now = self.elapsed()
+        if now < self._next_report:
+            return
+        self._next_report = now + self.progress_every
+        incumbent, bound = state()
+        try:
+            self.progress(Progress(self.solver, incumbent, bound, nodes, now))
+        except KeyboardInterrupt:
+            self.hit = "interrupted"

@@ -29,7 +29,11 @@ __all__ = ["solve_assignment"]
 
 
 def solve_assignment(
-    problem: Any, *, time_limit: float | None = None, node_limit: int | None = None
+    problem: Any,
+    *,
+    time_limit: float | None = None,
+    node_limit: int | None = None,
+    progress: Any = None,
 ) -> Result:
     """Solve classical P/Q/R||ΣC (all weights equal) exactly in polynomial time.
 
@@ -41,6 +45,7 @@ def solve_assignment(
     >>> solve_assignment(unrelated_problem([[1.0, 1.0], [2.0, 2.0], [3.0, 3.0]])).objective
     7.0
     """
+    # `progress` is accepted for a uniform signature; this polynomial method never reports.
     limits = Limits(time_limit, node_limit)
     p, w = classical_data(problem, "assignment")
     n, m = p.shape

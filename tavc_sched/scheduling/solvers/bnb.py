@@ -40,7 +40,11 @@ from tavc_sched.model.interaction import class_counts
 from tavc_sched.scheduling.reductions import OwnMachineTime
 from tavc_sched.scheduling.schedule import Schedule, Step
 from tavc_sched.scheduling.semantics import _SIMULTANEOUS  # the same ties as evaluate()
-from tavc_sched.scheduling.solvers._common import Limits, identical_machine_groups
+from tavc_sched.scheduling.solvers._common import (
+    Limits,
+    ProgressCallback,
+    identical_machine_groups,
+)
 from tavc_sched.scheduling.solvers.result import Result
 
 __all__ = ["solve_bnb", "BNB_CLASS", "search_size", "min_times", "DEFAULT_MAX_SIZE"]
@@ -175,13 +179,17 @@ def solve_bnb(
     *,
     time_limit: float | None = None,
     node_limit: int | None = None,
+    progress: ProgressCallback | None = None,
     max_size: int = DEFAULT_MAX_SIZE,
 ) -> Result:
     """Branch and bound over schedules whose starts are 0 or completion times.
 
     Works for every interaction kind (classical ones included, for cross-checks).
     ``nodes`` counts decision epochs reached. See the module docstring for the bound,
-    dominance and symmetry rules; :data:`BNB_CLASS` is the schedule class.
+    dominance and symmetry rules; :data:`BNB_CLASS` is the schedule class. ``progress``
+    is called after 2 s and then once a second with the incumbent and the root bound
+    (the depth-first search has no cheaper valid bound mid-run); a ``KeyboardInterrupt``
+    from it stops the search with status ``interrupted``.
 
     Examples
     --------
@@ -198,7 +206,7 @@ def solve_bnb(
     >>> r.objective, r.status
     (12.0, 'optimal')
     """
-    limits = Limits(time_limit, node_limit)
+    limits = Limits(time_limit, node_limit, progress=progress, solver="bnb")
     n, m = problem.n, problem.m
     size = search_size(n, m)
     if size > max_size and limits.unlimited:
@@ -309,6 +317,10 @@ class _Search:
             return min(candidates)
         return math.inf if not self.stopped else self.root_bound
 
+    def progress_state(self) -> tuple[float, float]:
+        """(incumbent, bound) for progress reports: the root bound is valid throughout."""
+        return self.best, min(self.best, self.root_bound)
+
     # ------------------------------------------------------------ search
     def run(self) -> None:
         if self.n == 0:
@@ -368,6 +380,8 @@ class _Search:
             self.seen[key] = value
             self.nodes += 1
             check = self.limits.node_limit is not None or self.nodes % 256 == 0
+            if check:
+                self.limits.report(self.nodes, self.progress_state)
             if check and self.limits.exceeded(self.nodes):
                 self.stopped = True
                 self.open_bounds.append(lb)

@@ -30,6 +30,7 @@ from tavc_sched._errors import TooLargeError
 from tavc_sched.scheduling.solvers._common import (
     CLASSICAL_CLASS,
     Limits,
+    ProgressCallback,
     classical_data,
     identical_machine_groups,
     schedule_from_assignment,
@@ -145,6 +146,7 @@ def solve_enumerate(
     *,
     time_limit: float | None = None,
     node_limit: int | None = None,
+    progress: ProgressCallback | None = None,
     max_assignments: int = DEFAULT_MAX_ASSIGNMENTS,
 ) -> Result:
     """Solve classical P/Q/R||ΣwC exactly by pruned enumeration of assignments.
@@ -156,6 +158,9 @@ def solve_enumerate(
     time_limit, node_limit
         Budgets; when one is hit the result has status ``time_limit`` / ``node_limit``
         with the best schedule found and a valid lower bound.
+    progress
+        Called with a ``Progress`` (incumbent, least open bound) after 2 s, then once a
+        second; a ``KeyboardInterrupt`` from it stops the search (``interrupted``).
     max_assignments
         Without any limit, refuse (``TooLargeError``) when ``m^n`` exceeds this.
 
@@ -169,7 +174,7 @@ def solve_enumerate(
     >>> r.objective, r.status
     (3.0, 'optimal')
     """
-    limits = Limits(time_limit, node_limit)
+    limits = Limits(time_limit, node_limit, progress=progress, solver="enumerate")
     p, w = classical_data(problem, "enumerate")
     n, m = p.shape
     size = m**n
@@ -224,6 +229,8 @@ def _search(p: np.ndarray, w: np.ndarray, limits: Limits) -> tuple[np.ndarray, f
     root = (0, np.full(n, -1, dtype=int), base.copy(), 0.0, float(base.min(axis=1).sum()))
     stack = [root]
     while stack:
+        # The least bound on the stack (or the incumbent) is valid at any time.
+        limits.report(nodes, lambda b=best: (b, min(b, min(e[4] for e in stack))))
         if limits.exceeded(nodes):
             open_bound = min(entry[4] for entry in stack)
             return best_assign, min(best, open_bound), nodes

@@ -16,12 +16,8 @@ optimal, not "within 0.01 %" (the HiGHS default).
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import sys
 import warnings
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -30,8 +26,11 @@ from tavc_sched._errors import SolverError, TooLargeError
 from tavc_sched.scheduling.solvers._common import (
     CLASSICAL_CLASS,
     Limits,
+    Progress,
+    ProgressCallback,
     classical_data,
     identical_machine_groups,
+    quiet_stdout,
     schedule_from_assignment,
 )
 from tavc_sched.scheduling.solvers.enumerate import greedy_assignment, pair_costs
@@ -43,35 +42,21 @@ __all__ = ["solve_milp", "DEFAULT_MAX_PAIRS"]
 DEFAULT_MAX_PAIRS = 200_000
 
 
-@contextlib.contextmanager
-def _quiet_stdout() -> Iterator[None]:
-    """Silence file descriptor 1: HiGHS prints its banner from C, past ``output_flag``."""
-    sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:  # no real stdout (embedded interpreters): nothing to protect
-        yield
-        return
-    with open(os.devnull, "w") as null:
-        os.dup2(null.fileno(), 1)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 1)
-            os.close(saved)
-
-
 def solve_milp(
     problem: Any,
     *,
     time_limit: float | None = None,
     node_limit: int | None = None,
+    progress: ProgressCallback | None = None,
     max_pairs: int = DEFAULT_MAX_PAIRS,
 ) -> Result:
     """Solve classical P/Q/R||ΣwC exactly with a MILP (cvxpy + HiGHS).
 
     On a time or node limit the result carries HiGHS's incumbent (or, if it has none, a
-    greedy WSPT schedule) and HiGHS's dual bound as ``best_bound``.
+    greedy WSPT schedule) and HiGHS's dual bound as ``best_bound``. ``progress`` is called
+    once, when HiGHS starts (cvxpy passes no callback into HiGHS, so there are no reports
+    while it runs, and under ``solve`` a Ctrl-C is only seen when HiGHS returns: the
+    status is then ``interrupted`` unless HiGHS proved optimality).
 
     Examples
     --------
@@ -129,10 +114,14 @@ def solve_milp(
         options["time_limit"] = float(max(time_limit - limits.elapsed(), 1e-3))
     if node_limit is not None:
         options["mip_max_nodes"] = int(node_limit)
+    if progress is not None:
+        greedy = schedule_from_assignment(p, w, greedy_assignment(p, w, pc))[1]
+        # Costs are non-negative, so 0 is a valid bound before HiGHS has one.
+        progress(Progress("milp", greedy, 0.0, 0, limits.elapsed()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # cvxpy warns "inaccurate" on every time limit
         try:
-            with _quiet_stdout():
+            with quiet_stdout():
                 prob.solve(solver="HIGHS", **options)
         except cp.error.SolverError as exc:
             raise SolverError(f"HiGHS failed on the MILP: {exc}") from exc
@@ -146,6 +135,8 @@ def solve_milp(
     schedule, cost = schedule_from_assignment(p, w, assign)
     if prob.status == cp.OPTIMAL:
         status, bound = "optimal", cost
+    elif limits.exceeded(0) and limits.hit == "interrupted":
+        status, bound = "interrupted", dual if math.isfinite(dual) else 0.0
     elif prob.status in (cp.USER_LIMIT, cp.OPTIMAL_INACCURATE):
         hit_nodes = node_limit is not None and nodes >= node_limit
         status = "node_limit" if hit_nodes else "time_limit"

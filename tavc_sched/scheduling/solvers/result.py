@@ -11,8 +11,9 @@ __all__ = ["Result", "STATUSES"]
 
 #: ``optimal``: proven optimal over ``schedule_class``; ``time_limit`` / ``node_limit``: a
 #: limit stopped the search, ``schedule`` is the best found and ``best_bound`` a valid lower
-#: bound; ``infeasible``: no schedule exists in the class.
-STATUSES = ("optimal", "time_limit", "infeasible", "node_limit")
+#: bound; ``interrupted``: the same after Ctrl-C (or a progress callback raising
+#: ``KeyboardInterrupt``); ``infeasible``: no schedule exists in the class.
+STATUSES = ("optimal", "time_limit", "infeasible", "node_limit", "interrupted")
 
 
 @dataclass(frozen=True)

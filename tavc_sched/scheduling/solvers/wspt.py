@@ -19,7 +19,11 @@ __all__ = ["solve_wspt"]
 
 
 def solve_wspt(
-    problem: Any, *, time_limit: float | None = None, node_limit: int | None = None
+    problem: Any,
+    *,
+    time_limit: float | None = None,
+    node_limit: int | None = None,
+    progress: Any = None,
 ) -> Result:
     """Solve a classical single-machine problem exactly by WSPT, in O(n log n).
 
@@ -33,6 +37,7 @@ def solve_wspt(
     >>> r.objective, r.schedule.sequences[0][0].job   # order 2, 1, 0: C = 2, 3, 6 -> 8 + 3 + 6
     (17.0, 2)
     """
+    # `progress` is accepted for a uniform signature; this polynomial method never reports.
     limits = Limits(time_limit, node_limit)
     p, w = classical_data(problem, "wspt")
     if problem.m != 1:
