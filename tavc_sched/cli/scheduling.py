@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -54,6 +55,39 @@ def _number(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+#: Exit status of `tavc solve` / `tavc gantt` when Ctrl-C stopped the search (128 + SIGINT).
+EXIT_INTERRUPTED = 130
+
+
+def _fmt(x: float) -> str:
+    """A number for people: at most 2 decimals, no trailing zeros (``--json`` keeps all).
+
+    Examples
+    --------
+    >>> _fmt(94581.28080000004), _fmt(44.0), _fmt(float("inf")), _fmt(-0.001)
+    ('94581.28', '44', 'inf', '0')
+    """
+    if not math.isfinite(x):
+        return str(x)
+    text = f"{x:.2f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+def _gap(result: Any) -> str:
+    return "inf" if not math.isfinite(result.gap) else f"{100 * result.gap:.2f} %"
+
+
+def _print_progress(p: Any) -> None:
+    """One stderr line per report: incumbent, bound, gap and nodes."""
+    gap = "inf" if not math.isfinite(p.gap) else f"{100 * p.gap:.2f} %"
+    print(
+        f"[{p.solver} {p.elapsed:6.1f} s] incumbent {_fmt(p.incumbent)}  bound {_fmt(p.bound)}  "
+        f"gap {gap}  nodes {p.nodes}",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
 def _evaluation_json(evaluation: Any) -> dict[str, Any]:
     problem = evaluation.problem
     return {
@@ -75,10 +109,11 @@ def _evaluation_json(evaluation: Any) -> dict[str, Any]:
 
 
 def _print_evaluation(evaluation: Any) -> None:
-    print(evaluation.gantt().to_string(index=False))
+    # Rounded for reading; `--json` has the exact times.
+    print(evaluation.gantt().round(2).to_string(index=False))
     print()
     print("allocation slices:")
-    print(evaluation.allocation_table().to_string(index=False))
+    print(evaluation.allocation_table().round(2).to_string(index=False))
 
 
 def _solve(args: argparse.Namespace) -> tuple[Any, Any, Any]:
@@ -89,7 +124,14 @@ def _solve(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     problem = load_problem(args.file)
     if problem.n == 0:
         raise ModelError("the problem has no jobs to schedule", file=str(args.file), key="jobs")
-    result = solve(problem, args.solver, time_limit=args.time_limit, node_limit=args.node_limit)
+    progress = None if getattr(args, "quiet", False) else _print_progress
+    result = solve(
+        problem,
+        args.solver,
+        time_limit=args.time_limit,
+        node_limit=args.node_limit,
+        progress=progress,
+    )
     evaluation = evaluate(problem, result.schedule) if result.schedule is not None else None
     return problem, result, evaluation
 
@@ -135,15 +177,17 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         Path(args.write_schedule).write_text(
             tomli_w.dumps({"schedule": result.schedule.to_mapping(problem)})
         )
+    status = EXIT_INTERRUPTED if result.status == "interrupted" else 0
     if args.json:
         out: dict[str, Any] = {
             "problem": problem.name,
             "objective": _number(result.objective),
             "status": result.status,
             "best_bound": _number(result.best_bound),
+            "gap": _number(result.gap),
             "solver": result.solver,
             "nodes": result.nodes,
-            "runtime": result.runtime,
+            "runtime_s": result.runtime,
             "schedule_class": result.schedule_class,
         }
         if evaluation is not None:
@@ -151,16 +195,21 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         else:
             out.update({"schedule": {}, "completion_times": {}})
         print(json.dumps(out, ensure_ascii=False))
-        return 0
+        return status
     print(
-        f"{problem.name}: Σ w C = {result.objective:g}  [{result.status}, solver {result.solver}, "
-        f"bound {result.best_bound:g}, {result.nodes} nodes, {result.runtime:.3f} s]"
+        f"{problem.name}: Σ w C = {_fmt(result.objective)}  [{result.status}, solver "
+        f"{result.solver}, bound {_fmt(result.best_bound)}, gap {_gap(result)}, "
+        f"{result.nodes} nodes, {result.runtime:.3f} s]"
     )
-    print(f"optimal over: {result.schedule_class}")
+    if result.status == "optimal":
+        print(f"optimal over: {result.schedule_class}")
+    else:
+        # Stopped early: the schedule is the best found, not a proven optimum.
+        print(f"not proven optimal; the bound holds over: {result.schedule_class}")
     if evaluation is not None:
         print()
         _print_evaluation(evaluation)
-    return 0
+    return status
 
 
 def _cmd_gantt(args: argparse.Namespace) -> int:
@@ -172,8 +221,8 @@ def _cmd_gantt(args: argparse.Namespace) -> int:
     fig = evaluation.figure(view=args.view)
     fig.savefig(args.out, dpi=120)
     plt.close(fig)
-    print(f"{problem.name}: Σ w C = {result.objective:g} [{result.status}] -> {args.out}")
-    return 0
+    print(f"{problem.name}: Σ w C = {_fmt(result.objective)} [{result.status}] -> {args.out}")
+    return EXIT_INTERRUPTED if result.status == "interrupted" else 0
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -194,7 +243,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         }
         print(json.dumps(out, ensure_ascii=False))
         return 0
-    print(f"{problem.name}: Σ w C = {evaluation.objective:g}, makespan {evaluation.makespan:g}")
+    print(
+        f"{problem.name}: Σ w C = {_fmt(evaluation.objective)}, "
+        f"makespan {_fmt(evaluation.makespan)}"
+    )
     print()
     _print_evaluation(evaluation)
     return 0
@@ -208,6 +260,9 @@ def _solver_options(p: argparse.ArgumentParser) -> None:
         "--time-limit", type=float, default=None, metavar="S", help="wall-clock limit in seconds"
     )
     p.add_argument("--node-limit", type=int, default=None, metavar="N", help="search-node limit")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress lines on stderr (default: after 2 s)"
+    )
 
 
 def register(subparsers: Any) -> None:
@@ -217,7 +272,16 @@ def register(subparsers: Any) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_classify)
 
-    p = subparsers.add_parser("solve", help="solve a problem file exactly (minimise Σ w C)")
+    p = subparsers.add_parser(
+        "solve",
+        help="solve a problem file exactly (minimise Σ w C)",
+        description=(
+            "Solve exactly (minimise Σ w C). After 2 s a progress line (incumbent, bound, "
+            "gap, nodes) goes to stderr once a second. Ctrl-C or --time-limit stops the "
+            "search with the best schedule found, its bound and gap; exit status 130 after "
+            "Ctrl-C, 0 after a time or node limit."
+        ),
+    )
     p.add_argument("file", help="problem model file (TOML)")
     _solver_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -152,3 +152,24 @@ def test_node_limit_and_refusals():
         solve_branch_price(unrelated_problem(np.full((60, 4), 10**5), np.arange(1.0, 61.0)))
     with pytest.raises(ModelError, match="multiples of 0.001"):
         solve_branch_price(unrelated_problem(np.full((3, 2), 1 / 3), [1.0, 2.0, 3.0]))
+
+
+def _branching_instance(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 9))
+    if seed % 2:
+        return identical_problem(
+            rng.integers(1, 6, n).astype(float), rng.integers(1, 4, n).astype(float), m=2
+        )
+    return unrelated_problem(rng.integers(1, 6, (n, 2)).astype(float), rng.integers(1, 4, n))
+
+
+@pytest.mark.parametrize("seed", [75, 179, 189, 235, 245, 317])
+def test_branching_without_heuristics_matches_enumeration(seed):
+    # Seeds (found by search) whose root LP is fractional: with the heuristics off, the
+    # optimum can only come from branching down to an integral LP.
+    prob = _branching_instance(seed)
+    expected = solve(prob, "enumerate").objective
+    r = solve_branch_price(prob, heuristics=False)
+    assert r.nodes > 1 and r.status == "optimal"
+    assert r.objective == pytest.approx(expected)

@@ -175,6 +175,10 @@ class Progress:
 
 ProgressCallback = Callable[[Progress], None]
 
+#: Seconds before the first progress report, and between reports (tests set them to 0).
+PROGRESS_AFTER = 2.0
+PROGRESS_EVERY = 1.0
+
 
 @dataclass
 class Limits:
@@ -192,8 +196,8 @@ class Limits:
     hit: str | None = None
     progress: ProgressCallback | None = None
     solver: str = ""
-    progress_after: float = 2.0
-    progress_every: float = 1.0
+    progress_after: float = field(default_factory=lambda: PROGRESS_AFTER)
+    progress_every: float = field(default_factory=lambda: PROGRESS_EVERY)
 
     def __post_init__(self) -> None:
         if self.time_limit is not None and not self.time_limit > 0:

@@ -97,6 +97,7 @@ def solve_branch_price(
     node_limit: int | None = None,
     progress: ProgressCallback | None = None,
     max_cells: int = DEFAULT_MAX_CELLS,
+    heuristics: bool = True,
 ) -> Result:
     """Solve classical P/Q/R||ΣwC exactly by branch and price (column generation + B&B).
 
@@ -113,6 +114,9 @@ def solve_branch_price(
     max_cells
         Without any limit, refuse (``TooLargeError``) when one pricing round's DP would
         have more cells than this (:func:`dp_cells`).
+    heuristics
+        ``False``: incumbents come only from integral LP solutions (for testing the tree;
+        heuristic schedules are still used to keep the master feasible).
 
     Examples
     --------
@@ -145,7 +149,7 @@ def solve_branch_price(
         return Result(
             cost, "optimal", cost, schedule, "branch_price", 0, limits.elapsed(), CLASSICAL_CLASS
         )
-    search = _BranchPrice(p, w, pt, float(scale), limits)
+    search = _BranchPrice(p, w, pt, float(scale), limits, heuristics)
     search.run()
     schedule, cost = schedule_from_assignment(p, w, search.best_assign)
     status = limits.hit or "optimal"
@@ -250,8 +254,9 @@ class _BranchPrice:
     """State of one branch-and-price run."""
 
     def __init__(self, p: np.ndarray, w: np.ndarray, pt: np.ndarray, scale: float,
-                 limits: Limits) -> None:
+                 limits: Limits, heuristics: bool = True) -> None:
         self.p, self.w, self.pt, self.scale, self.limits = p, w, pt, scale, limits
+        self.heuristics = heuristics
         self.n, self.m = p.shape
         self.pc = pair_costs(p, w)
         self.order = np.stack([wspt_order(p[:, j], w) for j in range(self.m)]).astype(np.int64)
@@ -281,7 +286,9 @@ class _BranchPrice:
             bounds.append(self.current)
         return min([self.rounded(b) for b in bounds], default=self.best)
 
-    def offer(self, assign: np.ndarray) -> None:
+    def offer(self, assign: np.ndarray, heuristic: bool = True) -> None:
+        if heuristic and not self.heuristics:
+            return
         cost = float(assignment_costs(self.p, self.w, assign[None, :])[0])
         if cost < self.best - 1e-9 * max(1.0, abs(cost)):
             self.best, self.best_assign = cost, assign.copy()
@@ -307,8 +314,10 @@ class _BranchPrice:
         self.master.add(singles, np.tile(np.arange(m), n), (self.w[:, None] * self.p).ravel())
         # Incumbent before anything can stop the search; each job alone on its fastest
         # machine bounds the root (all costs are non-negative).
-        self.offer(local_search(self.p, self.w, self.pc,
-                                greedy_restricted(self.p, self.w, self.pc, allowed), allowed))
+        first = local_search(
+            self.p, self.w, self.pc, greedy_restricted(self.p, self.w, self.pc, allowed), allowed
+        )
+        self.offer(first)
         seq = 0
         root = float((self.w * self.p.min(axis=1)).sum())
         heapq.heappush(self.open, (root, 0, seq, allowed))
@@ -347,7 +356,7 @@ class _BranchPrice:
         master, limits = self.master, self.limits
         master.restrict(allowed)
         # A schedule that obeys the node's decisions: its columns keep the master feasible.
-        if self.nodes == 1:
+        if self.nodes == 1 and self.heuristics:
             assign = self.best_assign
         else:
             greedy = greedy_restricted(self.p, self.w, self.pc, allowed)
@@ -391,7 +400,7 @@ class _BranchPrice:
         for k in np.flatnonzero(pos):
             x[master.cols[k], master.mach[k]] += lam[k]
         if np.all(np.minimum(x, 1.0 - x) <= 1e-6):
-            self.offer(x.argmax(axis=1))
+            self.offer(x.argmax(axis=1), heuristic=False)
             return lb, None
         # Rounding the LP solution, then descent: often the optimum itself.
         rounded = np.where(allowed, x, -1.0).argmax(axis=1)
