@@ -1,17 +1,19 @@
-"""The ``tavc`` command line.
+"""The tavc command line.
 
 Each part registers its own subcommands in its own module (``scheduling``, ``games``,
 ``simulation``, ``spatial``, ``sweeps``, ``reproduce``); this module only assembles them
-and turns the toolkit's deliberate errors into one-line messages with exit status 2.
+and turns what goes wrong into one line on stderr and an exit status (:data:`EXIT_CODES`).
+
+Building the parser imports no heavy library (pandas, matplotlib, cvxpy, numba, dask):
+each command imports what it needs when it runs, so ``tavc --help`` starts at once.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
-
-from tavc_sched._errors import TavcError
 
 #: Modules of this package that define ``register(subparsers)``; a missing one is skipped
 #: so that the command line works while parts are still being built.
@@ -26,13 +28,80 @@ _PARTS = (
     "reproduce",
 )
 
+#: Every command: the part that registers it and its one-line help, in ``--help`` order.
+#: ``tavc CMD ...`` imports only CMD's part, and ``tavc --help`` is printed from this
+#: table, so neither pays for importing every part (tests/test_cli_exit_codes.py checks
+#: that the table matches what the parts register). A command missing here still works:
+#: it is found by building the full parser.
+_COMMANDS: dict[str, tuple[str, str]] = {
+    "validate": ("model", "check a problem, scenario, network or sweep file (TOML)"),
+    "classify": ("scheduling", "α|β|γ class and known complexity of a problem file"),
+    "solve": ("scheduling", "solve a problem file exactly (minimise Σ w C)"),
+    "gantt": ("scheduling", "solve and draw the optimal schedule with allocation slices"),
+    "evaluate": ("scheduling", "evaluate a given schedule exactly (rate semantics)"),
+    "nash": ("games", "equilibria, cycles, potential and welfare of a problem's game"),
+    "response-graph": ("games", "draw the better- or best-response graph"),
+    "slots": ("games", "slot values, slot-optimal and equilibrium allocations, vacancies"),
+    "design-rewards": ("games", "class values that make a target allocation an equilibrium"),
+    "simulate": ("simulation", "simulate trials of a scenario file"),
+    "experiment": ("simulation", "run one of the paper's experiments"),
+    "mva": ("mva", "mean value analysis of a closed network or of a scenario's circuits"),
+    "calibrate": ("spatial", "fit the queueing model to the spatial simulation"),
+    "render": ("spatial", "draw the spatial simulation (Fig. 3 style)"),
+    "sweep": ("sweeps", "run a parameter sweep (local processes or a Dask cluster)"),
+    "results": ("sweeps", "summarise a sweep store: tables with t intervals, plots"),
+    "reproduce": ("reproduce", "run every paper check and write a report"),
+}
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the ``tavc`` argument parser with every part's subcommands."""
-    parser = argparse.ArgumentParser(prog="tavc", description=__doc__.splitlines()[0])
+#: Exit statuses of ``tavc`` (a public contract, printed by ``tavc --help``).
+EXIT_CODES = {
+    0: "done",
+    1: "a required claim failed (tavc reproduce --strict)",
+    2: "usage or input error (bad option, malformed or inconsistent file, unwritable output)",
+    3: "internal error (a bug: please report it; TAVC_DEBUG=1 shows the traceback)",
+    130: "interrupted (Ctrl-C); finished trials are kept, rerun the command to resume",
+}
+
+_EPILOG = "exit codes:\n" + "\n".join(f"  {code:<4} {text}" for code, text in EXIT_CODES.items())
+
+
+def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
+    parser = argparse.ArgumentParser(
+        prog="tavc", description=__doc__.splitlines()[0], epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for part in _PARTS:
+    return parser, sub
+
+
+def _index_parser() -> argparse.ArgumentParser:
+    """The top-level parser for ``tavc --help``: every command listed, none imported."""
+    parser, sub = _top_parser()
+    for name, (_, help_text) in _COMMANDS.items():
+        sub.add_parser(name, help=help_text)
+    return parser
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Return the ``tavc`` argument parser with every part's subcommands.
+
+    Parameters
+    ----------
+    command
+        Register only the part that defines this command (what ``tavc CMD`` does, so
+        that a command imports no other part). Default: every part.
+
+    Examples
+    --------
+    >>> parser = build_parser()
+    >>> parser.parse_args(["validate", "m.toml"]).command
+    'validate'
+    >>> sorted(build_parser("mva")._subparsers._group_actions[0].choices)
+    ['mva']
+    """
+    parser, sub = _top_parser()
+    parts = _PARTS if command not in _COMMANDS else (_COMMANDS[command][0],)
+    for part in parts:
         try:
             module = importlib.import_module(f"tavc_sched.cli.{part}")
         except ModuleNotFoundError as exc:
@@ -40,27 +109,95 @@ def build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         module.register(sub)
+    from tavc_sched.cli._args import plain_help
+
+    plain_help(parser)  # some descriptions are docstrings: no ``markup`` in --help
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``tavc`` console script; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def _say(command: str, message: str) -> None:
+    print(f"tavc {command}: {message}", file=sys.stderr, flush=True)
+
+
+def _os_error(exc: OSError) -> str | None:
+    """One line for an OS error about a user's path, or None when no path is involved."""
+    name = exc.filename
+    if name is None:
+        return None
+    if isinstance(exc, FileNotFoundError):
+        return f"{name}: no such file or directory"
+    if isinstance(exc, IsADirectoryError):
+        return f"{name}: is a directory, expected a file"
+    if isinstance(exc, NotADirectoryError):
+        return f"{name}: a part of the path is not a directory"
+    if isinstance(exc, PermissionError):
+        return f"{name}: permission denied"
+    return f"{name}: {exc.strerror or exc}"
+
+
+def _run(args: argparse.Namespace) -> int:
+    from tavc_sched._errors import TavcError
+
+    command = args.command
     try:
         status = args.func(args)
     except TavcError as exc:
-        print(f"tavc {args.command}: error: {exc}", file=sys.stderr)
+        _say(command, f"error: {exc}")
         return 2
-    except FileNotFoundError as exc:
-        print(f"tavc {args.command}: error: {exc.filename}: no such file", file=sys.stderr)
+    except OSError as exc:
+        if isinstance(exc, BrokenPipeError):
+            raise
+        line = _os_error(exc)
+        if line is None:
+            raise
+        _say(command, f"error: {line}")
         return 2
-    except BrokenPipeError:  # output piped into `head` and the like: stop quietly
-        import os
+    return int(status or 0)
 
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``tavc`` console script; returns the exit status.
+
+    Exit statuses are :data:`EXIT_CODES`: 0 done, 1 a required claim failed, 2 usage or
+    input error, 3 internal error, 130 interrupted.
+
+    Examples
+    --------
+    >>> main(["validate", "no/such/file.toml"])
+    2
+    """
+    command = "?"
+    try:
+        argv = sys.argv[1:] if argv is None else list(argv)
+        first = argv[0] if argv else None
+        if first is None or first.startswith("-"):
+            parser = _index_parser()   # --help, or a usage error before any command
+        else:
+            parser = build_parser(first)  # unknown or untabled commands: every part
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help (0) or a usage error (2), already printed
+            return int(exc.code or 0) if isinstance(exc.code, int) else 2
+        command = args.command
+        return _run(args)
+    except KeyboardInterrupt:
+        _say(command, "interrupted; finished trials are kept, rerun the command to resume")
+        return 130
+    except BrokenPipeError:  # output piped into `head` and the like: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    return int(status or 0)
+    except Exception as exc:  # a bug: one line and a way to report it, not a traceback
+        if os.environ.get("TAVC_DEBUG") == "1":
+            import traceback
+
+            traceback.print_exc()
+        detail = str(exc).splitlines()[0] if str(exc) else ""
+        _say(command, f"internal error: {type(exc).__name__}"
+                      + (f": {detail}" if detail else ""))
+        hint = "" if os.environ.get("TAVC_DEBUG") == "1" else "rerun with TAVC_DEBUG=1 for the traceback and "
+        print(f"  this is a bug in tavc; {hint}report it to the tavc-sched maintainers "
+              "with the command line", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":  # pragma: no cover

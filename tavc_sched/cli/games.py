@@ -1,17 +1,17 @@
-"""``tavc nash``, ``tavc response-graph``, ``tavc slots``, ``tavc design-rewards``."""
+"""``tavc nash``, ``tavc response-graph``, ``tavc slots``, ``tavc design-rewards``.
+
+Each command reads a problem model file, builds the game its interaction function
+defines (one player per machine, one strategy per task class) and reports on it. The
+game libraries are imported when a command runs, not when the parser is built.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
-from fractions import Fraction
-
-import numpy as np
+from typing import Any
 
 from tavc_sched._errors import ModelError
-from tavc_sched.games import analysis
-from tavc_sched.games.from_problem import frequencies_of, game_from_problem
-from tavc_sched.games.game import Game, Profile
+from tavc_sched.cli import _args
 
 
 def _load(path: str):
@@ -22,50 +22,66 @@ def _load(path: str):
 
 def register(subparsers) -> None:
     """Add the games subcommands to the ``tavc`` parser."""
-    p = subparsers.add_parser("nash", help="equilibria, cycles, potential and welfare of a problem's game")
+    p = subparsers.add_parser(
+        "nash", help="equilibria, cycles, potential and welfare of a problem's game",
+        description="Build the normal-form game of a problem file (players = machines, "
+                    "strategies = task classes) and report its pure and mixed equilibria, "
+                    "social optimum, prices of anarchy and stability, response cycles, "
+                    "potential and classification.")
     p.add_argument("file", help="problem model file (TOML)")
     p.add_argument("--payoff", choices=("reward", "cost"), default="reward",
                    help="reward rate w/g (maximise, default) or processing time g (minimise)")
-    p.add_argument("--epsilon", type=float, default=0.0, help="report epsilon-equilibria (default 0: exact)")
+    p.add_argument("--epsilon", type=_args.non_negative_float, default=0.0,
+                   help="also report epsilon-equilibria: a finite number >= 0 "
+                        "(default 0: exact equilibria only)")
     p.add_argument("--idle", action="store_true", help="offer idling as a strategy (reward payoffs only)")
     p.add_argument("--gambit", action="store_true", help="mixed equilibria of >2-player games via pygambit")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_nash)
 
-    p = subparsers.add_parser("response-graph", help="draw the better- or best-response graph")
-    p.add_argument("file")
-    p.add_argument("--out", required=True, help="PNG file to write")
-    p.add_argument("--kind", choices=("better", "best"), default="better")
-    p.add_argument("--payoff", choices=("reward", "cost"), default="reward")
+    p = subparsers.add_parser(
+        "response-graph", help="draw the better- or best-response graph",
+        description="Draw the response graph of a problem's game: one node per profile, an "
+                    "arrow for each improving move of one player; pure equilibria in green, "
+                    "closed cycles in red.")
+    p.add_argument("file", help="problem model file (TOML)")
+    p.add_argument("--out", required=True, metavar="IMAGE",
+                   type=_args.out_file(_args.IMAGE_EXTENSIONS),
+                   help="image file to write (.png, .pdf, .svg, ...: any format matplotlib writes)")
+    p.add_argument("--kind", choices=("better", "best"), default="better",
+                   help="better-response (any improvement, default) or best-response arrows")
+    p.add_argument("--payoff", choices=("reward", "cost"), default="reward",
+                   help="reward rate w/g (maximise, default) or processing time g (minimise)")
     p.set_defaults(func=_cmd_response_graph)
 
-    p = subparsers.add_parser("slots", help="slot values, slot-optimal and equilibrium allocations, vacancies")
+    p = subparsers.add_parser(
+        "slots", help="slot values, slot-optimal and equilibrium allocations, vacancies",
+        description="Slot values s[k, n] of a count-based problem (paper section 3), the "
+                    "slot-optimal allocation, the equilibria under average rewards and, with "
+                    "--remove, the vacancy a removed robot leaves.")
     p.add_argument("file", help="count-based problem file (c[k, n] or times per count)")
-    p.add_argument("--robots", type=int, required=True, help="number of robots N")
+    p.add_argument("--robots", type=_args.positive_int, required=True,
+                   help="number of robots N: at most the file's number of machines (its "
+                        "times or frequencies cover n = 1..machines)")
     p.add_argument("--remove", metavar="CLASS", help="remove one robot of this class from the optimum")
     p.add_argument("--idle", action="store_true", help="robots may idle (leave negative slots empty)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_slots)
 
-    p = subparsers.add_parser("design-rewards", help="class values that make a target allocation an equilibrium")
-    p.add_argument("file")
+    p = subparsers.add_parser(
+        "design-rewards", help="class values that make a target allocation an equilibrium",
+        description="Find class values w (rewards) under which a target allocation is a "
+                    "pure equilibrium: the largest-margin values, the cheapest values and the "
+                    "range of each value ratio.")
+    p.add_argument("file", help="problem model file (TOML)")
     p.add_argument("--target", required=True,
                    help='counts per class like "3:3" (machines in file order) or class names per machine "k1,k1,k2"')
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_design)
 
 
 # ----------------------------------------------------------------------------- helpers
-def _num(x):
-    if x is None:
-        return None
-    if isinstance(x, Fraction):
-        return float(x)
-    x = float(x)
-    return x if np.isfinite(x) else str(x)
-
-
-def parse_allocation(problem, text: str, *, idle: bool = False) -> Profile:
+def parse_allocation(problem, text: str, *, idle: bool = False) -> tuple[int, ...]:
     """A profile from ``"3:3"`` (counts per class, machines filled in order) or ``"k1,k2,..."``.
 
     Examples
@@ -101,11 +117,14 @@ def parse_allocation(problem, text: str, *, idle: bool = False) -> Profile:
 
 # ----------------------------------------------------------------------------- commands
 def _cmd_nash(args: argparse.Namespace) -> int:
+    from tavc_sched.games import analysis
+    from tavc_sched.games.from_problem import game_from_problem
+
     problem = _load(args.file)
     game = game_from_problem(problem, args.payoff, idle=args.idle or None)
     report = analysis.analyse(game, epsilon=args.epsilon, use_gambit=args.gambit, name=problem.name)
     if args.json:
-        print(json.dumps(report, indent=2, default=_num))
+        print(_args.dumps(report, indent=2))
     else:
         print(analysis.format_report(report))
     return 0
@@ -117,6 +136,7 @@ def _cmd_response_graph(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from tavc_sched.games.from_problem import game_from_problem
     from tavc_sched.games.response_graph import draw_response_graph
 
     problem = _load(args.file)
@@ -131,31 +151,46 @@ def _cmd_response_graph(args: argparse.Namespace) -> int:
     return 0
 
 
+def _state(counts) -> str:
+    return ":".join(map(str, counts))
+
+
 def _cmd_slots(args: argparse.Namespace) -> int:
+    from tavc_sched.games.from_problem import frequencies_of
     from tavc_sched.games.slots import slot_report
     from tavc_sched.games.vacancy import predict_vacancy
 
     problem = _load(args.file)
     c = frequencies_of(problem)
     w = problem.values
-    if not 1 <= args.robots <= c.shape[1] - 1:
-        raise ModelError(f"--robots must be between 1 and {c.shape[1] - 1}", key="--robots")
+    limit = c.shape[1] - 1
+    if args.robots > limit:
+        # The limit is the file's: a count-based table gives times for n = 1..m robots on a
+        # class, m = the number of [[machines]]; slot values beyond m are not defined.
+        raise ModelError(
+            f"--robots {args.robots} is more than the file defines: its times cover n = 1.."
+            f"{limit} robots per class (one entry per [[machines]] entry, {problem.m} "
+            f"machines); expected 1..{limit}", file=str(args.file), key="machines")
     c = c[:, : args.robots + 1]
     names = [k.name for k in problem.classes]
     rep = slot_report(c, w, args.robots, allow_idle=args.idle)
-    out = {
+    out: dict[str, Any] = {
         "problem": problem.name,
         "robots": args.robots,
         "classes": names,
         "values": w.tolist(),
+        # n = 0..N (c[k, 0] = 0), kept for scripts that index c[k][n] ...
         "completion_frequencies": c.tolist(),
+        # ... and n = 1..N, the same columns as slot_values.
+        "n": list(range(1, args.robots + 1)),
+        "frequencies": c[:, 1:].tolist(),
         "slot_values": rep.slot_values[:, 1:].tolist(),
         "slot_values_decrease": rep.decreasing,
         "method": rep.optimum.method,
-        "slot_optimal": {"counts": list(rep.optimum.counts), "state": ":".join(map(str, rep.optimum.counts)),
+        "slot_optimal": {"counts": list(rep.optimum.counts), "state": _state(rep.optimum.counts),
                          "throughput": rep.optimum.throughput},
         "equilibria_average_reward": [
-            {"counts": list(e.counts), "state": ":".join(map(str, e.counts)), "throughput": e.throughput}
+            {"counts": list(e.counts), "state": _state(e.counts), "throughput": e.throughput}
             for e in rep.equilibria
         ],
         "price_of_anarchy": rep.price_of_anarchy,
@@ -164,47 +199,56 @@ def _cmd_slots(args: argparse.Namespace) -> int:
         "system_saturated": rep.saturation.system,
     }
     if args.remove is not None:
-        k = problem.index("class", args.remove)
+        try:
+            k = problem.index("class", args.remove)
+        except ModelError as exc:
+            raise ModelError(exc.reason, key="--remove") from None
         v = predict_vacancy(c, w, rep.optimum.counts, k)
         out["removal"] = {
             "class": args.remove,
-            "before": ":".join(map(str, v.before)),
-            "after": ":".join(map(str, v.after)),
+            "before": _state(v.before),
+            "after": _state(v.after),
             "freed_slot_value": v.freed_slot_value,
             "least_occupied_slot_value": v.least_occupied_slot_value,
             "least_occupied_class": None if v.least_occupied_class is None else names[v.least_occupied_class],
             "vacancy": v.vacancy,
-            "optimal": ":".join(map(str, v.optimal)),
+            "optimal": _state(v.optimal),
             "optimal_moves": [f"{names[a]} -> {names[b]}" for a, b in v.optimal_moves],
-            "equilibrium": ":".join(map(str, v.equilibrium)),
+            "equilibrium": _state(v.equilibrium),
             "equilibrium_moves": [f"{names[a]} -> {names[b]}" for a, b in v.equilibrium_moves],
             "throughput_after": v.throughput_after,
             "throughput_optimal": v.throughput_optimal,
             "throughput_equilibrium": v.throughput_equilibrium,
         }
     if args.json:
-        print(json.dumps(out, indent=2, default=_num))
+        print(_args.dumps(out, indent=2))
         return 0
-    print(f"{problem.name}: {args.robots} robots, classes {', '.join(names)} (values {w.tolist()})")
+    h = _args.human
+    print(f"{problem.name}: {args.robots} robots, classes {', '.join(names)} (values {h(w)})")
     print("slot values s[k, n] (n = 1..N):")
     for k, nm in enumerate(names):
         print(f"  {nm:>10}: " + " ".join(f"{x:9.3f}" for x in rep.slot_values[k, 1:]))
     print(f"slot values decrease: {rep.decreasing} (method: {rep.optimum.method})")
-    print(f"slot-optimal allocation {out['slot_optimal']['state']}  T = {rep.optimum.throughput:.4f}")
-    eqs = ", ".join(f"{e['state']} (T = {e['throughput']:.4f})" for e in out["equilibria_average_reward"])
+    print(f"slot-optimal allocation {out['slot_optimal']['state']}  T = {h(rep.optimum.throughput)}")
+    eqs = ", ".join(f"{e['state']} (T = {h(e['throughput'])})" for e in out["equilibria_average_reward"])
     print(f"equilibria under average rewards: {eqs or 'none'}")
-    print(f"price of anarchy {out['price_of_anarchy']}, price of stability {out['price_of_stability']}")
+    print(f"price of anarchy {h(out['price_of_anarchy'])}, price of stability "
+          f"{h(out['price_of_stability'])}")
     if "removal" in out:
         r = out["removal"]
         print(f"remove one robot from {r['class']}: {r['before']} -> {r['after']}; freed slot "
-              f"{r['freed_slot_value']:.3f} vs least occupied {r['least_occupied_slot_value']}: "
+              f"{h(r['freed_slot_value'])} vs least occupied {h(r['least_occupied_slot_value'])}: "
               f"{'VACANCY' if r['vacancy'] else 'no vacancy'}")
-        print(f"  optimum {r['optimal']} via {r['optimal_moves'] or 'no moves'}; "
-              f"learners' equilibrium {r['equilibrium']} via {r['equilibrium_moves'] or 'no moves'}")
+        print(f"  optimum {r['optimal']} via {', '.join(r['optimal_moves']) or 'no moves'}; "
+              f"learners' equilibrium {r['equilibrium']} via "
+              f"{', '.join(r['equilibrium_moves']) or 'no moves'}")
     return 0
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from tavc_sched.games.from_problem import game_from_problem
     from tavc_sched.games.rewards import design_rewards, ratio_range
 
     problem = _load(args.file)
@@ -214,7 +258,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     best = design_rewards(rate, target, "margin")
     cheap = design_rewards(rate, target, "cheapest")
     names = [c.name for c in problem.classes]
-    out = {
+    out: dict[str, Any] = {
         "problem": problem.name,
         "target": rate.label(target),
         "current_values": problem.values.tolist(),
@@ -235,19 +279,20 @@ def _cmd_design(args: argparse.Namespace) -> int:
         rr = ratio_range(rate, target, 0, b)
         out["ratio_ranges"][f"{names[0]}/{names[b]}"] = None if rr is None else list(rr)
     if args.json:
-        print(json.dumps(out, indent=2, default=_num))
+        print(_args.dumps(out, indent=2))
         return 0
-    print(f"{problem.name}: target {out['target']}")
-    print(f"current values {out['current_values']} make it an equilibrium: {out['current_values_make_equilibrium']}")
+    h = _args.human
+    print(f"{problem.name}: target {', '.join(out['target'])}")
+    print(f"current values {h(out['current_values'])} make it an equilibrium: "
+          f"{out['current_values_make_equilibrium']}")
     lm = out["largest_margin"]
-    print(f"largest margin (sum w = 1): w = {lm['values']}, margin {lm['margin']}, "
+    print(f"largest margin (sum w = 1): w = {h(lm['values'])}, margin {h(lm['margin'])}, "
           f"strict equilibrium possible: {lm['strict_equilibrium_possible']}")
-    print(f"cheapest (every gain >= 1): w = {out['cheapest']['values']}")
+    print(f"cheapest (every gain >= 1): w = {h(out['cheapest']['values'])}")
     for k, v in out["ratio_ranges"].items():
-        print(f"{k} must lie in {v}" if v else f"no ratio {k} works")
+        print(f"{k} must lie in {h(v)}" if v else f"no ratio {k} works")
     return 0
 
 
-def _is_eq(game: Game, target: Profile) -> bool:
+def _is_eq(game: Any, target: tuple[int, ...]) -> bool:
     return bool(float(game.regret(game.pure_to_mixed(target)).max()) <= game.tolerance)
-

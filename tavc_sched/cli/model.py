@@ -1,68 +1,36 @@
-"""``tavc validate``: read a model file and report what it describes, or what is wrong.
+"""``tavc validate``: read a toolkit file and report what it describes, or what is wrong.
 
-The file's kind is told by its tables: ``[[circuits]]`` is a scenario (simulation),
-``[[stations]]`` a queueing network (MVA), anything else a problem model.
+The file's kind (problem, scenario, network or sweep) is told by its top-level tables,
+by the one rule in :func:`tavc_sched.model.kinds.file_kind`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import tomllib
-from pathlib import Path
-
-from tavc_sched._errors import ModelError
-from tavc_sched.model import load_problem
+import sys
+from typing import Any
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("validate", help="validate a problem model file (TOML)")
-    p.add_argument("file", help="model file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    """Add ``validate`` to the ``tavc`` command line."""
+    p = sub.add_parser(
+        "validate", help="check a problem, scenario, network or sweep file (TOML)",
+        description="Read a problem model, scenario, queueing network or sweep file, check "
+                    "every key, and say what it describes. The kind of file is told by its "
+                    "tables: [sweep] sweep, [[stations]] network, [[circuits]]/extends "
+                    "scenario, [[machines]] problem. An invalid file exits with status 2.")
+    p.add_argument("file", help="TOML file (problem, scenario, network or sweep)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (on an invalid file: valid false, error, key)")
     p.set_defaults(func=_validate)
 
 
-def _kind(path: str) -> str:
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
-        return "problem"  # load_problem reports the syntax error with the file name
-    except FileNotFoundError:
-        raise ModelError("no such file", file=path) from None
-    if "circuits" in data:
-        return "scenario"
-    return "network" if "stations" in data else "problem"
+def _problem_summary(path: str) -> dict[str, Any]:
+    from tavc_sched.model import load_problem
 
-
-def _validate_other(args: argparse.Namespace, kind: str) -> int:
-    if kind == "scenario":
-        from tavc_sched.simulation.scenario import load_scenario
-
-        sc = load_scenario(args.file)
-        summary = {"file": args.file, "valid": True, "kind": kind, "name": sc.name,
-                   "circuits": list(sc.circuit_names), "robots": len(sc.robots)}
-    else:
-        from tavc_sched.simulation.mva import load_network
-
-        net = load_network(args.file)
-        summary = {"file": args.file, "valid": True, "kind": kind,
-                   "stations": [st.name for st in net.stations]}
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print(f"{args.file}: valid {kind}")
-    return 0
-
-
-def _validate(args: argparse.Namespace) -> int:
-    kind = _kind(args.file)
-    if kind != "problem":
-        return _validate_other(args, kind)
-    problem = load_problem(args.file)
-    summary = {
-        "file": args.file,
-        "valid": True,
-        "kind": "problem",
+    problem = load_problem(path)
+    return {
         "name": problem.name,
         "machines": [m.name for m in problem.machines],
         "classes": {c.name: c.value for c in problem.classes},
@@ -71,12 +39,64 @@ def _validate(args: argparse.Namespace) -> int:
         "interaction_dependent": not problem.is_classical,
         "spatially_classifiable": problem.is_sc,
         "allow_idle": problem.allow_idle,
+        "description": problem.description,
+        "_text": f"{problem.m} machines, {problem.K} classes, {problem.n} jobs, interaction "
+                 f"{problem.interaction.kind!r}",
     }
+
+
+def _scenario_summary(path: str) -> dict[str, Any]:
+    from tavc_sched.simulation.scenario import load_scenario
+
+    sc = load_scenario(path)
+    return {"name": sc.name, "circuits": list(sc.circuit_names), "robots": len(sc.robots),
+            "description": sc.description,
+            "_text": f"{len(sc.circuit_names)} circuits, {len(sc.robots)} robots"}
+
+
+def _network_summary(path: str) -> dict[str, Any]:
+    from tavc_sched.simulation.mva import load_network
+
+    net = load_network(path)
+    return {"name": net.name, "stations": [st.name for st in net.stations],
+            "classes": list(net.classes),
+            "_text": f"{len(net.stations)} stations, {len(net.classes)} classes"}
+
+
+def _sweep_summary(path: str) -> dict[str, Any]:
+    from tavc_sched.sweeps.spec import load_sweep
+
+    spec = load_sweep(path)
+    return {"name": spec.name, "points": len(spec.points), "trials": spec.trials,
+            "description": spec.description,
+            "_text": f"{len(spec.points)} points x {spec.trials} trials"}
+
+
+_SUMMARY = {"problem": _problem_summary, "scenario": _scenario_summary,
+            "network": _network_summary, "sweep": _sweep_summary}
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from tavc_sched._errors import ModelError
+    from tavc_sched.model.kinds import file_kind
+
+    try:
+        kind = file_kind(args.file)
+        summary = _SUMMARY[kind](args.file)
+    except ModelError as exc:
+        if not args.json:
+            raise  # main() prints the one-line error and exits 2
+        print(json.dumps({"file": args.file, "valid": False, "error": exc.reason,
+                          "key": exc.key, "error_file": exc.file or args.file,
+                          "message": str(exc)}))
+        print(f"tavc validate: error: {exc}", file=sys.stderr)
+        return 2
+    text = summary.pop("_text")
     if args.json:
-        print(json.dumps(summary))
-    else:
-        print(f"{args.file}: valid")
-        print(f"  {problem.m} machines, {problem.K} classes, {problem.n} jobs, interaction {problem.interaction.kind!r}")
-        if problem.description:
-            print(f"  {problem.description}")
+        print(json.dumps({"file": args.file, "valid": True, "kind": kind, **summary}))
+        return 0
+    print(f"{args.file}: valid {kind}")
+    print(f"  {text}")
+    if summary.get("description"):
+        print(f"  {summary['description']}")
     return 0

@@ -1,18 +1,25 @@
-"""``tavc mva``: Mean Value Analysis of a network file or of a circuit scenario."""
+"""``tavc mva``: Mean Value Analysis of a network file or of a circuit scenario.
+
+Which of the two a file is comes from :func:`tavc_sched.model.kinds.file_kind`, the rule
+``tavc validate`` uses. Units: a scenario's times are in seconds, so its JSON gives
+``c_per_h`` (completions per hour), ``t_s`` (traversal seconds) and, per station,
+``throughput_per_s`` and ``response_time_s`` beside the older unit-less keys ``c``,
+``t``, ``throughput`` and ``response_time``. A network file's numbers are in the file's
+own time unit.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
-import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.mva import METHODS, MVAResult, load_network, mva
+from tavc_sched.cli import _args
+
+#: ``--method`` choices (``tavc_sched.simulation.mva.METHODS``, spelled out so that the
+#: parser does not import pandas; tests/test_cli_startup.py checks they agree).
+METHODS = ("auto", "exact", "load-dependent", "schweitzer")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -22,40 +29,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Solve a closed queueing network file (models/networks/*.toml) or, for "
                     "a scenario file with [[circuits]], each circuit with n = 1..N robots.")
     p.add_argument("file", type=Path, help="network or scenario TOML file")
-    p.add_argument("--population", "-n", type=int, nargs="+", metavar="N",
+    p.add_argument("--population", "-n", type=_args.non_negative_int, nargs="+", metavar="N",
                    help="customers per class (network; default network.population), or "
                         "the largest number of robots per circuit (scenario; default: "
                         "the scenario's robot count)")
     p.add_argument("--method", choices=METHODS, default="auto",
                    help="solution method (default: auto)")
-    p.add_argument("--speed", type=float, default=None,
+    p.add_argument("--speed", type=_args.positive_float, default=None,
                    help="robot speed in m/s for a scenario whose robots differ in speed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
-def _read(path: Path) -> dict[str, Any]:
-    try:
-        return tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"not valid TOML: {exc}", file=str(path)) from None
-
-
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``tavc mva``."""
-    data = _read(args.file)
-    # Network files have [[stations]]; anything else (even one that only `extends` a
-    # base) is a scenario, which load_scenario validates.
-    if "stations" not in data:
+    from tavc_sched.model.kinds import kind_of_mapping, read_toml
+
+    data = read_toml(args.file)
+    kind = kind_of_mapping(data, file=str(args.file))
+    if kind == "network":
+        return _run_network(args, data)
+    if kind == "scenario":
         return _run_scenario(args)
-    return _run_network(args, data)
+    raise ModelError(f"expected a network ([[stations]]) or scenario ([[circuits]]) file, "
+                     f"got a {kind} file", file=str(args.file))
 
 
 def _fmt(x: float) -> str:
     return f"{x:12.6g}"
 
 
-def _table(res: MVAResult) -> str:
+def _table(res: Any) -> str:
     lines = [f"{'station':<14}{'class':<12}{'throughput':>12}{'response':>12}"
              f"{'queue':>12}{'utilisation':>12}"]
     xs = res.station_throughput()
@@ -68,6 +72,8 @@ def _table(res: MVAResult) -> str:
 
 
 def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
+    from tavc_sched.simulation.mva import load_network, mva
+
     net = load_network(args.file)
     pop = args.population or data.get("network", {}).get("population")
     if pop is None:
@@ -77,7 +83,7 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
     if args.json:
         out = res.to_dict()
         out["population"] = [int(n) for n in res.population]
-        print(json.dumps(out, indent=2))
+        print(_args.dumps(out, indent=2))
         return 0
     print(f"{net.name or args.file.name}: population "
           f"{dict(zip(net.classes, res.population.tolist(), strict=True))}, "
@@ -98,10 +104,14 @@ def _run_scenario(args: argparse.Namespace) -> int:
     if len(set(lay.speeds)) > 1 and args.speed is None:
         return _run_mixed(args, scenario, lay)
     if args.population and len(args.population) != 1:
-        raise ModelError("a scenario takes one --population (robots per circuit)")
+        raise ModelError("a scenario takes one --population (robots per circuit)",
+                         key="--population")
     max_n = args.population[0] if args.population else max(1, len(lay.speeds))
+    if max_n < 1:
+        raise ModelError("expected at least 1 robot per circuit", key="--population")
     if args.method not in ("auto", "exact"):
-        raise ModelError("circuits are solved by exact MVA; use --method auto or exact")
+        raise ModelError("circuits are solved by exact MVA; use --method auto or exact",
+                         key="--method")
     out: dict[str, Any] = {"scenario": getattr(scenario, "name", str(args.file)),
                            "circuits": {}}
     for k, circuit in enumerate(lay.circuits):
@@ -109,9 +119,12 @@ def _run_scenario(args: argparse.Namespace) -> int:
         rows = []
         for n, res in enumerate(sweep, start=1):
             x = float(res.throughput[0])
-            rows.append({"n": n, "c": 3600.0 * x, "t": n / x,
-                         "stations": {s: v[res.network.classes[0]]
-                                      for s, v in res.to_dict()["stations"].items()}})
+            stations = {s: v[res.network.classes[0]] for s, v in res.to_dict()["stations"].items()}
+            for v in stations.values():  # unit-named keys beside the older ones
+                v["throughput_per_s"] = v["throughput"]
+                v["response_time_s"] = v["response_time"]
+            rows.append({"n": n, "c": 3600.0 * x, "c_per_h": 3600.0 * x, "t": n / x,
+                         "t_s": n / x, "stations": stations})
         out["circuits"][circuit.name] = rows
         if not args.json:
             print(f"circuit {circuit.name} (value {circuit.value:g}):")
@@ -122,7 +135,7 @@ def _run_scenario(args: argparse.Namespace) -> int:
                                 for s, v in row["stations"].items())
                 print(f"  {row['n']:>3}{row['c']:12.2f}{row['t']:12.2f}   {per}")
     if args.json:
-        print(json.dumps(out, indent=2, default=_json_default))
+        print(_args.dumps(out, indent=2))
     return 0
 
 
@@ -132,22 +145,14 @@ def _run_mixed(args: argparse.Namespace, scenario: Any, lay: Any) -> int:
 
     if args.population:
         raise ModelError("robots differ in speed: mixes come from the scenario's robots; "
-                         "pass --speed V for a single-speed sweep with --population")
+                         "pass --speed V for a single-speed sweep with --population",
+                         key="--population")
     table = mixed_traversal_table(lay)
     if args.json:
-        print(json.dumps({"scenario": getattr(scenario, "name", str(args.file)),
-                          "mixes": table.to_dict(orient="records")}, indent=2,
-                         default=_json_default))
+        print(_args.dumps({"scenario": getattr(scenario, "name", str(args.file)),
+                           "mixes": table.to_dict(orient="records")}, indent=2))
         return 0
     print("robots of several speeds: multi-class MVA per circuit and mix "
           "(traversal_s = mean traversal of one robot of that speed)")
     print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
     return 0
-
-
-def _json_default(x: Any) -> Any:
-    if isinstance(x, np.floating | np.integer):
-        return x.item()
-    if isinstance(x, float) and math.isnan(x):
-        return None
-    raise TypeError(type(x).__name__)

@@ -14,10 +14,12 @@ import sys
 import time
 import traceback
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
+from tavc_sched.cli import _args
 
-from tavc_sched.simulation.backends import BACKENDS
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Check modules in report order.
 CHECKS = (
@@ -38,10 +40,11 @@ CHECKS = (
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reproduce", help="run every paper check and write a report")
-    p.add_argument("--backend", choices=list(BACKENDS), default="queueing")
+    p.add_argument("--backend", choices=list(_args.BACKEND_NAMES), default="queueing")
     p.add_argument("--quick", action="store_true", help="fewer and shorter trials (about a minute)")
-    p.add_argument("--out", default="reproduce-out", help="output directory (default: reproduce-out)")
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--out", default="reproduce-out", type=_args.out_dir(),
+                   help="output directory (default: reproduce-out)")
+    p.add_argument("--jobs", type=_args.jobs, default=None, help=_args.JOBS_HELP)
     p.add_argument("--only", nargs="+", metavar="CHECK", help="run only these checks")
     p.add_argument("--fresh", action="store_true", help="ignore stored results and run everything again")
     p.set_defaults(func=_reproduce)
@@ -95,6 +98,8 @@ def run_checks(ctx, names: list[str], *, fresh: bool = False, log=print) -> list
 
 def summary_frame(results: list) -> pd.DataFrame:
     """One row per claim over all checks."""
+    import pandas as pd
+
     rows = []
     for r in results:
         for c in r.claims:
@@ -123,6 +128,8 @@ def _md_table(frame: pd.DataFrame) -> str:
 
 def write_report(ctx, results: list) -> Path:
     """Write ``report.md`` (summary, one section per check, figures) and the data CSVs."""
+    import pandas as pd
+
     data_dir = ctx.out / "data"
     data_dir.mkdir(parents=True, exist_ok=True)
     parts = [
@@ -168,6 +175,7 @@ def write_report(ctx, results: list) -> Path:
 
 def _reproduce(args: argparse.Namespace) -> int:
     import matplotlib
+    import pandas as pd
 
     matplotlib.use("Agg")
     from paper_checks._framework import Context

@@ -16,34 +16,17 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
-
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.backends import BACKENDS
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
-    return value
+from tavc_sched.cli import _args
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--backend", choices=list(BACKENDS), default="queueing",
+    p.add_argument("--backend", choices=list(_args.BACKEND_NAMES), default="queueing",
                    help="simulation backend (default: queueing)")
-    p.add_argument("--trials", type=_positive_int, help="number of trials")
-    p.add_argument("--hours", type=_positive_float, help="length of each trial in hours")
-    p.add_argument("--jobs", type=_positive_int,
-                   help="worker processes (default: all cores; 1 runs in this process)")
-    p.add_argument("--out", type=Path,
+    p.add_argument("--trials", type=_args.positive_int, help="number of trials")
+    p.add_argument("--hours", type=_args.positive_float, help="length of each trial in hours")
+    p.add_argument("--jobs", type=_args.jobs, help=_args.JOBS_HELP)
+    p.add_argument("--out", type=_args.out_dir(),
                    help="directory for resumable trial logs and results (rerun to resume)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -57,7 +40,8 @@ def register(subparsers: Any) -> None:
                     "(stable period), modal state, performance and traversals.")
     p.add_argument("file", type=Path, help="scenario TOML file")
     _common(p)
-    p.add_argument("--seed", type=int, help="root seed (default: the scenario's seed)")
+    p.add_argument("--seed", type=_args.seed,
+                   help="root seed, a non-negative integer (default: the scenario's seed)")
     p.set_defaults(func=_simulate, trials=None)
 
     e = subparsers.add_parser(
@@ -99,6 +83,8 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _state_table(dist: dict[str, dict[str, float | None]], **columns: dict[str, Any]) -> str:
+    import pandas as pd
+
     frame = pd.DataFrame(
         {"mean %": {s: v["mean"] for s, v in dist.items()},
          "sd %": {s: v["sd"] for s, v in dist.items()}})
@@ -120,6 +106,8 @@ def _experiment(args: argparse.Namespace) -> int:
     from tavc_sched.simulation.experiments import EXPERIMENTS, run_experiment
 
     if args.name == "list":
+        import pandas as pd
+
         rows = [{"name": e.name, "trials": e.trials, "paper": e.paper, "title": e.title}
                 for e in EXPERIMENTS.values()]
         if args.json:

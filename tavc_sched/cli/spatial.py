@@ -19,9 +19,8 @@ import argparse
 import sys
 from pathlib import Path
 
-import tomli_w
-
-from tavc_sched.simulation.scenario import Scenario, load_scenario
+from tavc_sched._errors import ModelError
+from tavc_sched.cli import _args
 
 
 def register(subparsers) -> None:
@@ -30,34 +29,46 @@ def register(subparsers) -> None:
         "calibrate", help="fit the queueing model to the spatial simulation",
         description=__doc__.split("\n\n")[1])
     cal.add_argument("scenario", help="scenario TOML file")
-    cal.add_argument("--out", help="model file to write (TOML); default: print only")
-    cal.add_argument("--max-robots", type=int, default=6, help="measure n = 1..N (default 6)")
-    cal.add_argument("--hours", type=float, default=2.0,
+    cal.add_argument("--out", type=_args.out_file(("toml",)), metavar="TOML",
+                     help="model file to write (TOML: the scenario with the fitted [queueing] "
+                          "table); default: print only")
+    cal.add_argument("--max-robots", type=_args.positive_int, default=6,
+                     help="measure n = 1..N robots per circuit (default 6)")
+    cal.add_argument("--hours", type=_args.positive_float, default=2.0,
                      help="simulated hours per trial and n (default 2)")
-    cal.add_argument("--trials", type=int, default=2, help="trials per n (default 2)")
-    cal.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
+    cal.add_argument("--trials", type=_args.positive_int, default=2,
+                     help="trials per n (default 2)")
+    cal.add_argument("--seed", type=_args.seed, default=None,
+                     help="seed, a non-negative integer (default: the scenario's)")
     cal.add_argument("--distribution", default="exponential",
                      choices=("exponential", "lognormal", "gamma", "deterministic"),
                      help="time distribution of the fitted model (default exponential, where "
                           "MVA is exact; the others are fitted on the queueing backend)")
-    cal.add_argument("--model-hours", type=float, default=10.0,
+    cal.add_argument("--model-hours", type=_args.positive_float, default=10.0,
                      help="hours per trial and n when the queueing backend fits or checks "
                           "the model (default 10)")
     cal.add_argument("--tune-layout", action="store_true",
                      help="first choose [spatial] dwell and avoid_margin (see docs/spatial.md)")
-    cal.add_argument("--target-traversal", type=float, default=None,
+    cal.add_argument("--target-traversal", type=_args.seconds, default=None,
                      help="with --tune-layout: t[k,3] in seconds (default 72, the paper's)")
-    cal.add_argument("--target-ratio", type=float, default=1.14,
+    cal.add_argument("--target-ratio", type=_args.positive_float, default=1.14,
                      help="with --tune-layout: t[k,4]/t[k,3] (default 1.14)")
     cal.set_defaults(func=_calibrate)
 
-    ren = subparsers.add_parser("render", help="draw the spatial simulation (Fig. 3 style)")
+    ren = subparsers.add_parser(
+        "render", help="draw the spatial simulation (Fig. 3 style)",
+        description="Simulate a scenario on the spatial backend and draw the arena, the "
+                    "robots and their recent paths after --seconds (an image), or the whole "
+                    "run as an animation (--gif).")
     ren.add_argument("scenario", help="scenario TOML file")
-    ren.add_argument("--out", required=True, help="PNG (or GIF with --gif) to write")
-    ren.add_argument("--seconds", type=float, default=None,
-                     help="simulated seconds (default 120 for PNG, 60 for GIF)")
+    ren.add_argument("--out", required=True, metavar="IMAGE",
+                     type=_args.out_file((*_args.IMAGE_EXTENSIONS, "gif")),
+                     help="image file to write (.png, .pdf, .svg, ...), or .gif with --gif")
+    ren.add_argument("--seconds", type=_args.seconds, default=None,
+                     help="simulated seconds (default 120 for an image, 60 for a GIF)")
     ren.add_argument("--gif", action="store_true", help="write an animation (needs pillow)")
-    ren.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
+    ren.add_argument("--seed", type=_args.seed, default=None,
+                     help="seed, a non-negative integer (default: the scenario's)")
     ren.set_defaults(func=_render)
 
 
@@ -66,7 +77,10 @@ def _say(msg: str) -> None:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
+    import tomli_w
+
     from tavc_sched.simulation.queueing_model import check_eq10_eq11
+    from tavc_sched.simulation.scenario import Scenario, load_scenario
     from tavc_sched.simulation.spatial.calibrate import (
         PAPER_TRAVERSAL_S,
         fit_queueing,
@@ -128,8 +142,14 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
+    from tavc_sched.simulation.scenario import load_scenario
     from tavc_sched.simulation.spatial.render import render_gif, render_png
 
+    is_gif = Path(args.out).suffix.lower() == ".gif"
+    if is_gif != bool(args.gif):
+        raise ModelError("an animation is written as .gif with --gif; an image as .png, .pdf, "
+                         f"... without it (got {Path(args.out).name}"
+                         f"{' with' if args.gif else ' without'} --gif)", key="--out")
     scenario = load_scenario(args.scenario)
     seed = args.seed if args.seed is not None else scenario.seed
     if args.gif:

@@ -4,55 +4,97 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
+
+from tavc_sched.cli import _args
+
+#: Seconds to wait for a Dask scheduler given by --scheduler before saying it is not there.
+CONNECT_TIMEOUT_S = 5
+
+
+def _level(text: str) -> float:
+    value = _args.finite_float(text)
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(f"expected a confidence level between 0 and 1, got {text!r}")
+    return value
+
+
+_level.__name__ = "confidence level"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``sweep`` and ``results`` to the ``tavc`` command line."""
     p = sub.add_parser("sweep", help="run a parameter sweep (local processes or a Dask cluster)",
                        description="Run every trial of a sweep file that is not yet in the "
-                                   "results store; an interrupted sweep resumes.")
+                                   "results store; each trial is written as it arrives, so an "
+                                   "interrupted sweep (Ctrl-C) resumes when rerun.")
     p.add_argument("file", help="sweep file (TOML, see docs/sweeps.md)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="address of a running Dask scheduler, e.g. tcp://host:8786")
-    where.add_argument("--local", metavar="N", type=int,
-                       help="start a local Dask cluster of N worker processes "
-                            "(default: one per core)")
-    p.add_argument("--out", metavar="DIR", help="results store (default: sweep-<name>)")
-    p.add_argument("--trials", metavar="N", type=int, help="trials per point (overrides the file)")
+                       help="address of a running Dask scheduler, e.g. tcp://host:8786 "
+                            f"(given up on after {CONNECT_TIMEOUT_S} s)")
+    where.add_argument("--local", metavar="N", type=_args.jobs,
+                       help="start a local Dask cluster of N worker processes, a positive "
+                            "integer (default: one per core)")
+    p.add_argument("--out", metavar="DIR", type=_args.out_dir(),
+                   help="results store directory (default: sweep-<name>; rerun to resume)")
+    p.add_argument("--trials", metavar="N", type=_args.positive_int,
+                   help="trials per point, a positive integer (overrides the file)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_sweep)
 
-    r = sub.add_parser("results", help="summarise a sweep store: tables with t intervals, plots")
+    r = sub.add_parser("results", help="summarise a sweep store: tables with t intervals, plots",
+                       description="Summarise a results store written by tavc sweep: per-point "
+                                   "tables with t confidence intervals (CSV) and heatmaps (PNG).")
     r.add_argument("dir", help="results store written by `tavc sweep`")
-    r.add_argument("--out", metavar="DIR", help="output directory (default: DIR/summary)")
-    r.add_argument("--x", help="heatmap x axis (default learner.epsilon)")
-    r.add_argument("--y", help="heatmap y axis (default w1/w2 when a circuit value varies)")
-    r.add_argument("--level", type=float, default=0.9, help="confidence level (default 0.9)")
+    r.add_argument("--out", metavar="DIR", type=_args.out_dir(),
+                   help="output directory for tables and plots (default: DIR/summary)")
+    r.add_argument("--x", help="heatmap x axis, a swept parameter (default learner.epsilon)")
+    r.add_argument("--y", help="heatmap y axis, a swept parameter (default w1/w2 when a "
+                               "circuit value varies)")
+    r.add_argument("--level", type=_level, default=0.9,
+                   help="confidence level of the intervals, between 0 and 1 (default 0.9)")
     r.add_argument("--share", choices=("optimal", "equilibrium"), default="optimal",
                    help="which predicted state the share heatmap shows")
     r.add_argument("--no-plots", action="store_true", help="tables only")
     r.set_defaults(func=_results)
 
 
-def _sweep(args: argparse.Namespace) -> int:
+def _connect(address: str) -> Any:
+    """A client of the scheduler at ``address``, or a ModelError within the timeout."""
+    from distributed import Client
+
     from tavc_sched._errors import ModelError
+
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ModelError(f"cannot reach a Dask scheduler at {address} within "
+                         f"{CONNECT_TIMEOUT_S} s ({reason}); start one with `dask scheduler` "
+                         "or leave --scheduler out for local processes",
+                         key="--scheduler") from None
+
+
+def _sweep(args: argparse.Namespace) -> int:
     from tavc_sched.sweeps.run import default_out, run_sweep
     from tavc_sched.sweeps.spec import load_sweep
 
     spec = load_sweep(args.file)
     if args.trials is not None:
-        if args.trials < 1:
-            raise ModelError(f"expected at least 1, got {args.trials}", key="--trials")
         spec = spec.with_trials(args.trials)
     out = args.out or default_out(spec)
+    client = _connect(args.scheduler) if args.scheduler else None
     try:
-        run = run_sweep(spec, out, scheduler=args.scheduler, local=args.local,
-                        progress=not args.quiet)
+        run = run_sweep(spec, out, client=client, local=args.local, progress=not args.quiet)
     except KeyboardInterrupt:
         # Finished trials are in the store already; say how to go on, not a traceback.
         print(f"tavc sweep: interrupted; finished trials are kept in {out}, run the same "
               "command again to resume", file=sys.stderr)
         return 130
+    finally:
+        if client is not None:
+            client.close()
     rate = f", {run.throughput:.2f} trials/s on {run.workers} workers" if run.ran else ""
     print(f"{spec.name}: {run.ran} trials run, {run.skipped} already done, "
           f"{run.total} in all ({len(spec.points)} points x {spec.trials}) in "
@@ -62,9 +104,16 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _results(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     import pandas as pd
 
+    from tavc_sched._errors import ModelError
     from tavc_sched.sweeps.summary import write_summary
+
+    if not Path(args.dir).is_dir():
+        raise ModelError("expected a results store directory written by `tavc sweep`",
+                         file=str(args.dir))
 
     written = write_summary(args.dir, args.out, x=args.x, y=args.y, level=args.level,
                             share=f"{args.share}_share_pct", plots=not args.no_plots)

@@ -2,7 +2,9 @@
 
 HiGHS prints a copyright banner to the process's standard output (file descriptor 1,
 from C++) the first time a solver object is created, whatever ``verbose`` says. That
-would corrupt ``tavc nash --json`` output, so solves run with fd 1 sent to stderr.
+would corrupt ``tavc nash --json`` output and clutter stderr (the one place a command's
+errors go), so solves run with fd 1 sent to the null device; a failure is still reported
+from cvxpy's status.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from tavc_sched._errors import SolverError
 
 
 @contextlib.contextmanager
-def _stdout_to_stderr():
+def _stdout_to_devnull():
     try:
         fd = sys.stdout.fileno()
     except (AttributeError, OSError, ValueError):  # pytest capture, notebooks
@@ -23,13 +25,15 @@ def _stdout_to_stderr():
         return
     sys.stdout.flush()
     saved = os.dup(fd)
+    null = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(sys.stderr.fileno(), fd)
+        os.dup2(null, fd)
         yield
     finally:
         sys.stdout.flush()
         os.dup2(saved, fd)
         os.close(saved)
+        os.close(null)
 
 
 def solve(problem) -> None:
@@ -38,7 +42,7 @@ def solve(problem) -> None:
 
     solver = "HIGHS" if "HIGHS" in cp.installed_solvers() else None
     try:
-        with _stdout_to_stderr():
+        with _stdout_to_devnull():
             problem.solve(solver=solver)
     except cp.SolverError as exc:  # pragma: no cover
         raise SolverError(f"LP solver failed: {exc}") from exc

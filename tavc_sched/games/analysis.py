@@ -168,15 +168,23 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
 
 
 def _mixed(game: Game, e) -> dict:
+    named = [list(zip(game.strategy_names[i], s, strict=True)) for i, s in enumerate(e.strategies)]
     return {
-        "strategies": [
-            {game.strategy_names[i][k]: _frac(p) for k, p in enumerate(s)} for i, s in enumerate(e.strategies)
-        ],
+        # Per player {strategy: probability}: floats to compute with, and beside them the
+        # exact fractions (vertex enumeration is exact); "strategies" is the older key.
+        "probabilities_by_name": [{k: float(p) for k, p in s} for s in named],
+        "strategies_exact": [{k: str(p) for k, p in s} for s in named],
+        "strategies": [{k: _frac(p) for k, p in s} for s in named],
         "probabilities": e.as_floats(),
         "payoffs": [float(x) for x in e.payoffs],
         "pure": e.is_pure(),
         "regret": e.regret,
     }
+
+
+def _g(x) -> str:
+    """A number for people (7 significant digits); JSON keeps full precision."""
+    return "-" if x is None else f"{float(x):.7g}"
 
 
 def format_report(r: dict) -> str:
@@ -186,7 +194,8 @@ def format_report(r: dict) -> str:
     if r["pure_equilibria"]:
         lines.append("pure equilibria" + (f" (epsilon {r['epsilon']})" if r["epsilon"] else "") + ":")
         for e in r["pure_equilibria"][:20]:
-            lines.append(f"  [{', '.join(e['profile'])}]  state {e['state']}  payoffs {e['payoffs']}  total {e['welfare']:g}")
+            lines.append(f"  [{', '.join(e['profile'])}]  state {e['state']}  payoffs "
+                         f"[{', '.join(_g(x) for x in e['payoffs'])}]  total {_g(e['welfare'])}")
         if len(r["pure_equilibria"]) > 20:
             lines.append(f"  ... {len(r['pure_equilibria'])} in all")
     else:
@@ -195,13 +204,14 @@ def format_report(r: dict) -> str:
         lines.append("mixed equilibria (extreme points):" + ("  [degenerate game]" if r.get("degenerate") else ""))
         for e in r["mixed_equilibria"]:
             lines.append("  " + "; ".join(", ".join(f"{k}={v}" for k, v in s.items()) for s in e["strategies"])
-                         + f"  payoffs {[round(x, 6) for x in e['payoffs']]}")
+                         + f"  payoffs [{', '.join(_g(x) for x in e['payoffs'])}]")
         if r.get("has_continuum"):
             lines.append("  continua of equilibria exist (see nash_sets)")
     so = r["social_optimum"]
-    lines.append(f"social optimum: total {so['welfare']:g} at "
+    lines.append(f"social optimum: total {_g(so['welfare'])} at "
                  + ", ".join("[" + ", ".join(p["profile"]) + "]" for p in so["profiles"][:5]))
-    lines.append(f"price of anarchy {r['price_of_anarchy']}, price of stability {r['price_of_stability']}")
+    lines.append(f"price of anarchy {_g(r['price_of_anarchy'])}, price of stability "
+                 f"{_g(r['price_of_stability'])}")
     if r["cycles"]:
         for c in r["cycles"]:
             lines.append("closed cycle (learners never settle): " + " , ".join("[" + ", ".join(p) + "]" for p in c))

@@ -37,7 +37,7 @@ instead, for payoffs that are decimal approximations of rationals.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from itertools import combinations
 from math import comb
@@ -58,6 +58,24 @@ class MixedEquilibrium:
     strategies: tuple[tuple[Fraction, ...], ...]
     payoffs: tuple[Fraction, ...]
     regret: float
+    #: Strategy names per player (from the game), so results read by name; not compared.
+    strategy_names: tuple[tuple[str, ...], ...] | None = field(default=None, compare=False,
+                                                                repr=False)
+
+    @property
+    def by_name(self) -> list[dict[str, float]]:
+        """Per player, ``{strategy name: probability}`` (floats); indices stay in ``strategies``.
+
+        Examples
+        --------
+        >>> g = Game.from_bimatrix([[2, 4], [4, 2]], [[2, 1], [1, 2]], maximize=False)
+        >>> all_equilibria(g).extreme[0].by_name
+        [{'k1': 0.5, 'k2': 0.5}, {'k1': 0.5, 'k2': 0.5}]
+        """
+        names = self.strategy_names or tuple(
+            tuple(f"s{k + 1}" for k in range(len(s))) for s in self.strategies)
+        return [{n: float(p) for n, p in zip(ns, s, strict=True)}
+                for ns, s in zip(names, self.strategies, strict=True)]
 
     def as_floats(self) -> list[list[float]]:
         """Probabilities as floats."""
@@ -153,7 +171,8 @@ def _vertices(
 
 
 def all_equilibria(
-    game: Game, *, max_denominator: int | None = None, max_bases: int = 200_000
+    game: Game, *, exact: bool = True, max_denominator: int | None = None,
+    max_bases: int = 200_000,
 ) -> BimatrixEquilibria:
     """All extreme Nash equilibria and maximal Nash subsets of a two-player game.
 
@@ -161,6 +180,10 @@ def all_equilibria(
     ----------
     game
         A two-player game (rewards or costs).
+    exact
+        ``True`` (default): probabilities and payoffs as :class:`fractions.Fraction`, as
+        computed; ``False``: the same equilibria with floats (what float payoffs are
+        usually compared with). The enumeration is exact either way.
     max_denominator
         Round payoffs to fractions with at most this denominator (default: exact).
     max_bases
@@ -183,6 +206,13 @@ def all_equilibria(
     >>> res = all_equilibria(g)
     >>> res.degenerate, res.has_continuum
     (True, True)
+
+    Floats instead of fractions, and names beside indices:
+
+    >>> g = Game.from_bimatrix([[0.1, 0.3], [0.3, 0.1]], [[0.2, 0.1], [0.1, 0.2]], maximize=False)
+    >>> e = all_equilibria(g, exact=False).extreme[0]
+    >>> e.strategies, e.by_name[0]
+    (((0.5, 0.5), (0.5, 0.5)), {'k1': 0.5, 'k2': 0.5})
     """
     if game.n_players != 2:
         raise ModelError(f"all_equilibria needs a two-player game, got {game.n_players} players")
@@ -221,7 +251,15 @@ def all_equilibria(
         norm_pairs.append((xn, yn))
         extreme.append(_make_equilibrium(game, xn, yn, a, b, sa, sb))
     extreme.sort(key=lambda e: tuple(-p for s in e.strategies for p in s))
-    return BimatrixEquilibria(extreme, _nash_sets(norm_pairs), degenerate)
+    names = tuple(tuple(s) for s in game.strategy_names)
+    extreme = [replace(e, strategy_names=names) for e in extreme]
+    sets = _nash_sets(norm_pairs)
+    if not exact:
+        extreme = [replace(e, strategies=tuple(tuple(float(p) for p in s) for s in e.strategies),
+                           payoffs=tuple(float(p) for p in e.payoffs)) for e in extreme]
+        sets = [NashSet(tuple(tuple(float(v) for v in x) for x in s.row),
+                        tuple(tuple(float(v) for v in y) for y in s.column)) for s in sets]
+    return BimatrixEquilibria(extreme, sets, degenerate)
 
 
 def _make_equilibrium(game, x, y, a, b, sa, sb) -> MixedEquilibrium:

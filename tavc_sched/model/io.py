@@ -5,7 +5,6 @@ Every error names the file, the key (a dotted path) and what was expected.
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -348,18 +347,10 @@ def load_problem(path: str | Path) -> Problem:
     >>> p.interaction.kind, p.m, p.K
     ('table', 2, 2)
     """
+    from tavc_sched.model.kinds import read_toml
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelError("no such file", file=str(path)) from None
-    except UnicodeDecodeError:
-        raise ModelError("expected a UTF-8 text (TOML) file", file=str(path)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"not valid TOML: {exc}", file=str(path)) from None
-    return problem_from_mapping(data, file=str(path))
+    return problem_from_mapping(read_toml(path), file=str(path))
 
 
 def problem_to_mapping(problem: Problem) -> dict:

@@ -86,19 +86,31 @@ class TaskClass:
 
 @dataclass(frozen=True)
 class Job:
-    """A job: weight ``w_i``, class index ``cls`` and processing requirement ``work``."""
+    """A job: weight ``w_i``, class ``cls`` and processing requirement ``work``.
+
+    ``cls`` is a class index or a class name; a :class:`Problem` turns a name into the
+    index of that class (so ``problem.jobs[i].cls`` is always an index).
+
+    Examples
+    --------
+    >>> Job("J1", cls=1).cls, Job("J2", cls="heavy").cls
+    (1, 'heavy')
+    """
 
     name: str
     weight: float = 1.0
-    cls: int = 0
+    cls: int | str = 0
     work: float = 1.0
 
     def __post_init__(self) -> None:
         _name(self.name, "name")
         object.__setattr__(self, "weight", _positive(self.weight, "weight"))
         object.__setattr__(self, "work", _positive(self.work, "work"))
-        if not isinstance(self.cls, int | np.integer) or self.cls < 0:
-            raise ModelError(f"expected a class index, got {self.cls!r}", key="class")
+        if isinstance(self.cls, str):
+            if not self.cls.strip():
+                raise ModelError(f"expected a class name or index, got {self.cls!r}", key="class")
+        elif isinstance(self.cls, bool) or not isinstance(self.cls, int | np.integer) or self.cls < 0:
+            raise ModelError(f"expected a class index or name, got {self.cls!r}", key="class")
 
 
 def _unique(names: Sequence[str], key: str) -> None:
@@ -144,6 +156,17 @@ class Problem:
         _unique([m.name for m in self.machines], "machines")
         _unique([c.name for c in self.classes], "classes")
         _unique([j.name for j in self.jobs], "jobs")
+        # Jobs may name their class; store the index, which every solver works with.
+        by_name = {c.name: k for k, c in enumerate(self.classes)}
+        jobs = []
+        for idx, job in enumerate(self.jobs):
+            if isinstance(job.cls, str):
+                if job.cls not in by_name:
+                    raise ModelError(f"unknown class {job.cls!r}; known: {', '.join(by_name)}",
+                                     key=f"jobs[{idx}].class")
+                job = dataclasses.replace(job, cls=by_name[job.cls])
+            jobs.append(job)
+        object.__setattr__(self, "jobs", tuple(jobs))
         for idx, job in enumerate(self.jobs):
             if job.cls >= self.K:
                 raise ModelError(f"class index {job.cls} out of range (K = {self.K})", key=f"jobs[{idx}].class")
@@ -174,6 +197,19 @@ class Problem:
     def values(self) -> np.ndarray:
         """Class values ``w_k`` as an array."""
         return np.array([c.value for c in self.classes], dtype=float)
+
+    @property
+    def job_classes(self) -> list[str]:
+        """The class name of every job, in job order (beside the indices ``job.cls``).
+
+        Examples
+        --------
+        >>> p = Problem(machines=(Machine("m"),), classes=(TaskClass("a"), TaskClass("b")),
+        ...             jobs=(Job("J1", cls="b"), Job("J2", cls=0)))
+        >>> p.jobs[0].cls, p.job_classes
+        (1, ['b', 'a'])
+        """
+        return [self.classes[j.cls].name for j in self.jobs]
 
     def class_name(self, k: int | None) -> str:
         """Name of class ``k`` (``"idle"`` for ``None``)."""

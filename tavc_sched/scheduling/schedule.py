@@ -115,6 +115,21 @@ class Schedule:
         """All scheduled job indices, machine by machine."""
         return tuple(step.job for seq in self.sequences for step in seq)
 
+    def names(self, problem: Any) -> dict[str, list[str]]:
+        """The schedule by name: machine name -> its job names in order (indices stay).
+
+        Waits (``not_before``, ``after``) are left out; :meth:`to_mapping` keeps them.
+
+        Examples
+        --------
+        >>> from types import SimpleNamespace as NS
+        >>> prob = NS(machines=[NS(name="M1"), NS(name="M2")], jobs=[NS(name="a"), NS(name="b")])
+        >>> Schedule([[1, 0], []]).names(prob)
+        {'M1': ['b', 'a'], 'M2': []}
+        """
+        return {problem.machines[j].name: [problem.jobs[step.job].name for step in seq]
+                for j, seq in enumerate(self.sequences)}
+
     def machine_of(self, job: int) -> int:
         """Return the machine index that processes ``job``."""
         for j, seq in enumerate(self.sequences):

@@ -16,7 +16,6 @@ import copy
 import functools
 import importlib
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -456,15 +455,15 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def read_toml(path: Path) -> dict[str, Any]:
-    """Read a TOML file; a syntax error is a :class:`ModelError` naming the file.
+    """Read a TOML file; a missing file, a directory, non-UTF-8 bytes or a syntax error is
+    a :class:`ModelError` naming the file.
 
-    Shared by the scenario and sweep loaders.
+    Shared by the scenario, network and sweep loaders; the rule is the problem loader's
+    (:func:`tavc_sched.model.kinds.read_toml`).
     """
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"not valid TOML: {exc}", file=str(path)) from None
+    from tavc_sched.model.kinds import read_toml as _read
+
+    return _read(path)
 
 
 def _deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -670,6 +669,9 @@ def _build_robots(raw: Any, *, file: str | None, circuits: Sequence[str]) -> tup
             if req not in raw:
                 raise ModelError("missing required key", file=file, key=f"robots.{req}")
         count = _integer(raw["count"], file=file, key="robots.count")
+        if count < 1:
+            raise ModelError(f"expected at least one robot, got {count}", file=file,
+                             key="robots.count")
         speed = _number(raw["speed"], file=file, key="robots.speed", minimum=0.0, strict=True)
         group = _optional_group(raw.get("group"), file=file, key="robots.group")
         start = _optional_circuit(raw.get("start"), file=file, key="robots.start", circuits=circuits)

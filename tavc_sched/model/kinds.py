@@ -1,0 +1,114 @@
+"""Reading TOML files, and telling which kind of toolkit file one is.
+
+Every loader (problems, scenarios, networks, sweeps) reads its file with
+:func:`read_toml`, so a missing file, a directory, bytes that are not UTF-8 and a syntax
+error get the same one-line :class:`~tavc_sched._errors.ModelError` naming the file
+whichever command reads it. :func:`file_kind` is the one rule that tells a problem from
+a scenario, a network or a sweep (``tavc validate`` and ``tavc mva`` both use it).
+
+Only the standard library is imported here: ``tavc validate`` must start at once.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal
+
+from tavc_sched._errors import ModelError
+
+__all__ = ["KINDS", "FileKind", "file_kind", "kind_of_mapping", "read_toml"]
+
+FileKind = Literal["problem", "scenario", "network", "sweep"]
+
+#: The kinds of file, and the top-level tables that mark each (first match wins).
+KINDS: dict[str, tuple[str, ...]] = {
+    "sweep": ("sweep", "grid", "sample", "set", "convergence"),
+    "network": ("network", "stations"),
+    "scenario": ("scenario", "circuits", "extends", "robots", "arena", "learner", "events",
+                 "queueing", "spatial"),
+    "problem": ("problem", "machines", "jobs", "classes", "interaction"),
+}
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file; every way it can fail is a :class:`ModelError` naming the file.
+
+    The rule (the problem loader's since the start): the file must exist, be a regular
+    file, be UTF-8 text and parse as TOML.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> d = tempfile.mkdtemp()
+    >>> read_toml(d)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    tavc_sched._errors.ModelError: ...: is a directory, expected a TOML file
+    >>> p = os.path.join(d, "bad.toml")
+    >>> _ = open(p, "wb").write(b"name = '\\xff'")
+    >>> read_toml(p)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    tavc_sched._errors.ModelError: .../bad.toml: expected a UTF-8 text (TOML) file, found byte 0xff at offset 8
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ModelError("no such file", file=str(path)) from None
+    except IsADirectoryError:
+        raise ModelError("is a directory, expected a TOML file", file=str(path)) from None
+    except PermissionError:
+        raise ModelError("permission denied (cannot read the file)", file=str(path)) from None
+    except OSError as exc:
+        raise ModelError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelError(
+            f"expected a UTF-8 text (TOML) file, found byte 0x{raw[exc.start]:02x} at offset "
+            f"{exc.start}", file=str(path)) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"not valid TOML: {exc}", file=str(path)) from None
+
+
+def kind_of_mapping(data: Mapping[str, Any], *, file: str | None = None) -> FileKind:
+    """The kind of a parsed file, told by its top-level tables (see :data:`KINDS`).
+
+    Examples
+    --------
+    >>> kind_of_mapping({"extends": "base.toml", "learner": {"epsilon": 0.2}})
+    'scenario'
+    >>> kind_of_mapping({"network": {}, "stations": []})
+    'network'
+    >>> kind_of_mapping({"machines": [{"name": "m1"}]})
+    'problem'
+    >>> kind_of_mapping({})
+    Traceback (most recent call last):
+    ...
+    tavc_sched._errors.ModelError: cannot tell the kind of file: expected a problem ([[machines]]), scenario ([[circuits]] or extends), network ([[stations]]) or sweep ([sweep]) file
+    """
+    for kind, marks in KINDS.items():
+        if any(k in data for k in marks):
+            return kind  # type: ignore[return-value]
+    raise ModelError(
+        "cannot tell the kind of file: expected a problem ([[machines]]), scenario "
+        "([[circuits]] or extends), network ([[stations]]) or sweep ([sweep]) file",
+        file=file)
+
+
+def file_kind(path: str | Path) -> FileKind:
+    """``"problem"``, ``"scenario"``, ``"network"`` or ``"sweep"``: which loader reads ``path``.
+
+    Examples
+    --------
+    >>> from tavc_sched.model import model_path
+    >>> [file_kind(model_path(p)) for p in ("paper/table5.toml", "scenarios/base.toml",
+    ...  "networks/two_queues.toml", "sweeps/discount_grid.toml")]
+    ['problem', 'scenario', 'network', 'sweep']
+    """
+    return kind_of_mapping(read_toml(path), file=str(path))
