@@ -2,11 +2,13 @@
 
 Run on one core (the process pins itself to one CPU where the OS allows it):
 
-    /work/venv/bin/python benchmarks/bench_scheduling.py [--instances 5] [--seed 0]
+    .venv/bin/python benchmarks/bench_scheduling.py [--instances 5] [--seed 0] [--rows ...]
 
 Targets (issue): classical R||ΣwC with 3 machines and 12 jobs proven optimal in <= 1 s,
 4 machines and 20 jobs in <= 10 s; R_ID with a count-based interaction, 3 machines and
-8 jobs, in <= 10 s. Instances: p_ij uniform on 1..100, w_j on 1..10 (integers, so CP-SAT
+8 jobs, in <= 10 s; the UPMSP-TWCT benchmark size, 4 machines and 40 jobs (p_ij on 1..30,
+w_j on 1..100, ``instances.random_twct_problem``), in <= 10 s (row ``twct40``: branch and
+price beside the MILP with a time limit, measured in the same run). Instances: p_ij uniform on 1..100, w_j on 1..10 (integers, so CP-SAT
 solves the very same instances); count-based times t[k, n] = t1_k * growth^(n-1) with
 growth factors drawn in [1.0, 1.6] ("mild") or [1.0, 3.0] ("strong" interference). Every
 row checks that all solvers report the same optimum.
@@ -22,7 +24,7 @@ import time
 import numpy as np
 
 from tavc_sched.model import Problem
-from tavc_sched.scheduling.instances import random_count_problem
+from tavc_sched.scheduling.instances import random_count_problem, random_twct_problem
 from tavc_sched.scheduling.reductions import unrelated_problem
 from tavc_sched.scheduling.semantics import evaluate
 from tavc_sched.scheduling.solvers import solve
@@ -146,22 +148,67 @@ def bench_interaction(
     print(f"  -> bnb        {summary(ts)}  nodes median {int(statistics.median(nodes))}")
 
 
+def bench_twct(n: int, m: int, instances: int, seed: int, ref: str, ref_limit: float) -> None:
+    """Branch and price (no limit) beside a reference solver with a time limit."""
+    # Numba compiles the pricing DP on first use (cached on disk afterwards): pay it here.
+    warm, dt = timed(solve, random_twct_problem(np.random.default_rng(0), 6, 2), "branch_price")
+    print(f"  (warm-up solve incl. numba load/compile: {dt:.2f} s)")
+    rng = np.random.default_rng(seed)
+    ts, ref_ts, proven = [], [], 0
+    for k in range(instances):
+        prob = random_twct_problem(rng, n, m)
+        r, dt = timed(solve, prob, "branch_price")
+        ts.append(dt)
+        proven += r.status == "optimal"
+        q, qdt = timed(solve, prob, ref, time_limit=ref_limit)
+        ref_ts.append(qdt)
+        # A proven optimum is never beaten by the reference's incumbent, and the
+        # reference's bound never exceeds it.
+        ok = q.objective >= r.objective - 1e-6 and q.best_bound <= r.objective + 1e-6
+        print(
+            f"  R{m}||ΣwC n={n} #{k}: branch_price {r.status} {r.objective:.0f} gap "
+            f"{100 * r.gap:.2f}% nodes {r.nodes} {dt:.3f}s | {ref} ({ref_limit:g} s limit) "
+            f"{q.status} {q.objective:.0f} bound {q.best_bound:.0f} gap {100 * q.gap:.2f}% "
+            f"{qdt:.3f}s | consistent: {ok}"
+        )
+    print(f"  -> branch_price {summary(ts)}  proven {proven}/{instances}")
+    print(f"  -> {ref:12s} {summary(ref_ts)}")
+
+
+ROWS = ("classical12", "classical20", "twct40", "interaction")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--instances", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cp-limit", type=float, default=20.0, help="CP-SAT time limit (s)")
+    parser.add_argument(
+        "--rows", default=",".join(ROWS), help=f"comma-separated rows to run ({', '.join(ROWS)})"
+    )
+    parser.add_argument(
+        "--ref", default="milp", choices=("milp", "enumerate"), help="reference for twct40"
+    )
+    parser.add_argument("--ref-limit", type=float, default=10.0, help="its time limit (s)")
     args = parser.parse_args()
+    rows = set(args.rows.split(","))
     print(
         f"bench_scheduling: {pin_one_core()}; {args.instances} instances per row, seed {args.seed}"
     )
-    print("classical R3||ΣwC, 12 jobs (target <= 1 s):")
-    bench_classical(12, 3, args.instances, args.seed, ("enumerate", "milp"), args.cp_limit)
-    print("classical R4||ΣwC, 20 jobs (target <= 10 s):")
-    bench_classical(20, 4, args.instances, args.seed + 1, ("enumerate", "milp"), args.cp_limit)
-    print("R_ID count-based, 3 machines, 8 jobs (target <= 10 s):")
-    bench_interaction(8, 3, args.instances, args.seed + 2, (1.0, 1.6), "mild")
-    bench_interaction(8, 3, args.instances, args.seed + 3, (1.0, 3.0), "strong")
+    solvers = ("enumerate", "milp", "branch_price")
+    if "classical12" in rows:
+        print("classical R3||ΣwC, 12 jobs (target <= 1 s):")
+        bench_classical(12, 3, args.instances, args.seed, solvers, args.cp_limit)
+    if "classical20" in rows:
+        print("classical R4||ΣwC, 20 jobs (target <= 10 s):")
+        bench_classical(20, 4, args.instances, args.seed + 1, solvers, args.cp_limit)
+    if "twct40" in rows:
+        print("classical R4||ΣwC, 40 jobs, p on 1..30, w on 1..100 (target <= 10 s):")
+        bench_twct(40, 4, args.instances, args.seed + 4, args.ref, args.ref_limit)
+    if "interaction" in rows:
+        print("R_ID count-based, 3 machines, 8 jobs (target <= 10 s):")
+        bench_interaction(8, 3, args.instances, args.seed + 2, (1.0, 1.6), "mild")
+        bench_interaction(8, 3, args.instances, args.seed + 3, (1.0, 3.0), "strong")
 
 
 if __name__ == "__main__":

@@ -53,10 +53,11 @@ def choose_solver(problem: Any) -> str:
 
     Classical one-machine problems: ``wspt``; classical with equal weights:
     ``assignment``; other classical: ``enumerate`` up to 2e6 assignments (m^n; both it
-    and branch and price take milliseconds there, enumeration without the HiGHS start-up),
-    else ``branch_price`` when times are multiples of 0.001 and its pricing DP is not
-    refused (measured on 4 x 20 random R||ΣwC: 0.01-0.3 s against enumeration's
-    0.1-0.7 s; 4 x 40: 0.1-0.3 s, where enumeration and MILP take minutes), else
+    and branch and price take milliseconds there, enumeration without the ~0.5 s of
+    loading numba's cached DP and HiGHS), else ``branch_price`` when times are
+    multiples of 0.001 and its pricing DP is not refused (measured, benchmarks/: 4 x 20
+    random R||ΣwC 0.014-0.023 s against enumeration's 0.035-0.64 s; 4 x 40 0.08-0.16 s,
+    where enumeration and the MILP do not prove optimality in 10 s), else
     ``enumerate+milp`` (enumeration with a node budget, then the MILP);
     interaction-dependent: ``bnb``.
 

@@ -109,7 +109,12 @@ def solve_milp(
         constraints.append(x[np.array(forbidden)] == 0)
     prob = cp.Problem(cp.Minimize(objective), constraints)
     # output_flag off: the HiGHS banner would otherwise corrupt `tavc solve --json` on stdout.
-    options: dict[str, Any] = {"mip_rel_gap": 0.0, "mip_abs_gap": 1e-9, "output_flag": False}
+    options: dict[str, Any] = {
+        "mip_rel_gap": 0.0,
+        "mip_abs_gap": 1e-9,
+        "output_flag": False,
+        "log_to_console": False,
+    }
     if time_limit is not None:
         options["time_limit"] = float(max(time_limit - limits.elapsed(), 1e-3))
     if node_limit is not None:
