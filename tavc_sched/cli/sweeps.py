@@ -76,6 +76,32 @@ def _connect(address: str) -> Any:
                          key="--scheduler") from None
 
 
+def _local(n_workers: int | None) -> Any:
+    """A local cluster whose worker processes ignore Ctrl-C.
+
+    Ctrl-C in a terminal interrupts the whole process group; workers that took it would
+    each print a traceback. They inherit an ignored SIGINT (Python and asyncio leave an
+    ignored SIGINT alone), and this process, which writes the store, handles Ctrl-C.
+    """
+    import signal
+
+    from tavc_sched.sweeps.run import local_client
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return local_client(n_workers)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _all_done(spec: Any, out: Any) -> bool:
+    from tavc_sched.sweeps.store import ResultStore
+
+    store = ResultStore(out)
+    return all(len({i for i in store.finished(p.id) if i < spec.trials}) >= spec.trials
+               for p in spec.points)
+
+
 def _sweep(args: argparse.Namespace) -> int:
     from tavc_sched.sweeps.run import default_out, run_sweep
     from tavc_sched.sweeps.spec import load_sweep
@@ -84,9 +110,14 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.trials is not None:
         spec = spec.with_trials(args.trials)
     out = args.out or default_out(spec)
-    client = _connect(args.scheduler) if args.scheduler else None
+    client = cluster = None
     try:
-        run = run_sweep(spec, out, client=client, local=args.local, progress=not args.quiet)
+        if args.scheduler:
+            client = _connect(args.scheduler)
+        elif not _all_done(spec, out):  # a finished store needs no cluster
+            client = _local(args.local)
+            cluster = client.cluster
+        run = run_sweep(spec, out, client=client, progress=not args.quiet)
     except KeyboardInterrupt:
         # Finished trials are in the store already; say how to go on, not a traceback.
         print(f"tavc sweep: interrupted; finished trials are kept in {out}, run the same "
@@ -95,6 +126,8 @@ def _sweep(args: argparse.Namespace) -> int:
     finally:
         if client is not None:
             client.close()
+        if cluster is not None:
+            cluster.close()
     rate = f", {run.throughput:.2f} trials/s on {run.workers} workers" if run.ran else ""
     print(f"{spec.name}: {run.ran} trials run, {run.skipped} already done, "
           f"{run.total} in all ({len(spec.points)} points x {spec.trials}) in "

@@ -1,0 +1,90 @@
+"""``tavc sweep`` on Ctrl-C and with a scheduler that is not there, as a user sees it."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tavc_sched.model import model_path
+
+pytest.importorskip("distributed")
+
+SWEEP = """
+[sweep]
+name = "ctrl-c"
+base = "{base}"
+seed = 3
+trials = 200
+hours = 0.3
+convergence_hours = 0.1
+
+[convergence]
+window_hours = 0.1
+
+[grid]
+"learner.epsilon" = [0.05, 0.2]
+"""
+
+
+def _tavc(*argv: str, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "tavc_sched.cli", *argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def _trials(store: Path) -> dict[Path, bytes]:
+    return {p: p.read_bytes() for p in store.rglob("trial-*.parquet")}
+
+
+def test_ctrl_c_prints_one_line_exits_130_and_the_rerun_resumes(tmp_path):
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(SWEEP.format(base=model_path("scenarios/paper_base.toml")))
+    store = tmp_path / "store"
+    # A session of its own, so the test can do what Ctrl-C in a terminal does: send
+    # SIGINT to the whole process group, Dask's worker processes included.
+    proc = _tavc("sweep", str(sweep), "--local", "1", "--out", str(store), "--quiet",
+                 start_new_session=True)
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and len(_trials(store)) < 2 and proc.poll() is None:
+        time.sleep(0.1)
+    assert proc.poll() is None, "the sweep ended before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert err.strip().splitlines() == [
+        f"tavc sweep: interrupted; finished trials are kept in {store}, run the same command "
+        "again to resume"]
+    before = _trials(store)
+    assert len(before) >= 2
+
+    # The rerun (2 trials per point) skips what is stored and rewrites none of it.
+    done_small = sum(1 for p in before if int(p.stem.split("-")[1]) < 2)
+    rerun = _tavc("sweep", str(sweep), "--local", "1", "--out", str(store), "--quiet",
+                  "--trials", "2")
+    out, err = rerun.communicate(timeout=120)
+    assert rerun.returncode == 0, err
+    assert re.search(rf"\b{4 - done_small} trials run, {done_small} already done, 4 in all", err), err
+    after = _trials(store)
+    assert all(after[p] == data for p, data in before.items())
+
+
+def test_an_unreachable_scheduler_is_exit_2_within_10_s(tmp_path):
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(SWEEP.format(base=model_path("scenarios/paper_base.toml")))
+    start = time.monotonic()
+    proc = _tavc("sweep", str(sweep), "--scheduler", "tcp://127.0.0.1:1",
+                 "--out", str(tmp_path / "store"))
+    _, err = proc.communicate(timeout=60)
+    elapsed = time.monotonic() - start
+    assert proc.returncode == 2
+    assert elapsed < 10, f"took {elapsed:.1f} s"
+    (line,) = err.strip().splitlines()
+    assert line.startswith("tavc sweep: error: --scheduler: cannot reach a Dask scheduler at "
+                           "tcp://127.0.0.1:1")
+    assert not (tmp_path / "store").exists()  # nothing written for a sweep that never ran
