@@ -49,6 +49,7 @@ def interrupting_callback(seen):
                                           for s in ((14, 3), 14)])),
         ("branch_price", random_twct_problem(np.random.default_rng(0), 40, 4)),
         ("bnb", random_count_problem(np.random.default_rng(2), 7, 3)),
+        ("milp", random_twct_problem(np.random.default_rng(0), 20, 4)),
     ],
 )
 def test_keyboard_interrupt_from_progress_stops_with_incumbent_and_bound(
@@ -64,7 +65,7 @@ def test_keyboard_interrupt_from_progress_stops_with_incumbent_and_bound(
         opt = solve(prob, solver).objective
         assert r.best_bound <= opt + 1e-6 <= r.objective + 1e-6
     else:
-        assert solver == "bnb" and r.status == "optimal"
+        assert solver in ("bnb", "milp") and r.status == "optimal"
 
 
 def test_progress_reports_monotone_bounds_for_branch_price(report_at_once):

@@ -6,7 +6,7 @@ solver           problems                                        exact over
 ``wspt``         classical, one machine (1||ΣwC)                 all schedules
 ``assignment``   classical, equal weights (P/Q/R||ΣC)            all schedules
 ``enumerate``    classical P/Q/R||ΣwC                            all schedules
-``milp``         classical P/Q/R||ΣwC (cvxpy + HiGHS)            all schedules
+``milp``         classical P/Q/R||ΣwC (HiGHS)                    all schedules
 ``branch_price`` classical P/Q/R||ΣwC, times multiples of 0.001  all schedules
 ``bnb``          any, in particular R_ID|sc|ΣwC                  starts at 0 or a completion
 ===============  ==============================================  ===========================
@@ -82,7 +82,7 @@ def choose_solver(problem: Any) -> str:
 
 
 def _solver_function(name: str) -> Callable[..., Result]:
-    # Imported on demand: the MILP pulls in cvxpy, which is slow to import.
+    # Imported on demand: the MILP and branch and price load HiGHS (and numba).
     if name == "wspt":
         from tavc_sched.scheduling.solvers.wspt import solve_wspt as fn
     elif name == "assignment":
@@ -121,7 +121,7 @@ def solve(
     progress
         Called with a :class:`Progress` (incumbent, bound, gap, nodes) 2 s into the search
         and then once a second, by the solvers that search (``enumerate``, ``bnb``,
-        ``branch_price``; ``milp``: once when HiGHS starts). If it raises
+        ``branch_price``, and ``milp`` from HiGHS's MIP callback). If it raises
         ``KeyboardInterrupt`` the search stops with status ``"interrupted"``.
 
     Returns

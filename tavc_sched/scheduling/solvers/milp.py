@@ -1,4 +1,4 @@
-"""Exact P/Q/R||ΣwC as a mixed-integer linear programme (cvxpy, solved by HiGHS).
+"""Exact P/Q/R||ΣwC as a mixed-integer linear programme, solved by HiGHS (``highspy``).
 
 Formulation (exact, compact). ``x_ij = 1`` when job i runs on machine j. Because each
 machine is WSPT-sequenced in an optimal schedule, the order of any two jobs a, b on
@@ -11,13 +11,14 @@ only on the first i + 1 machines of its identical group (relabel machines by the
 smallest job), which removes symmetric copies without cutting off any optimum.
 
 HiGHS runs with relative and absolute gap tolerances of ~0, so ``optimal`` means proven
-optimal, not "within 0.01 %" (the HiGHS default).
+optimal, not "within 0.01 %" (the HiGHS default). The model is passed to ``highspy``
+directly (not through cvxpy) so that HiGHS's MIP callback can report progress and stop
+the search on Ctrl-C.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,6 @@ from tavc_sched._errors import SolverError, TooLargeError
 from tavc_sched.scheduling.solvers._common import (
     CLASSICAL_CLASS,
     Limits,
-    Progress,
     ProgressCallback,
     classical_data,
     identical_machine_groups,
@@ -50,13 +50,13 @@ def solve_milp(
     progress: ProgressCallback | None = None,
     max_pairs: int = DEFAULT_MAX_PAIRS,
 ) -> Result:
-    """Solve classical P/Q/R||ΣwC exactly with a MILP (cvxpy + HiGHS).
+    """Solve classical P/Q/R||ΣwC exactly with a MILP (HiGHS).
 
-    On a time or node limit the result carries HiGHS's incumbent (or, if it has none, a
-    greedy WSPT schedule) and HiGHS's dual bound as ``best_bound``. ``progress`` is called
-    once, when HiGHS starts (cvxpy passes no callback into HiGHS, so there are no reports
-    while it runs, and under ``solve`` a Ctrl-C is only seen when HiGHS returns: the
-    status is then ``interrupted`` unless HiGHS proved optimality).
+    On a time or node limit, or an interrupt, the result carries HiGHS's incumbent (or, if
+    it has none, a greedy WSPT schedule) and HiGHS's dual bound as ``best_bound``.
+    ``progress`` is called from HiGHS's MIP callback (2 s in, then once a second) with its
+    incumbent, dual bound and node count; a ``KeyboardInterrupt`` from it, or Ctrl-C under
+    ``solve``, stops HiGHS with status ``interrupted``.
 
     Examples
     --------
@@ -66,10 +66,7 @@ def solve_milp(
     >>> solve_milp(identical_problem([2.0, 2.0, 1.0], [1.0, 1.0, 3.0], m=2)).objective
     8.0
     """
-    import cvxpy as cp
-    import scipy.sparse as sp
-
-    limits = Limits(time_limit, node_limit)
+    limits = Limits(time_limit, node_limit, progress=progress, solver="milp")
     p, w = classical_data(problem, "milp")
     n, m = p.shape
     pc = pair_costs(p, w)
@@ -89,65 +86,117 @@ def solve_milp(
         schedule, cost = schedule_from_assignment(p, w, np.zeros(0, dtype=int))
         return Result(cost, "optimal", cost, schedule, "milp", 0, limits.elapsed(), CLASSICAL_CLASS)
 
-    x = cp.Variable(n * m, boolean=True)  # x[i * m + j]
-    rows = np.arange(n_pairs)
-    pick_a = sp.csr_matrix((np.ones(n_pairs), (rows, a_all * m + j_idx)), shape=(n_pairs, n * m))
-    pick_b = sp.csr_matrix((np.ones(n_pairs), (rows, b_all * m + j_idx)), shape=(n_pairs, n * m))
-    one_machine = sp.kron(sp.eye(n), np.ones((1, m)), format="csr")
-    constraints = [one_machine @ x == 1]
-    objective = (w[:, None] * p).ravel() @ x
-    if n_pairs:
-        z = cp.Variable(n_pairs, nonneg=True)
-        constraints.append(z >= pick_a @ x + pick_b @ x - 1)
-        objective = objective + coef @ z
-    group = identical_machine_groups(p)
-    forbidden = []
-    for g in sorted(set(group)):
-        members = [j for j in range(m) if group[j] == g]
-        forbidden += [i * m + j for i in range(n) for r, j in enumerate(members) if r > i]
-    if forbidden:
-        constraints.append(x[np.array(forbidden)] == 0)
-    prob = cp.Problem(cp.Minimize(objective), constraints)
-    # output_flag off: the HiGHS banner would otherwise corrupt `tavc solve --json` on stdout.
-    options: dict[str, Any] = {
-        "mip_rel_gap": 0.0,
-        "mip_abs_gap": 1e-9,
-        "output_flag": False,
-        "log_to_console": False,
-    }
+    greedy = greedy_assignment(p, w, pc)
+    h = _build(p, w, coef, j_idx, a_all, b_all)
     if time_limit is not None:
-        options["time_limit"] = float(max(time_limit - limits.elapsed(), 1e-3))
+        h.setOptionValue("time_limit", float(max(time_limit - limits.elapsed(), 1e-3)))
     if node_limit is not None:
-        options["mip_max_nodes"] = int(node_limit)
-    if progress is not None:
-        greedy = schedule_from_assignment(p, w, greedy_assignment(p, w, pc))[1]
-        # Costs are non-negative, so 0 is a valid bound before HiGHS has one.
-        progress(Progress("milp", greedy, 0.0, 0, limits.elapsed()))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # cvxpy warns "inaccurate" on every time limit
-        try:
-            with quiet_stdout():
-                prob.solve(solver="HIGHS", **options)
-        except cp.error.SolverError as exc:
-            raise SolverError(f"HiGHS failed on the MILP: {exc}") from exc
-    info = prob.solver_stats.extra_stats
-    nodes = int(getattr(info, "mip_node_count", 0) or 0)
-    dual = float(getattr(info, "mip_dual_bound", -math.inf))
-    if x.value is not None:
-        assign = np.asarray(x.value).reshape(n, m).argmax(axis=1)
-    else:
-        assign = greedy_assignment(p, w, pc)
-    schedule, cost = schedule_from_assignment(p, w, assign)
-    if prob.status == cp.OPTIMAL:
+        h.setOptionValue("mip_max_nodes", int(node_limit))
+    greedy_cost = schedule_from_assignment(p, w, greedy)[1]
+
+    def callback(event: Any) -> None:
+        out = event.data_out
+        nodes = int(out.mip_node_count)
+        incumbent = min(float(out.mip_primal_bound), greedy_cost)
+        bound = float(out.mip_dual_bound)
+        # Costs are non-negative: 0 is a valid bound before HiGHS has one.
+        limits.report(nodes, lambda: (incumbent, max(bound, 0.0) if math.isfinite(bound) else 0.0))
+        if limits.hit is not None or limits.exceeded(0):
+            event.data_in.user_interrupt = True
+
+    def stop_check(event: Any) -> None:
+        # Simplex iterations (root LP, cuts) run long between MIP callbacks: poll here too.
+        if limits.hit is not None or limits.exceeded(0):
+            event.data_in.user_interrupt = True
+
+    h.cbMipInterrupt.subscribe(callback)
+    h.cbSimplexInterrupt.subscribe(stop_check)
+    h.run()
+    info = h.getInfo()
+    nodes = int(info.mip_node_count)
+    dual = float(info.mip_dual_bound)
+    model_status = h.modelStatusToString(h.getModelStatus())
+    schedule, cost = schedule_from_assignment(p, w, greedy)
+    if info.primal_solution_status == 2:  # HiGHS has a feasible solution: the better one
+        x = np.asarray(h.getSolution().col_value)[: n * m].reshape(n, m)
+        found = schedule_from_assignment(p, w, x.argmax(axis=1))
+        if found[1] <= cost:
+            schedule, cost = found
+    if model_status == "Optimal":
         status, bound = "optimal", cost
-    elif limits.exceeded(0) and limits.hit == "interrupted":
-        status, bound = "interrupted", dual if math.isfinite(dual) else 0.0
-    elif prob.status in (cp.USER_LIMIT, cp.OPTIMAL_INACCURATE):
-        hit_nodes = node_limit is not None and nodes >= node_limit
-        status = "node_limit" if hit_nodes else "time_limit"
+    elif model_status in ("Time limit reached", "Solution limit reached", "Interrupted by user"):
+        if limits.hit is not None:
+            status = limits.hit
+        elif node_limit is not None and nodes >= node_limit:
+            status = "node_limit"
+        elif model_status == "Interrupted by user":
+            status = "interrupted"
+        else:
+            status = "time_limit"
         bound = dual if math.isfinite(dual) else 0.0
     else:
-        raise SolverError(f"HiGHS ended with status {prob.status!r} on a feasible MILP")
+        raise SolverError(f"HiGHS ended with status {model_status!r} on a feasible MILP")
     return Result(
         cost, status, min(bound, cost), schedule, "milp", nodes, limits.elapsed(), CLASSICAL_CLASS
     )
+
+
+def _build(
+    p: np.ndarray,
+    w: np.ndarray,
+    coef: np.ndarray,
+    j_idx: np.ndarray,
+    a_all: np.ndarray,
+    b_all: np.ndarray,
+) -> Any:
+    """The MILP in a fresh, silent HiGHS instance: x (n m binaries), then z (pairs)."""
+    import highspy
+
+    n, m = p.shape
+    n_pairs = len(coef)
+    with quiet_stdout():  # the banner is printed from C when HiGHS is created
+        h = highspy.Highs()
+    # No banner, no log: `tavc solve --json` owns stdout.
+    for key, value in (
+        ("output_flag", False),
+        ("log_to_console", False),
+        ("mip_rel_gap", 0.0),
+        ("mip_abs_gap", 1e-9),
+    ):
+        h.setOptionValue(key, value)
+    inf = highspy.kHighsInf
+    n_x = n * m
+    upper = np.ones(n_x)
+    group = identical_machine_groups(p)
+    for g in sorted(set(group)):
+        members = [j for j in range(m) if group[j] == g]
+        for i in range(n):
+            for r, j in enumerate(members):
+                if r > i:
+                    upper[i * m + j] = 0.0  # symmetry: job i only on its group's first i+1
+    costs = np.concatenate([(w[:, None] * p).ravel(), coef])
+    lower = np.zeros(n_x + n_pairs)
+    uppers = np.concatenate([upper, np.full(n_pairs, inf)])
+    none = np.zeros(0, dtype=np.int32)
+    h.addCols(n_x + n_pairs, costs, lower, uppers, 0, none, none, np.zeros(0))
+    h.changeColsIntegrality(
+        n_x, np.arange(n_x, dtype=np.int32), np.full(n_x, highspy.HighsVarType.kInteger)
+    )
+    # Rows: Σ_j x_ij = 1 per job; z_k - x_aj - x_bj >= -1 per pair.
+    one_idx = np.arange(n_x, dtype=np.int32)
+    h.addRows(
+        n, np.ones(n), np.ones(n), n_x, (np.arange(n) * m).astype(np.int32), one_idx, np.ones(n_x)
+    )
+    if n_pairs:
+        idx = np.stack([n_x + np.arange(n_pairs), a_all * m + j_idx, b_all * m + j_idx], axis=1)
+        vals = np.tile([1.0, -1.0, -1.0], n_pairs)
+        h.addRows(
+            n_pairs,
+            np.full(n_pairs, -1.0),
+            np.full(n_pairs, inf),
+            3 * n_pairs,
+            (3 * np.arange(n_pairs)).astype(np.int32),
+            idx.ravel().astype(np.int32),
+            vals,
+        )
+    return h
