@@ -41,7 +41,11 @@ def _branch_price_fits(problem: Any) -> bool:
     """Integral-enough times and a pricing DP of acceptable size (no refusal)."""
     import numpy as np
 
-    from tavc_sched.scheduling.solvers.branch_price import DEFAULT_MAX_CELLS, dp_cells, time_scale
+    from tavc_sched.scheduling.solvers.branch_price.sizes import (
+        DEFAULT_MAX_CELLS,
+        dp_cells,
+        time_scale,
+    )
 
     p = np.asarray(problem.processing_matrix(), dtype=float).reshape(problem.n, problem.m)
     scale = time_scale(p)
@@ -92,7 +96,7 @@ def _solver_function(name: str) -> Callable[..., Result]:
     elif name == "milp":
         from tavc_sched.scheduling.solvers.milp import solve_milp as fn
     elif name == "branch_price":
-        from tavc_sched.scheduling.solvers.branch_price import solve_branch_price as fn
+        from tavc_sched.scheduling.solvers.branch_price.solver import solve_branch_price as fn
     else:
         from tavc_sched.scheduling.solvers.bnb import solve_bnb as fn
     return fn

@@ -48,46 +48,16 @@ from tavc_sched.scheduling.solvers._common import (
 )
 from tavc_sched.scheduling.solvers.branch_price.heuristic import greedy_restricted, local_search
 from tavc_sched.scheduling.solvers.branch_price.pricing import price
+from tavc_sched.scheduling.solvers.branch_price.sizes import DEFAULT_MAX_CELLS, dp_cells, time_scale
 from tavc_sched.scheduling.solvers.enumerate import assignment_costs, pair_costs
 from tavc_sched.scheduling.solvers.result import Result
 
-__all__ = ["solve_branch_price", "DEFAULT_MAX_CELLS", "time_scale", "dp_cells"]
-
-#: Without a time or node limit, refuse instances whose pricing DP has more cells than this
-#: (Σ_j n · Σ_i p_ij after scaling times to integers): one pricing round would take seconds.
-DEFAULT_MAX_CELLS = 5 * 10**7
+__all__ = ["solve_branch_price"]
 
 #: Columns returned per machine and pricing round (distinct total times).
 _KEEP = 8
 #: Dual smoothing weight on the best duals so far (0 turns stabilisation off).
 _ALPHA = 0.5
-
-
-def time_scale(p: np.ndarray) -> int | None:
-    """The least of 1, 10, 100, 1000 that makes every time an integer, or ``None``.
-
-    Examples
-    --------
-    >>> time_scale(np.array([1.0, 2.5])), time_scale(np.array([1 / 3]))
-    (10, None)
-    """
-    for scale in (1, 10, 100, 1000):
-        q = p * scale
-        if np.all(np.abs(q - np.rint(q)) <= 1e-9 * np.maximum(1.0, np.abs(q))):
-            return scale
-    return None
-
-
-def dp_cells(pt: np.ndarray) -> int:
-    """Cells of one pricing round: per machine, (n + 1) x (Σ_i p_ij + 1).
-
-    Examples
-    --------
-    >>> dp_cells(np.array([[1, 2], [3, 4]]))   # 3 * 5 + 3 * 7
-    36
-    """
-    n = pt.shape[0]
-    return int(sum((n + 1) * (int(pt[:, j].sum()) + 1) for j in range(pt.shape[1])))
 
 
 def solve_branch_price(
