@@ -347,7 +347,15 @@ def load_sweep(path: str | Path) -> SweepSpec:
     4
     """
     path = Path(path)
-    return sweep_from_mapping(read_toml(path), file=str(path), base_dir=path.parent)
+    data = read_toml(path)
+    try:
+        return sweep_from_mapping(data, file=str(path), base_dir=path.parent)
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ModelError):
+            raise
+        # A value validation let through (e.g. `inf` in a grid, which has no JSON point
+        # id): still an input error naming the file, not a traceback.
+        raise ModelError(f"malformed sweep: {exc}", file=str(path)) from None
 
 
 def _type_error(expected: str, value: Any, *, file: str | None, key: str) -> ModelError:
