@@ -79,7 +79,20 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
     if pop is None:
         raise ModelError("no population: pass --population or set network.population",
                          file=str(args.file), key="network.population")
-    res = mva(net, pop, method=args.method)
+    from_file = not args.population
+    if from_file and (isinstance(pop, bool) or not isinstance(pop, int | list) or any(
+            isinstance(n, bool) or not isinstance(n, int) for n in (pop if isinstance(pop, list) else [pop]))):
+        raise ModelError(f"expected a whole number per class, got {pop!r}", file=str(args.file),
+                         key="network.population")
+    try:
+        res = mva(net, pop, method=args.method)
+    except ModelError as exc:
+        if exc.file is not None or exc.key is not None:
+            raise
+        # The population is the one input not checked when the file was read.
+        where = {"file": str(args.file), "key": "network.population"} if from_file else {
+            "key": "--population"}
+        raise ModelError(exc.reason, **where) from None
     if args.json:
         out = res.to_dict()
         out["population"] = [int(n) for n in res.population]

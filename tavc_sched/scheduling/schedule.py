@@ -160,7 +160,7 @@ class Schedule:
             raise ModelError("expected a table {machine name = [jobs]}", file=file, key="schedule")
 
         def job_of(name: Any, key: str) -> int:
-            if name not in job_index:
+            if not isinstance(name, str) or name not in job_index:
                 raise ModelError(
                     f"unknown job {name!r}; the problem's jobs are {sorted(job_index)}",
                     file=file,
@@ -199,6 +199,9 @@ class Schedule:
                 after = entry.get("after", [])
                 if isinstance(after, str):
                     after = [after]
+                if not isinstance(after, list):
+                    raise ModelError(f"expected a list of job names, got {after!r}", file=file,
+                                     key=f"{ekey}.after")
                 nb = entry.get("not_before", 0.0)
                 if isinstance(nb, bool) or not isinstance(nb, int | float) or not nb >= 0:
                     raise ModelError(

@@ -632,4 +632,13 @@ def load_network(path: str | Path) -> ClosedNetwork:
     >>> os.unlink(f.name)
     """
     path = Path(path)
-    return network_from_mapping(read_toml(path), file=str(path))
+    data = read_toml(path)
+    try:
+        return network_from_mapping(data, file=str(path))
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ModelError):
+            raise
+        # A value of the wrong type that validation let through (e.g. `classes = 0`):
+        # still an input error naming the file, not a traceback.
+        raise ModelError(f"malformed network table: {exc}", file=str(path),
+                         key="network") from None
