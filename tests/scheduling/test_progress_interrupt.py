@@ -126,3 +126,21 @@ def test_cli_sigint_prints_best_schedule_exit_130(tmp_path):
     assert "Traceback" not in err
     assert "[interrupted, solver enumerate, bound " in out and "gap " in out
     assert "optimal over" not in out and "machine job" in out
+
+
+@pytest.mark.parametrize("solver", ["milp", "branch_price"])
+def test_no_highs_banner_on_stdout(solver):
+    # In a fresh process (HiGHS prints its banner from C on the first instance, past
+    # Python's sys.stdout, so capsys would not see it).
+    from tavc_sched.model import model_path
+
+    path = str(model_path("teaching/classical_r.toml"))
+    out = subprocess.run(
+        [sys.executable, "-m", "tavc_sched.cli", "solve", path, "--solver", solver, "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("\n") == 1 and "HiGHS" not in out.stdout + out.stderr
+    assert json.loads(out.stdout)["objective"] == pytest.approx(44.0)
