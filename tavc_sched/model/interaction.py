@@ -156,6 +156,15 @@ class Uniform(Interaction):
         return Identical().class_time(problem, k, j, class_alloc) / problem.machines[j].speed
 
 
+def _float_array(value: object, key: str) -> np.ndarray:
+    """A table of times given as nested lists or an array, as a float array (Python users
+    write lists; the lookups index it as an array)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"expected a table of numbers, got {value!r}", key=key) from None
+
+
 @dataclass(frozen=True)
 class Unrelated(Interaction):
     """Unrelated machines ``R``: an explicit ``p_ij`` table (jobs x machines)."""
@@ -163,6 +172,9 @@ class Unrelated(Interaction):
     times: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     kind: ClassVar[str] = "unrelated"
     depends_on_allocation: ClassVar[bool] = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "times", _float_array(self.times, "interaction.times"))
 
     def validate(self, problem: Problem) -> None:
         t = np.asarray(self.times, dtype=float)
@@ -200,6 +212,9 @@ class CountBased(Interaction):
     times: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     kind: ClassVar[str] = "count"
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "times", _float_array(self.times, "interaction.times"))
+
     def validate(self, problem: Problem) -> None:
         t = np.asarray(self.times)
         if t.shape != (problem.K, problem.m):
@@ -231,6 +246,9 @@ class MachineCount(Interaction):
 
     times: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
     kind: ClassVar[str] = "machine_count"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "times", _float_array(self.times, "interaction.times"))
 
     def validate(self, problem: Problem) -> None:
         t = np.asarray(self.times)
