@@ -7,9 +7,16 @@ by the one rule in :func:`tavc_sched.model.kinds.file_kind`.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from typing import Any
+
+from tavc_sched.cli._args import dumps
+
+
+def _n(count: int, word: str) -> str:
+    """``1 class``, ``2 classes``."""
+    plural = word + ("es" if word.endswith(("s", "ch")) else "s")
+    return f"{count} {word if count == 1 else plural}"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,8 +47,8 @@ def _problem_summary(path: str) -> dict[str, Any]:
         "spatially_classifiable": problem.is_sc,
         "allow_idle": problem.allow_idle,
         "description": problem.description,
-        "_text": f"{problem.m} machines, {problem.K} classes, {problem.n} jobs, interaction "
-                 f"{problem.interaction.kind!r}",
+        "_text": f"{_n(problem.m, 'machine')}, {_n(problem.K, 'class')}, {_n(problem.n, 'job')}, "
+                 f"interaction {problem.interaction.kind!r}",
     }
 
 
@@ -51,7 +58,7 @@ def _scenario_summary(path: str) -> dict[str, Any]:
     sc = load_scenario(path)
     return {"name": sc.name, "circuits": list(sc.circuit_names), "robots": len(sc.robots),
             "description": sc.description,
-            "_text": f"{len(sc.circuit_names)} circuits, {len(sc.robots)} robots"}
+            "_text": f"{_n(len(sc.circuit_names), 'circuit')}, {_n(len(sc.robots), 'robot')}"}
 
 
 def _network_summary(path: str) -> dict[str, Any]:
@@ -60,7 +67,7 @@ def _network_summary(path: str) -> dict[str, Any]:
     net = load_network(path)
     return {"name": net.name, "stations": [st.name for st in net.stations],
             "classes": list(net.classes),
-            "_text": f"{len(net.stations)} stations, {len(net.classes)} classes"}
+            "_text": f"{_n(len(net.stations), 'station')}, {_n(len(net.classes), 'class')}"}
 
 
 def _sweep_summary(path: str) -> dict[str, Any]:
@@ -69,7 +76,7 @@ def _sweep_summary(path: str) -> dict[str, Any]:
     spec = load_sweep(path)
     return {"name": spec.name, "points": len(spec.points), "trials": spec.trials,
             "description": spec.description,
-            "_text": f"{len(spec.points)} points x {spec.trials} trials"}
+            "_text": f"{_n(len(spec.points), 'point')} x {_n(spec.trials, 'trial')}"}
 
 
 _SUMMARY = {"problem": _problem_summary, "scenario": _scenario_summary,
@@ -86,14 +93,14 @@ def _validate(args: argparse.Namespace) -> int:
     except ModelError as exc:
         if not args.json:
             raise  # main() prints the one-line error and exits 2
-        print(json.dumps({"file": args.file, "valid": False, "error": exc.reason,
+        print(dumps({"file": args.file, "valid": False, "error": exc.reason,
                           "key": exc.key, "error_file": exc.file or args.file,
                           "message": str(exc)}))
         print(f"tavc validate: error: {exc}", file=sys.stderr)
         return 2
     text = summary.pop("_text")
     if args.json:
-        print(json.dumps({"file": args.file, "valid": True, "kind": kind, **summary}))
+        print(dumps({"file": args.file, "valid": True, "kind": kind, **summary}))
         return 0
     print(f"{args.file}: valid {kind}")
     print(f"  {text}")
