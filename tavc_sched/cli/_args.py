@@ -46,8 +46,9 @@ __all__ = [
     "seed",
 ]
 
-#: File extensions matplotlib's Agg canvas writes (``FigureCanvasAgg.get_supported_filetypes``).
-#: Spelled out so that building the parser does not import matplotlib (half a second).
+#: File extensions matplotlib's Agg canvas writes in every supported version (3.8 on;
+#: newer ones add gif and avif). Spelled out so that building the parser does not import
+#: matplotlib (half a second); tests/test_cli_inputs.py checks them against matplotlib.
 IMAGE_EXTENSIONS = (
     "eps", "jpeg", "jpg", "pdf", "pgf", "png", "ps", "raw", "rgba", "svg", "svgz", "tif",
     "tiff", "webp",
