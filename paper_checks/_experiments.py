@@ -46,20 +46,57 @@ def trials_dir(ctx: Context, backend: str, *, cross: bool = False) -> Path:
     return ctx.out / "trials" / backend / f"{mode}-{models_fingerprint()}"
 
 
-def experiment(ctx: Context, name: str):
-    """The :class:`~tavc_sched.simulation.experiments.ExperimentResult` of ``name``."""
+def experiment(ctx: Context, name: str, parameters: str = "paper", seed: int | None = None):
+    """The :class:`~tavc_sched.simulation.experiments.ExperimentResult` of ``name``.
+
+    ``parameters`` and ``seed`` as in :func:`~tavc_sched.simulation.experiments.run_experiment`;
+    ``seed=None`` uses the scenarios' own seeds, offset by the reproduce run's ``--seed``.
+    """
     from tavc_sched.simulation.experiments import run_experiment
 
     cache = ctx.shared("experiment-cache", dict)
+    if seed is None:
+        seed = ctx.run_seed
 
     def make():
-        options = {"backend": ctx.backend, "jobs": ctx.jobs, "progress": True, "cache": cache,
-                   "out": trials_dir(ctx, ctx.backend)}
+        options = {"backend": ctx.backend, "jobs": ctx.jobs, "progress": not ctx.quiet,
+                   "cache": cache, "out": trials_dir(ctx, ctx.backend),
+                   "parameters": parameters, "seed": seed}
         if ctx.quick:
             options.update(trials=QUICK_TRIALS, hours=QUICK_HOURS[name])
         return run_experiment(name, **options)
 
-    return ctx.shared(f"experiment:{name}", make)
+    return ctx.shared(f"experiment:{name}:{parameters}:{seed}", make)
+
+
+def parameter_sets(ctx: Context) -> list[tuple[str, str, int | None]]:
+    """The (label, parameter set, seed) triples a table check reports.
+
+    Always the paper's parameters on the run's seeds; when ``models/parameters/working.toml``
+    exists, also the working set on the same (validation) seeds, which its selection never
+    saw, and on the calibration seeds it was selected on.
+    """
+    from tavc_sched.simulation.experiments import PARAMETERS_DIR
+
+    sets = [("paper", "paper", None)]
+    path = PARAMETERS_DIR / "working.toml"
+    if path.is_file():
+        from tavc_sched.simulation.scenario import read_toml
+
+        cal = int(read_toml(path)["parameters"]["calibration_seed"])
+        sets += [("working, validation seeds", "working", None),
+                 ("working, calibration seeds", "working", cal)]
+    return sets
+
+
+def learning_note() -> str:
+    """The criterion every claim about the learners is judged by (stated before the numbers)."""
+    from tavc_sched.simulation.experiments import LEARNING_CRITERION
+
+    return ("Criterion for claims about the learners: the paper's criterion " + LEARNING_CRITERION
+            + ". The frozen twin runs the same scenario with the same seeds and learning rate "
+            "0 (its Q-tables keep their random initial values; selection is unchanged), so "
+            "whatever it also shows is not caused by learning.")
 
 
 def side_by_side(result, run: str, paper: Mapping[str, list], prefix: str) -> pd.DataFrame:
@@ -83,7 +120,8 @@ def tv_claim(source: str, what: str, frame: pd.DataFrame, prefix: str) -> Claim:
                  f"TV = {tv:.1f} points", "reported, no criterion", "info", must_hold=False)
 
 
-def experiment_claims(source: str, result, *, skip: Set[str] = frozenset()) -> list[Claim]:
+def experiment_claims(source: str, result, *, skip: Set[str] = frozenset(),
+                      must_hold: bool = True) -> list[Claim]:
     """The experiment's own measured claims (``checks`` frame) as report claims.
 
     Claims whose text is in ``skip`` are left out (a check reporting two experiments
@@ -93,18 +131,49 @@ def experiment_claims(source: str, result, *, skip: Set[str] = frozenset()) -> l
     for row in result.checks.itertuples(index=False):
         if str(row.claim) in skip:
             continue
-        claims.append(
-            Claim(source, str(row.claim), str(row.expected), str(row.observed),
-                  "as stated (Student's t at 90 %)" if "p <" in str(row.expected) else "as stated",
-                  "pass" if bool(row.holds) else "fail")
-        )
+        criterion = "as stated (Student's t at 90 %)" if "p <" in str(row.expected) else "as stated"
+        if getattr(row, "learning_effect", None) is not None and not pd.isna(row.learning_effect):
+            criterion += " + learning effect"
+        claims.append(Claim(source, str(row.claim), str(row.expected), str(row.observed),
+                            criterion, "pass" if bool(row.holds) else "fail",
+                            must_hold=must_hold))
     return claims
 
 
-def save_figures(ctx: Context, result, name: str, captions: Mapping[str, str]) -> dict[str, str]:
+def frozen_table(result, run: str) -> pd.DataFrame:
+    """Per state: the learning run beside its frozen twin, and the two-sided p of each."""
+    from tavc_sched.simulation.experiments import frozen_name
+
+    twin = frozen_name(run)
+    learn = result.run_table(run).set_index("state")
+    frozen = result.run_table(twin).set_index("state")
+    stat = result.statistics[(result.statistics["claim"] == "state shares: main vs frozen twin "
+                                                             "(Student)")].set_index("state")
+    states = list(learn.index) + [s for s in frozen.index if s not in learn.index]
+    return pd.DataFrame({
+        "state": states,
+        "learning_mean": [float(learn["mean"].get(s, 0.0)) for s in states],
+        "learning_sd": [float(learn["sd"].get(s, 0.0)) for s in states],
+        "frozen_mean": [float(frozen["mean"].get(s, 0.0)) for s in states],
+        "frozen_sd": [float(frozen["sd"].get(s, 0.0)) for s in states],
+        "p_two_sided": [float(stat["p"].get(s, np.nan)) if len(stat) else np.nan for s in states],
+    })
+
+
+def census_table(result) -> pd.DataFrame:
+    """The policy census of every learning run: ``run, time_h, policy, robots``."""
+    frames = [c.assign(run=run) for run, c in result.census.items()]
+    if not frames:
+        return pd.DataFrame(columns=["run", "time_h", "policy", "robots"])
+    out = pd.concat(frames, ignore_index=True)
+    return out[["run", "time_h", "policy", "robots"]]
+
+
+def save_figures(ctx: Context, result, name: str, captions: Mapping[str, str],
+                 paper: Mapping[str, float] | None = None) -> dict[str, str]:
     """Save the experiment's figures as PNGs; return caption -> path relative to the report."""
     out = {}
-    for key, fig in result.figures().items():
+    for key, fig in result.figures(paper=paper).items():
         path = ctx.figure_path(f"{name}_{key}")
         fig.savefig(path, dpi=100, bbox_inches="tight")
         plt.close(fig)
@@ -123,21 +192,31 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
                 paper: Mapping[str, list], rows: tuple[tuple[str, str], ...],
                 captions: Mapping[str, str]) -> CheckResult:
     """One check of Tables 1-4: paper beside ours, the measured claims, TV distances."""
-    result = experiment(ctx, experiment_name)
-    tables, claims = {}, []
-    for run, prefix in rows:
-        frame = side_by_side(result, run, paper, prefix)
-        tables[f"{run}_vs_paper"] = frame
-        claims.append(tv_claim(source, run, frame, prefix))
-    claims = experiment_claims(source, result) + claims
-    tables["statistics"] = result.statistics
-    if len(result.traversal_times):
-        tables["traversal_times"] = result.traversal_times
-    figures = save_figures(ctx, result, name, captions)
-    notes = quick_note(ctx)
-    perf = result.performance.groupby("run")["value_per_hour"].agg(["mean", "std"])
-    notes.append("Performance (value per hour, stable period): "
-                 + "; ".join(f"{r} {m:,.0f} (s.d. {s:,.0f})" for r, (m, s) in perf.iterrows()))
+    tables, claims, figures = {}, [], {}
+    notes = [learning_note(), *quick_note(ctx)]
+    for label, parameters, seed in parameter_sets(ctx):
+        result = experiment(ctx, experiment_name, parameters, seed)
+        tag = "" if parameters == "paper" else f" [{label}]"
+        suffix = "" if parameters == "paper" else "__" + label.replace(", ", "_").replace(" ", "_")
+        src = source + tag
+        if parameters == "paper":
+            for run, prefix in rows:
+                frame = side_by_side(result, run, paper, prefix)
+                tables[f"{run}_vs_paper"] = frame
+                claims.append(tv_claim(source, run, frame, prefix))
+            tables["statistics"] = result.statistics
+            if len(result.traversal_times):
+                tables["traversal_times"] = result.traversal_times
+            figures.update(save_figures(ctx, result, name, captions,
+                                        paper=dict(zip(paper["states"], paper["tavc_mu"],
+                                                       strict=True))))
+        claims = experiment_claims(src, result, must_hold=parameters == "paper") + claims
+        if result.spec.main in result.census:
+            tables[f"{result.spec.main}_vs_frozen{suffix}"] = frozen_table(result, result.spec.main)
+            tables[f"policy_census{suffix}"] = census_table(result)
+        perf = result.performance.groupby("run")["value_per_hour"].agg(["mean", "std"])
+        notes.append(f"Performance{tag} (value per hour, stable period): "
+                     + "; ".join(f"{r} {m:,.0f} (s.d. {s:,.0f})" for r, (m, s) in perf.iterrows()))
     return CheckResult(name, title, claims, tables=tables, figures=figures, notes=notes)
 
 

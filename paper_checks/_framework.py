@@ -136,6 +136,8 @@ class Context:
     backend: str = "queueing"
     jobs: int | None = None
     seed: int = 20040501
+    run_seed: int | None = None
+    quiet: bool = False
     _cache: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -155,7 +157,7 @@ class Context:
 
     def settings(self) -> dict[str, Any]:
         return {"quick": self.quick, "backend": self.backend, "seed": self.seed,
-                "models": models_fingerprint()}
+                "run_seed": self.run_seed, "models": models_fingerprint()}
 
 
 @functools.cache

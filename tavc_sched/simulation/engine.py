@@ -31,18 +31,18 @@ from __future__ import annotations
 import heapq
 import math
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, child_seeds, seed_record
-from tavc_sched.simulation.learners import make_learner
+from tavc_sched.simulation.learners import dedicated_circuit, make_learner
 from tavc_sched.simulation.log import TrialLog, frame
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 
-__all__ = ["simulate", "run_trials", "trial_streams", "check_starts"]
+__all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown_candidates"]
 
 _LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = 0, 1, 2, 3, 4, 5
 _ON_LEG, _QUEUED, _IN_SERVICE, _GONE = 0, 1, 2, 3
@@ -81,6 +81,36 @@ def check_starts(seeds: Sequence[Any], starts: Sequence[Any] | None) -> None:
     """
     if starts is not None and len(starts) != len(seeds):
         raise ModelError(f"expected {len(seeds)} starts (one per seed), got {len(starts)}", key="starts")
+
+
+def breakdown_candidates(
+    robots: Sequence[int],
+    circuit: int,
+    dedicated: Callable[[int], int | None],
+    last_circuit: Callable[[int], int],
+) -> tuple[list[int], str]:
+    """The robots a breakdown on ``circuit`` draws from, and the rule that chose them.
+
+    Both backends use this rule (``Event``): robots whose greedy policy is dedicated to
+    the circuit; failing that, robots whose last target was on it; failing that, none
+    (the backend then removes the next robot to visit the circuit).
+
+    Examples
+    --------
+    >>> breakdown_candidates([0, 1, 2], 0, {0: 0, 1: None, 2: 0}.get, {0: 0, 1: 0, 2: 1}.get)
+    ([0, 2], 'dedicated')
+    >>> breakdown_candidates([0, 1, 2], 0, lambda r: None, {0: 0, 1: 0, 2: 1}.get)
+    ([0, 1], 'no robot dedicated; last target on the circuit')
+    >>> breakdown_candidates([2], 0, lambda r: None, lambda r: 1)
+    ([], 'no robot on the circuit; the next to visit it breaks down')
+    """
+    cands = [r for r in robots if dedicated(r) == circuit]
+    if cands:
+        return cands, "dedicated"
+    cands = [r for r in robots if last_circuit(r) == circuit]
+    if cands:
+        return cands, "no robot dedicated; last target on the circuit"
+    return [], "no robot on the circuit; the next to visit it breaks down"
 
 
 def simulate(
@@ -214,6 +244,7 @@ def simulate(
     by_name: dict[str, int] = {}
 
     heap: list[tuple[float, int, int, int, int]] = []
+    pending: list[list[float]] = [[] for _ in range(n_circ)]  # breakdowns waiting, by circuit
     seq = 0
     push = heapq.heappush
     pop = heapq.heappop
@@ -326,6 +357,14 @@ def simulate(
         r_last[r] = tg
         r_pos[r] = tg
         free_server(tg, now)
+        if pending[k]:
+            # A breakdown that found nobody on circuit k takes the first robot to visit it.
+            since = pending[k].pop(0)
+            r_phase[r] = _GONE  # it holds no leg, queue or server any more
+            remove(r, now)
+            events_log.append((now, "remove_robot", r,
+                               f"circuit={names[k]} (first visit after the breakdown at {since:g} s)"))
+            return
         if not tg & 1:  # picked up at a source: on to that circuit's sink
             enter_leg(r, tg, tg + 1, now)
             return
@@ -381,14 +420,21 @@ def simulate(
                 if r >= 0 and not r_alive[r]:
                     r = -1
                 detail = f"robot={ev.robot}"
+                if r < 0:
+                    events_log.append((now, ev.kind, -1, detail + " (no such robot present; skipped)"))
+                    return
             else:
                 k = scenario.circuit_index(ev.circuit)
-                cands = [i for i in range(len(r_alive)) if r_alive[i] and r_last[i] >> 1 == k]
-                r = cands[min(int(uniform() * len(cands)), len(cands) - 1)] if cands else -1
-                detail = f"circuit={ev.circuit}"
-            if r < 0:
-                events_log.append((now, ev.kind, -1, detail + " (no such robot present; skipped)"))
-                return
+                alive = [i for i in range(len(r_alive)) if r_alive[i]]
+                cands, rule = breakdown_candidates(
+                    alive, k, lambda i: dedicated_circuit(lrn, i, n_circ), lambda i: r_last[i] >> 1)
+                detail = f"circuit={ev.circuit} ({rule})"
+                if not cands:
+                    # Nobody serves the circuit now: the next robot to visit it breaks down.
+                    pending[k].append(now)
+                    events_log.append((now, ev.kind, -1, detail))
+                    return
+                r = cands[min(int(uniform() * len(cands)), len(cands) - 1)]
             remove(r, now)
             events_log.append((now, ev.kind, r, detail))
         else:  # add_robot

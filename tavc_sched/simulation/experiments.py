@@ -28,7 +28,7 @@ import json
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation import metrics, stats
+from tavc_sched.simulation import metrics, policies, stats
 from tavc_sched.simulation.runner import make_executor, run_trials
 
 __all__ = [
@@ -74,10 +74,50 @@ class RunSpec:
     scenario: str
     role: str
     depends_on: str | None = None
+    twin_of: str | None = None
 
     def __post_init__(self) -> None:
-        if self.role not in ("tavc", "random", "hand-coded"):
+        if self.role not in ROLES:
             raise ModelError(f"unknown run role {self.role!r}", key=f"runs.{self.name}.role")
+        if (self.role == "frozen") != (self.twin_of is not None):
+            raise ModelError("a frozen run names the learning run it mirrors (twin_of), "
+                             "and only a frozen run does", key=f"runs.{self.name}.twin_of")
+
+    @property
+    def learns(self) -> bool:
+        """Whether this run's robots learn (TAVC runs; not their frozen twins or controls)."""
+        return self.role == "tavc"
+
+
+#: Run roles: learning runs, their frozen twins, and the paper's two controls.
+ROLES = ("tavc", "frozen", "random", "hand-coded")
+
+
+def frozen_name(run: str) -> str:
+    """The name of the frozen twin of learning run ``run``.
+
+    Examples
+    --------
+    >>> frozen_name("vacancy")
+    'vacancy-frozen'
+    """
+    return f"{run}-frozen"
+
+
+def _with_twins(runs: Sequence[RunSpec]) -> dict[str, RunSpec]:
+    """``runs`` plus the frozen twin of every learning run (DESIGN.md, "Controls").
+
+    A twin runs the same scenario with the same seeds and learning rate 0; the twin of a
+    continuation continues from the twin of its dependency, so a frozen chain never
+    learns anywhere.
+    """
+    out = {r.name: r for r in runs}
+    for r in runs:
+        if r.learns:
+            dep = None if r.depends_on is None else frozen_name(r.depends_on)
+            out[frozen_name(r.name)] = RunSpec(frozen_name(r.name), r.scenario, "frozen", dep,
+                                               twin_of=r.name)
+    return out
 
 
 @dataclass(frozen=True)
@@ -96,6 +136,7 @@ class ExperimentSpec:
     lines: tuple[tuple[str, tuple[str, ...]], ...]
     extra: tuple[str, ...] = ()
     paper: str = ""
+    predicted: str | None = None
 
     def __post_init__(self) -> None:
         if self.trials < 1:
@@ -119,15 +160,22 @@ class ExperimentSpec:
             if name not in order:
                 order.append(name)
 
+        for name in list(wanted):
+            if name in RUNS and RUNS[name].learns:
+                wanted.append(frozen_name(name))
         for name in wanted:
             visit(name)
         return tuple(order)
 
+    @property
+    def learning_runs(self) -> tuple[str, ...]:
+        """The runs whose robots learn (each has a frozen twin in :attr:`runs`)."""
+        return tuple(r for r in self.runs if RUNS[r].learns)
 
-#: Every run of the paper's experiments.
-RUNS: dict[str, RunSpec] = {
-    r.name: r
-    for r in (
+
+#: Every run of the paper's experiments, and the frozen twin of every learning run.
+RUNS: dict[str, RunSpec] = _with_twins(
+    (
         RunSpec("base", "base.toml", "tavc"),
         RunSpec("base-random", "base_random.toml", "random"),
         RunSpec("vacancy", "vacancy.toml", "tavc", "base"),
@@ -139,7 +187,7 @@ RUNS: dict[str, RunSpec] = {
         RunSpec("heterogeneous", "heterogeneous.toml", "tavc"),
         RunSpec("heterogeneous-random", "heterogeneous_random.toml", "random"),
     )
-}
+)
 
 #: The paper's experiments with the paper's trial counts.
 EXPERIMENTS: dict[str, ExperimentSpec] = {
@@ -149,13 +197,14 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "base", "Base distribution: six robots", 20, "base", "base-random",
             (("TAVC", ("base",)), ("Random", ("base-random",))),
             paper="Table 1, Figs. 4-5",
+            predicted="3:3",
         ),
         ExperimentSpec(
             "vacancy", "Filling a vacancy: high-circuit breakdown", 20, "vacancy",
             "vacancy-random",
             (("TAVC", ("base", "vacancy")), ("Random", ("base-random", "vacancy-random")),
              ("Hand-coded", ("hand-coded", "hand-coded-breakdown"))),
-            paper="Table 2, Figs. 6-7",
+            paper="Table 2, Figs. 6-7", predicted="3:2",
         ),
         ExperimentSpec(
             "no-vacancy", "Breakdown without vacancy: low-circuit breakdown", 20, "no-vacancy",
@@ -163,20 +212,20 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             (("TAVC", ("base", "no-vacancy")),
              ("Random", ("base-random", "no-vacancy-random"))),
             extra=("vacancy",),
-            paper="Table 3, Fig. 8",
+            paper="Table 3, Fig. 8", predicted="3:2",
         ),
         ExperimentSpec(
             "hand-coded", "Hand-coded 3:3 allocation and a high-circuit breakdown", 20,
             "hand-coded-breakdown", "vacancy-random",
             (("Hand-coded", ("hand-coded", "hand-coded-breakdown")),
              ("Random", ("base-random", "vacancy-random"))),
-            paper="Fig. 7 (thin line)",
+            paper="Fig. 7 (thin line)", predicted="2:3",
         ),
         ExperimentSpec(
             "heterogeneous", "Heterogeneous robots: 3 fast + 3 slow, softmax", 15,
             "heterogeneous", "heterogeneous-random",
             (("TAVC", ("heterogeneous",)), ("Random", ("heterogeneous-random",))),
-            paper="Table 4, Fig. 9",
+            paper="Table 4, Fig. 9", predicted="3:0",
         ),
     )
 }
@@ -284,6 +333,10 @@ class ExperimentResult:
         the stable period (the measured ``t[k, n]``).
     eq9
         ``run, trial, circuit, throughput, sum_avg_reward, ratio``: Eq. 9 measured.
+    learning_effect
+        The main run against its frozen twin (:func:`learning_effects`).
+    census
+        Learning run -> its policy census (:func:`policies.policy_census`).
     """
 
     spec: ExperimentSpec
@@ -298,8 +351,12 @@ class ExperimentResult:
     checks: pd.DataFrame
     traversal_times: pd.DataFrame = field(default_factory=pd.DataFrame)
     eq9: pd.DataFrame = field(default_factory=pd.DataFrame)
+    learning_effect: dict[str, dict[str, Any]] = field(default_factory=dict)
+    census: dict[str, pd.DataFrame] = field(default_factory=dict)
     runtime_s: float = 0.0
     run_runtime_s: dict[str, float] = field(default_factory=dict)
+    parameters: str = "paper"
+    seed: int | None = None
 
     @property
     def name(self) -> str:
@@ -328,21 +385,37 @@ class ExperimentResult:
         main_times = self.traversal_times[self.traversal_times["run"] == self.spec.main]
         c = metrics._completion_frequencies_from_summary(main_times, self.logs[self.spec.main])
         out["measured_c"] = [[_num(x) for x in row] for row in c]
+        twin = frozen_name(self.spec.main)
+        if twin in runs:
+            frozen = runs[twin]
+            out["controls"] = {"frozen": {
+                "run": twin,
+                "state_time_distribution": frozen["state_time_distribution"],
+                "modal_state": frozen["modal_state"],
+                "performance": frozen["performance"],
+            }}
+        out["learning_effect"] = self.learning_effect
+        out["policy_census"] = {run: policies.census_to_dict(c) for run, c in self.census.items()}
+        out["parameters"] = self.parameters
+        out["seed"] = self.seed
         out["statistics"] = _records(self.statistics)
         out["checks"] = _records(self.checks)
         out["runtime_s"] = self.runtime_s
         out["run_runtime_s"] = dict(self.run_runtime_s)
         return out
 
-    def figures(self) -> dict[str, Any]:
-        """Matplotlib figures: ``state_time`` (Figs. 4, 6), ``performance`` (Figs. 5, 7,
-        8) and, for group states, ``difference`` (Fig. 9)."""
+    def figures(self, paper: Mapping[str, float] | None = None) -> dict[str, Any]:
+        """Matplotlib figures: ``state_time`` (Figs. 4, 6; ``paper`` maps states to the
+        paper's TAVC means, drawn as markers), ``performance`` (Figs. 5, 7, 8), for group
+        states ``difference`` (Fig. 9), and ``policy_census``."""
+        bars = {_label(self.spec.main): self.run_table(self.spec.main)}
+        if frozen_name(self.spec.main) in self.logs:
+            bars[_label(frozen_name(self.spec.main))] = self.run_table(frozen_name(self.spec.main))
+        bars[_label(self.spec.control)] = self.run_table(self.spec.control)
         figs = {
             "state_time": state_time_figure(
-                {_label(self.spec.main): self.run_table(self.spec.main),
-                 _label(self.spec.control): self.run_table(self.spec.control)},
-                baseline=self.baseline.set_index("state")["binomial_pct"],
-                title=self.spec.title,
+                bars, baseline=self.baseline.set_index("state")["binomial_pct"],
+                title=self.spec.title, paper=paper,
             ),
             "performance": performance_figure(self.performance_over_time, title=self.spec.title,
                                               breaks_h=_breaks(self)),
@@ -351,6 +424,9 @@ class ExperimentResult:
             figs["difference"] = difference_figure(
                 self.run_table(self.spec.main), self.run_table(self.spec.control),
                 title=self.spec.title)
+        if self.census:
+            figs["policy_census"] = policies.census_figure(
+                self.census, title=f"{self.spec.title}: greedy policies")
         return figs
 
     def save(self, directory: str | os.PathLike[str]) -> list[Path]:
@@ -394,7 +470,8 @@ def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
 
 
 def _label(run: str) -> str:
-    return {"tavc": "TAVC", "random": "Random", "hand-coded": "Hand-coded"}[RUNS[run].role]
+    return {"tavc": "TAVC", "frozen": "Frozen (α = 0)", "random": "Random",
+            "hand-coded": "Hand-coded"}[RUNS[run].role]
 
 
 def _breaks(result: ExperimentResult) -> list[float]:
@@ -411,10 +488,84 @@ def _breaks(result: ExperimentResult) -> list[float]:
 # Running
 
 
-def _load(run: str, scenario_dir: Path) -> Any:
+def _load(run: str, scenario_dir: Path, overrides: Mapping[str, Mapping[str, Any]]) -> Any:
     from tavc_sched.simulation.scenario import load_scenario
 
-    return load_scenario(scenario_dir / RUNS[run].scenario)
+    scenario = load_scenario(scenario_dir / RUNS[run].scenario)
+    if RUNS[run].role in ("tavc", "frozen"):
+        changes = overrides.get(scenario.learner.selection, {})
+        if changes:
+            scenario = scenario.with_overrides(changes)
+    return scenario
+
+
+#: Parameter sets of the learners: the paper's as printed, and the working set chosen by
+#: the vacancy-chain sweep (``models/parameters/working.toml``, ``docs/learning.md``).
+PARAMETER_SETS = ("paper", "working")
+
+#: Where parameter-set files live (``models/parameters`` of the repository).
+PARAMETERS_DIR = SCENARIO_DIR.parent / "parameters"
+
+
+def parameter_overrides(name: str = "paper",
+                        directory: str | os.PathLike[str] | None = None) -> dict[str, dict[str, Any]]:
+    """The learner overrides of parameter set ``name``, by selection rule.
+
+    ``paper`` changes nothing. Any other name reads ``models/parameters/<name>.toml``,
+    whose tables ``[epsilon]`` and ``[softmax]`` hold dotted scenario overrides (as
+    :meth:`Scenario.with_overrides` takes them) for the learning runs whose learners
+    select by that rule; the frozen twins get the same overrides.
+
+    Examples
+    --------
+    >>> parameter_overrides("paper")
+    {'epsilon': {}, 'softmax': {}}
+    """
+    if name == "paper":
+        return {"epsilon": {}, "softmax": {}}
+    from tavc_sched.simulation.scenario import read_toml
+
+    path = Path(PARAMETERS_DIR if directory is None else directory) / f"{name}.toml"
+    if not path.is_file():
+        raise ModelError(f"no parameter set {name!r} (expected {path.name} in "
+                         f"{path.parent}); known: {', '.join(PARAMETER_SETS)}", key="parameters")
+    data = read_toml(path)
+    out: dict[str, dict[str, Any]] = {"epsilon": {}, "softmax": {}}
+    for key, table in data.items():
+        if key == "parameters":
+            continue
+        if key not in out or not isinstance(table, Mapping):
+            raise ModelError("expected the tables [parameters], [epsilon] and [softmax]",
+                             file=str(path), key=key)
+        out[key] = dict(table)
+    return out
+
+
+def run_seed(scenario: Any, seed: int | None) -> Any:
+    """The root seed of a run: the scenario's own, or one derived from ``seed``.
+
+    With ``seed`` (``tavc experiment --seed N``) every run gets the root
+    ``SeedSequence([N, scenario.seed])``: a fresh seed set, still different per run and
+    the same for a run and its frozen twin.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> run_seed(SimpleNamespace(seed=5), None), run_seed(SimpleNamespace(seed=5), 7).entropy
+    (5, [7, 5])
+    """
+    if seed is None:
+        return scenario.seed
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ModelError(f"expected a non-negative integer seed, got {seed!r}", key="seed")
+    return np.random.SeedSequence([int(seed), int(scenario.seed or 0)])
+
+
+def _store_tag(parameters: str, seed: int | None) -> str:
+    parts = [] if parameters == "paper" else [parameters]
+    if seed is not None:
+        parts.append(f"seed-{seed}")
+    return "-".join(parts)
 
 
 def run_experiment(
@@ -430,6 +581,8 @@ def run_experiment(
     cache: dict[tuple, list[Any]] | None = None,
     bin_h: float = 0.5,
     executor: Any = None,
+    parameters: str = "paper",
+    seed: int | None = None,
 ) -> ExperimentResult:
     """Run (or resume) one of the paper's experiments and analyse it.
 
@@ -450,6 +603,14 @@ def run_experiment(
     executor
         A process pool to use (see :func:`runner.make_executor`); default: one of
         ``jobs`` workers for this call.
+    parameters
+        The learners' parameter set, one of :data:`PARAMETER_SETS` (see
+        :func:`parameter_overrides`).
+    seed
+        A fresh seed set for every run (:func:`run_seed`); default the scenarios' seeds.
+
+    Every learning run comes with its frozen twin (same scenario and seeds, learning
+    rate 0), so the result can tell learning from initial conditions.
 
     Examples
     --------
@@ -465,6 +626,8 @@ def run_experiment(
     if n_trials < 2:
         raise ModelError(f"the statistics need at least 2 trials, got {n_trials}", key="trials")
     sdir = SCENARIO_DIR if scenario_dir is None else Path(scenario_dir)
+    overrides = parameter_overrides(parameters)
+    tag = _store_tag(parameters, seed)
     cache = {} if cache is None else cache
     t0 = time.perf_counter()
     logs: dict[str, list[Any]] = {}
@@ -473,9 +636,12 @@ def run_experiment(
     own = executor is None
     try:
         for run in spec.runs:
-            scenario = _load(run, sdir)
+            scenario = _load(run, sdir, overrides)
             windows[run] = stable_window(scenario, hours)
-            key = (run, backend, n_trials, hours, str(sdir))
+            role = RUNS[run].role
+            # Parameter sets change only the learners, so controls are shared between them.
+            key = (run, backend, n_trials, hours, str(sdir), seed,
+                   parameters if role in ("tavc", "frozen") else "paper")
             if key in cache:
                 logs[run] = cache[key]
                 runtimes[run] = 0.0
@@ -484,10 +650,15 @@ def run_experiment(
                 executor = make_executor(jobs)
             dep = RUNS[run].depends_on
             starts = None if dep is None else [log.end_state for log in logs[dep]]
+            learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
+            store = None
+            if out is not None:
+                store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else
+                                              _store_tag("paper", seed)) / run
             t1 = time.perf_counter()
             logs[run] = run_trials(
-                scenario, trials=n_trials, backend=backend, hours=hours, starts=starts,
-                jobs=jobs, out=None if out is None else Path(out) / "runs" / run,
+                scenario, trials=n_trials, seed=run_seed(scenario, seed), backend=backend,
+                hours=hours, starts=starts, learner=learner, jobs=jobs, out=store,
                 depends_on=dep, progress=progress, label=run, executor=executor,
             )
             runtimes[run] = time.perf_counter() - t1
@@ -498,6 +669,7 @@ def run_experiment(
     result = analyse(spec, logs, windows, bin_h=bin_h)
     result.runtime_s = time.perf_counter() - t0
     result.run_runtime_s = runtimes
+    result.parameters, result.seed = parameters, seed
     return result
 
 
@@ -567,7 +739,7 @@ def analyse(
     baseline = _baseline(logs[spec.main][0], by).reset_index()
 
     pot = []
-    for label, chain in spec.lines:
+    for label, chain in _lines_with_twins(spec):
         offset = 0.0
         for run in chain:
             frame = metrics.performance_over_time(logs[run], bin_h=bin_h, end_h=windows[run][1],
@@ -578,12 +750,38 @@ def analyse(
             offset += windows[run][1]
     performance_over_time = pd.concat(pot, ignore_index=True)
 
-    statistics, checks = _claims(spec, dists, performance, baseline, logs, windows)
+    effects = learning_effects(spec, dists, performance, logs)
+    statistics, checks = _claims(spec, dists, performance, baseline, logs, windows, effects)
     traversal_times = _run_first(pd.concat(travs, ignore_index=True))
     eq9_table = _run_first(pd.concat(eq9, ignore_index=True))
+    census = {run: _census(run, logs, windows) for run in logs if RUNS[run].learns}
     return ExperimentResult(spec, dict(logs), dict(windows), state_time, summary, baseline,
                             performance, performance_over_time, statistics, checks,
-                            traversal_times, eq9_table)
+                            traversal_times, eq9_table, learning_effect=effects, census=census)
+
+
+#: When the policy census is taken (hours into each run), besides the run's end.
+CENSUS_HOURS = (2.5, 10.0)
+
+
+def _census(run: str, logs: Mapping[str, list[Any]], windows: Mapping[str, tuple[float, float]]
+            ) -> pd.DataFrame:
+    """The policy census of a learning run, against the tables its chain started from."""
+    first = run
+    while RUNS[first].depends_on is not None and RUNS[first].depends_on in logs:
+        first = RUNS[first].depends_on
+    end = windows[run][1]
+    times = sorted({t for t in CENSUS_HOURS if t <= end} | {end})
+    return policies.policy_census(logs[run], times, initial=logs[first])
+
+
+def _lines_with_twins(spec: ExperimentSpec) -> list[tuple[str, tuple[str, ...]]]:
+    """The figure lines, plus a frozen line beside every all-learning TAVC line."""
+    lines = list(spec.lines)
+    for label, chain in spec.lines:
+        if label == "TAVC" and all(RUNS[r].learns for r in chain):
+            lines.append(("Frozen (α = 0)", tuple(frozen_name(r) for r in chain)))
+    return lines
 
 
 def _run_first(frame: pd.DataFrame) -> pd.DataFrame:
@@ -609,10 +807,63 @@ def _share(dist: pd.DataFrame, state: str) -> np.ndarray:
     return wide[state].to_numpy(float) if state in wide.columns else np.zeros(len(wide))
 
 
-def _claims(spec, dists, performance, baseline, logs, windows):
+#: What a claim about the learners needs besides the paper's criterion (the report
+#: states it before the numbers): the learning run differs from its frozen twin in the
+#: claimed direction, Student's t at 90 %.
+LEARNING_CRITERION = ("and learning > frozen twin (same seeds, α = 0), Student's t, "
+                      "one-sided, 90 %")
+
+
+def _effect_text(effect: Mapping[str, Any], unit: str = " %") -> str:
+    p = effect["p"]
+    return (f"learning {effect['learning_mean']:.4g}{unit} vs frozen "
+            f"{effect['frozen_mean']:.4g}{unit}, p = {'nan' if p is None else f'{p:.3g}'}")
+
+
+def learning_effects(spec: ExperimentSpec, dists: Mapping[str, pd.DataFrame],
+                     performance: pd.DataFrame, logs: Mapping[str, list[Any]]
+                     ) -> dict[str, dict[str, Any]]:
+    """Learning effects of the main run: its predicted state's share and its performance.
+
+    Each is :func:`stats.learning_effect` of the main run against its frozen twin
+    (one-sided: learning above frozen). Empty when the main run does not learn.
+    """
+    main = spec.main
+    if not RUNS[main].learns:
+        return {}
+    twin = frozen_name(main)
+    out: dict[str, dict[str, Any]] = {}
+    if spec.predicted is not None:
+        out["predicted_share"] = {"state": spec.predicted, **stats.learning_effect(
+            _share(dists[main], spec.predicted), _share(dists[twin], spec.predicted))}
+    out["performance"] = stats.learning_effect(_perf(performance, main), _perf(performance, twin))
+    gap = _trial_gaps(logs[main]), _trial_gaps(logs[twin])
+    if all(len(g) >= 2 for g in gap):
+        out["fast_minus_slow_gap"] = stats.learning_effect(*gap)
+    return out
+
+
+def _trial_gaps(logs: Sequence[Any]) -> np.ndarray:
+    """Per trial: the fast robots' mean Q(high) - Q(low) minus the slow robots' (§6.2).
+
+    Circuit-state rows only (the initial-state row is used once per robot); empty
+    unless the trials have ``fast`` and ``slow`` groups.
+    """
+    gaps = []
+    for log in logs:
+        q = metrics.q_summary([log], states="circuits")
+        gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
+        if not {"fast", "slow"} <= set(gap.index):
+            return np.array([])
+        gaps.append(float(gap["fast"] - gap["slow"]))
+    return np.asarray(gaps)
+
+
+def _claims(spec, dists, performance, baseline, logs, windows, effects):
     main, control = spec.main, spec.control
     rows: list[pd.DataFrame] = []
     checks: list[dict[str, Any]] = []
+    learns = RUNS[main].learns
 
     def add(claim: str, frame: pd.DataFrame) -> pd.DataFrame:
         frame = frame.copy()
@@ -620,16 +871,29 @@ def _claims(spec, dists, performance, baseline, logs, windows):
         rows.append(frame)
         return frame
 
-    def check(claim: str, expected: str, observed: str, holds: bool) -> None:
-        checks.append({"claim": claim, "expected": expected, "observed": observed,
-                       "holds": bool(holds)})
+    def check(claim: str, expected: str, observed: str, holds: bool,
+              effect: Mapping[str, Any] | None = None, unit: str = " %") -> None:
+        # A claim about the learners needs its learning effect too (LEARNING_CRITERION).
+        row = {"claim": claim, "expected": expected, "observed": observed,
+               "paper_criterion": bool(holds), "learning_effect": None, "holds": bool(holds)}
+        if effect is not None:
+            row["expected"] = f"{expected}; {LEARNING_CRITERION}"
+            row["observed"] = f"{observed}; {_effect_text(effect, unit)}"
+            row["learning_effect"] = bool(effect["significant"])
+            row["holds"] = bool(holds) and bool(effect["significant"])
+        checks.append(row)
 
     d_main, d_ctrl = dists[main], dists[control]
     summ_main = metrics.summarize_state_time(d_main)
     modal = metrics.modal_state(summ_main)
+    share_effect = effects.get("predicted_share")
+    perf_effect = effects.get("performance")
 
     add("state shares: main vs random (Student)",
         stats.compare_states(d_main, d_ctrl, names=(main, control)))
+    if learns:
+        add("state shares: main vs frozen twin (Student)",
+            stats.compare_states(d_main, dists[frozen_name(main)], names=(main, frozen_name(main))))
     modal_rows = add("modal state above every other state (paired)",
                      stats.modal_state_test(d_main, name=main))
     base_rows = add("random vs binomial (one-sample)",
@@ -642,23 +906,22 @@ def _claims(spec, dists, performance, baseline, logs, windows):
         _perf(performance, main), _perf(performance, control), equal_var=False,
         alternative="greater", names=(main, control)))
 
-    expected_modal = {"base": "3:3", "vacancy": "3:2", "no-vacancy": "3:2",
-                      "hand-coded": "2:3"}.get(spec.name)
-    if expected_modal is not None:
-        check("modal state", expected_modal, modal, modal == expected_modal)
-        t = add(f"{expected_modal}: main > random (Student)", stats.two_sample_test(
-            _share(d_main, expected_modal), _share(d_ctrl, expected_modal),
-            alternative="greater", names=(main, control), state=expected_modal))
-        check(f"{expected_modal} share above random (90 %)", "p < 0.10",
-              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]))
+    predicted = spec.predicted
+    if predicted is not None and spec.name != "heterogeneous":
+        check("modal state", predicted, modal, modal == predicted, share_effect)
+        t = add(f"{predicted}: main > random (Student)", stats.two_sample_test(
+            _share(d_main, predicted), _share(d_ctrl, predicted),
+            alternative="greater", names=(main, control), state=predicted))
+        check(f"{predicted} share above random (90 %)", "p < 0.10",
+              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]), share_effect)
     if spec.name != "hand-coded":
         n_sig = int(modal_rows["significant"].sum())
         check("modal state significantly above every other state", f"all {len(modal_rows)}",
-              f"{n_sig} of {len(modal_rows)}", n_sig == len(modal_rows))
+              f"{n_sig} of {len(modal_rows)}", n_sig == len(modal_rows), share_effect)
     check("performance above random (90 %)", "p < 0.10",
           f"{perf_student['mean_a'].iloc[0]:.0f} vs {perf_student['mean_b'].iloc[0]:.0f} "
           f"value/h, p = {perf_student['p'].iloc[0]:.3g}",
-          bool(perf_student["significant"].iloc[0]))
+          bool(perf_student["significant"].iloc[0]), perf_effect, unit=" value/h")
 
     ctrl_mean = metrics.summarize_state_time(d_ctrl).set_index("state")["mean"]
     tv = metrics.total_variation(ctrl_mean.to_dict(),
@@ -682,7 +945,8 @@ def _claims(spec, dists, performance, baseline, logs, windows):
             names=(main, hc)))
         check("performance above hand-coded (90 %)", "p < 0.10",
               f"{t['mean_a'].iloc[0]:.0f} vs {t['mean_b'].iloc[0]:.0f} value/h, "
-              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]))
+              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]), perf_effect,
+              unit=" value/h")
         drop = _period_perf(logs["vacancy"], 0.0, windows["vacancy"][0])
         t = add("performance drop: vacancy convergence < base stable (Student)",
                 stats.two_sample_test(drop, _perf(performance, "base"), alternative="less",
@@ -705,25 +969,37 @@ def _claims(spec, dists, performance, baseline, logs, windows):
             conv, _perf(performance, main), names=("convergence", "stable")))
         check("performance same in convergence and stable periods", "p >= 0.10",
               f"p = {t['p'].iloc[0]:.3g}", not bool(t["significant"].iloc[0]))
-    if spec.name == "heterogeneous":
-        diff = _differences(summ_main, metrics.summarize_state_time(d_ctrl))
-        top = str(diff.loc[diff["relative"].idxmax(), "state"])
-        check("largest relative increase over random", "3:0 (model); paper text says 0:3",
-              top, top == "3:0")
-        t = add("3:0: main > random (Student)", stats.two_sample_test(
-            _share(d_main, "3:0"), _share(d_ctrl, "3:0"), alternative="greater",
-            names=(main, control), state="3:0"))
-        check("3:0 share above random (90 %)", "p < 0.10", f"p = {t['p'].iloc[0]:.3g}",
-              bool(t["significant"].iloc[0]))
-        q = metrics.q_summary(logs[main])
+    if spec.name == "heterogeneous" and predicted is not None:
+        t = add(f"{predicted}: main > random (Student)", stats.two_sample_test(
+            _share(d_main, predicted), _share(d_ctrl, predicted), alternative="greater",
+            names=(main, control), state=predicted))
+        check(f"{predicted} share above random (90 %)", "p < 0.10", f"p = {t['p'].iloc[0]:.3g}",
+              bool(t["significant"].iloc[0]), share_effect)
+        q = metrics.q_summary(logs[main], states="circuits")
         if len(q):
             gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
             if {"fast", "slow"} <= set(gap.index):
                 check("fast robots value the high-value task more than slow robots",
-                      "Q(high) - Q(low): fast > slow",
+                      "Q(high) - Q(low) over the circuit states: fast > slow",
                       f"fast {gap['fast']:.4g}, slow {gap['slow']:.4g}",
-                      gap["fast"] > gap["slow"])
+                      gap["fast"] > gap["slow"], effects.get("fast_minus_slow_gap"), unit="")
     return pd.concat(rows, ignore_index=True), pd.DataFrame(checks)
+
+
+def largest_relative_increase(main: pd.DataFrame, control: pd.DataFrame) -> tuple[str, float]:
+    """The state with the largest ``(mu_a - mu_r) / mu_r`` (Fig. 9 b) and that value.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> a = pd.DataFrame({"state": ["0:1", "1:0"], "mean": [40.0, 60.0], "sd": [1.0, 1.0]})
+    >>> r = pd.DataFrame({"state": ["0:1", "1:0"], "mean": [50.0, 50.0], "sd": [1.0, 1.0]})
+    >>> largest_relative_increase(a, r)
+    ('1:0', 0.2)
+    """
+    diff = _differences(main, control)
+    i = diff["relative"].idxmax()
+    return str(diff.loc[i, "state"]), float(diff.loc[i, "relative"])
 
 
 def _period_perf(logs: Sequence[Any], start_h: float, end_h: float) -> np.ndarray:
@@ -759,11 +1035,13 @@ def state_time_figure(
     *,
     baseline: pd.Series | None = None,
     title: str = "",
+    paper: Mapping[str, float] | None = None,
 ) -> Any:
     """Grouped bars of mean state shares with s.d. error bars (the paper's Figs. 4, 6).
 
     ``summaries`` maps a legend label to a frame with ``state, mean, sd``; ``baseline``
-    (state -> percent) is drawn as markers.
+    and ``paper`` (state -> percent: Eq. 12/13 and the paper's TAVC means) are drawn as
+    markers. Error bars stop at 0 % (a share cannot be negative).
 
     Examples
     --------
@@ -782,11 +1060,15 @@ def state_time_figure(
     width = 0.8 / max(1, len(summaries))
     for i, (label, s) in enumerate(summaries.items()):
         s = s.set_index("state").reindex(states)
-        ax.bar(x + (i - (len(summaries) - 1) / 2) * width, s["mean"].fillna(0.0), width,
-               yerr=s["sd"].fillna(0.0), capsize=3, label=label)
+        mean, sd = s["mean"].fillna(0.0).to_numpy(), s["sd"].fillna(0.0).to_numpy()
+        ax.bar(x + (i - (len(summaries) - 1) / 2) * width, mean, width,
+               yerr=[np.minimum(sd, mean), sd], capsize=3, label=label)
     if baseline is not None:
         ax.plot(x, [baseline.get(s, np.nan) for s in states], "k_", markersize=14,
                 label="Binomial (Eq. 12/13)")
+    if paper is not None:
+        ax.plot(x, [paper.get(s, np.nan) for s in states], "rx", markersize=8,
+                label="Paper (TAVC mean)")
     ax.set_xticks(x, states, rotation=45 if len(states) > 8 else 0)
     ax.set_xlabel("state")
     ax.set_ylabel("time in state (% of stable period)")

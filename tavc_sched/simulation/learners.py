@@ -25,6 +25,7 @@ from tavc_sched.simulation.scenario import LearnerSpec
 
 __all__ = [
     "Learner",
+    "dedicated_circuit",
     "QLearner",
     "RandomLearner",
     "FixedLearner",
@@ -56,6 +57,30 @@ class Learner(Protocol):
     def q_tables(self) -> dict[int, np.ndarray] | None: ...
 
     def robot_state(self, robot: int) -> dict[str, Any]: ...
+
+
+def dedicated_circuit(learner: Any, robot: int, n_actions: int) -> int | None:
+    """The circuit ``robot``'s greedy policy always chooses, or ``None``.
+
+    A policy is dedicated to circuit ``k`` when its greedy choice is ``k`` in every
+    circuit state (rows ``0 .. n_actions - 1``; the initial-state row is used once and
+    does not count). Learners without a greedy policy (``random``, or plug-ins without a
+    ``greedy(robot, state)`` method) have none.
+
+    Examples
+    --------
+    >>> lrn = FixedLearner(LearnerSpec(kind="fixed", counts=(1, 1)), 2, [0, 1], rng=0)
+    >>> dedicated_circuit(lrn, 1, 2), dedicated_circuit(RandomLearner(LearnerSpec(), 2, [0], 0), 0, 2)
+    (1, None)
+    """
+    greedy = getattr(learner, "greedy", None)
+    if greedy is None:
+        return None
+    choices = {greedy(robot, s) for s in range(n_actions)}
+    if len(choices) != 1:
+        return None
+    (k,) = choices
+    return k
 
 
 class _Uniforms:
@@ -126,7 +151,15 @@ class _TableLearner:
         self.n_actions = n_actions
         # Plain attributes for the hot path (one decision per traversal).
         self._scale, self._alpha, self._gamma = spec.reward_scale, spec.alpha, spec.gamma
-        self._eps, self._softmax = spec.epsilon, spec.selection == "softmax"
+        self._softmax = spec.selection == "softmax"
+        # Exploring draws from all circuits (uniform) or from the non-greedy ones, each
+        # with probability epsilon (per-task): the probability of exploring at all.
+        self._per_task = spec.exploration == "per-task"
+        self._eps = spec.epsilon * (n_actions - 1) if self._per_task else spec.epsilon
+        if self._eps > 1.0 + 1e-12:
+            raise ModelError(
+                f"per-task exploration needs epsilon * (circuits - 1) <= 1, got "
+                f"{spec.epsilon:g} * {n_actions - 1}", key="learner.epsilon")
         self._rng = as_generator(rng)
         self._u = _Uniforms(self._rng)
         self._q: dict[int, list[list[float]]] = {}
@@ -161,6 +194,11 @@ class _TableLearner:
     def q_tables(self) -> dict[int, np.ndarray]:
         return {r: np.array(q) for r, q in self._q.items()}
 
+    def greedy(self, robot: int, state: int) -> int:
+        """The greedy circuit of ``robot`` in ``state`` (argmax of Q; ties to the lowest)."""
+        row = self._q[robot][_row(state, self.n_actions)]
+        return row.index(max(row))
+
     def robot_state(self, robot: int) -> dict[str, Any]:
         return {"kind": self.kind, "q": [list(row) for row in self._q[robot]]}
 
@@ -176,10 +214,13 @@ class QLearner(_TableLearner):
     """TAVC Q-learning (paper §4.4-4.5): one-step Q-learning per robot, no decay.
 
     ``Q(s, a) += alpha (scale * r + gamma max_b Q(s', b) - Q(s, a))`` with ``s`` the
-    circuit of the last traversal and ``a`` the chosen circuit. ε-greedy chooses
-    uniformly among *all* circuits with probability ε (so the greedy circuit is taken
-    with probability ``1 - ε + ε/|A|``), else the argmax (ties to the lowest index; the
-    random initial table makes ties a measure-zero event). Softmax chooses ``a`` with
+    circuit of the last traversal and ``a`` the chosen circuit. ε-greedy
+    (``exploration = "uniform"``, the default) chooses uniformly among *all* circuits
+    with probability ε (so the greedy circuit is taken with probability
+    ``1 - ε + ε/|A|``), else the argmax (ties to the lowest index; the random initial
+    table makes ties a measure-zero event). With ``exploration = "per-task"`` each
+    non-greedy circuit has probability ε, the other reading of the paper's sentence
+    (``docs/learning.md``). Softmax chooses ``a`` with
     probability ``softmax_probabilities(Q(s, .), tau)``.
 
     Examples
@@ -198,8 +239,14 @@ class QLearner(_TableLearner):
         row = self._q[robot][n if state < 0 else state]
         if self._softmax:
             return _pick(_softmax_list(row, self.spec.tau), self._u())
+        # The same draws whatever Q holds (one, or two when exploring), so a frozen twin
+        # (alpha = 0) consumes this stream exactly as the learning run does.
         if self._u() < self._eps:
-            return min(int(self._u() * n), n - 1)
+            if not self._per_task:
+                return min(int(self._u() * n), n - 1)
+            other = min(int(self._u() * (n - 1)), n - 2)
+            greedy = row.index(max(row))
+            return other if other < greedy else other + 1
         return row.index(max(row))  # first maximum: ties to the lowest index
 
     def observe(self, robot: int, state: int, action: int, reward: float, next_state: int) -> None:
@@ -282,6 +329,10 @@ class FixedLearner:
         return min(range(self.n_actions), key=lambda k: (have[k], k))
 
     def choose(self, robot: int, state: int) -> int:
+        return self.assigned[robot]
+
+    def greedy(self, robot: int, state: int) -> int:
+        """The robot's hand-coded circuit (it has no other policy)."""
         return self.assigned[robot]
 
     def observe(self, robot: int, state: int, action: int, reward: float, next_state: int) -> None:

@@ -966,12 +966,14 @@ def final_q_tables(logs: Sequence[Any]) -> pd.DataFrame:
     return last.drop(columns=["time_s"])
 
 
-def q_summary(logs: Sequence[Any], *, high: int | None = None) -> pd.DataFrame:
+def q_summary(logs: Sequence[Any], *, high: int | None = None,
+              states: Literal["all", "circuits"] = "all") -> pd.DataFrame:
     """Mean final Q-value per group and action, and the high-minus-other difference.
 
-    For each trial's robots the final Q-table is averaged over states; the paper's
-    section 6.2 claim is that fast robots have higher Q for the high-value task and a
-    larger difference between high- and low-value tasks.
+    For each trial's robots the final Q-table is averaged over states (``states =
+    "circuits"``: over the circuit states only, leaving out the initial-state row that
+    each robot uses once); the paper's section 6.2 claim is that fast robots have higher
+    Q for the high-value task and a larger difference between high- and low-value tasks.
 
     Returns
     -------
@@ -979,6 +981,8 @@ def q_summary(logs: Sequence[Any], *, high: int | None = None) -> pd.DataFrame:
         ``group, action, q_mean, n_robots`` and rows with ``action = "high-minus-rest"``.
     """
     final = final_q_tables(logs)
+    if states == "circuits":
+        final = final[final["state"] >= 0]
     if final.empty:
         return pd.DataFrame(columns=["group", "action", "q_mean", "n_robots"])
     groups = []

@@ -33,7 +33,13 @@ __all__ = [
     "load_scenario",
     "read_toml",
     "EVENT_KINDS",
+    "EXPLORATIONS",
 ]
+
+#: The two readings of the paper's ε-greedy sentence (``docs/learning.md``): ``uniform``
+#: explores with probability ε, drawing the circuit uniformly from all circuits (Sutton and
+#: Barto); ``per-task`` gives *each* non-greedy circuit probability ε.
+EXPLORATIONS = ("uniform", "per-task")
 
 #: The kinds of events a scenario may schedule during a trial.
 EVENT_KINDS = ("remove_robot", "add_robot", "set_value")
@@ -169,6 +175,7 @@ class LearnerSpec:
     kind: str = "q"
     selection: str = "epsilon"
     epsilon: float = 0.1
+    exploration: str = "uniform"
     tau: float = 0.005
     alpha: float = 0.1
     gamma: float = 0.95
@@ -184,6 +191,9 @@ class LearnerSpec:
             raise ModelError(
                 f"expected 'epsilon' or 'softmax', got {self.selection!r}", key=f"{key}.selection"
             )
+        if self.exploration not in EXPLORATIONS:
+            raise ModelError(f"expected one of {', '.join(EXPLORATIONS)}, got {self.exploration!r}",
+                             key=f"{key}.exploration")
         _number(self.epsilon, file=None, key=f"{key}.epsilon", minimum=0.0, maximum=1.0)
         _number(self.tau, file=None, key=f"{key}.tau", minimum=0.0, strict=True)
         _number(self.alpha, file=None, key=f"{key}.alpha", minimum=0.0, maximum=1.0)
@@ -201,6 +211,7 @@ class LearnerSpec:
             "kind": self.kind,
             "selection": self.selection,
             "epsilon": self.epsilon,
+            **({} if self.exploration == "uniform" else {"exploration": self.exploration}),
             "tau": self.tau,
             "alpha": self.alpha,
             "gamma": self.gamma,
@@ -221,10 +232,14 @@ class LearnerSpec:
 class Event:
     """Something that happens ``at_hours`` into a trial.
 
-    * ``remove_robot``: the robot named ``robot``, or a uniformly random robot whose last
-      target was on ``circuit``; its learner state is dropped, it leaves any queue. If
-      there is no such robot the event is skipped and logged as skipped (the paper
-      checks flag every trial where that happened).
+    * ``remove_robot``: the robot named ``robot``; or, with ``circuit``, a robot serving
+      that circuit (paper §5.3: "one of the three robots that were servicing the
+      high-value circuit"). The robot is drawn uniformly from those whose greedy policy
+      is dedicated to ``circuit`` (every circuit state's greedy choice is ``circuit``);
+      if there is none, from those whose last target was on ``circuit`` (the trial log
+      says so); if there is none of those either, the next robot to visit a target of
+      ``circuit`` breaks down on arrival, so a breakdown experiment never keeps its
+      extra robot. The removed robot's learner state is dropped; it leaves any queue.
     * ``add_robot``: a new robot ``name`` (optional) of ``speed`` and ``group`` standing at
       the sink of ``circuit`` (optional, default the first circuit).
     * ``set_value``: ``circuit`` is worth ``value`` for traversals completed from now on.
@@ -709,6 +724,7 @@ _LEARNER_KEYS = (
     "kind",
     "selection",
     "epsilon",
+    "exploration",
     "tau",
     "alpha",
     "gamma",
@@ -737,6 +753,10 @@ def _build_learner(raw: Any, *, file: str | None, circuits: Sequence[str]) -> Le
         raise ModelError(
             f"expected 'epsilon' or 'softmax', got {selection!r}", file=file, key="learner.selection"
         )
+    exploration = raw.get("exploration", d.exploration)
+    if exploration not in EXPLORATIONS:
+        raise ModelError(f"expected one of {', '.join(EXPLORATIONS)}, got {exploration!r}",
+                         file=file, key="learner.exploration")
     q_init = raw.get("q_init", list(d.q_init))
     if not isinstance(q_init, list | tuple) or len(q_init) != 2:
         raise ModelError(f"expected [low, high], got {q_init!r}", file=file, key="learner.q_init")
@@ -764,6 +784,7 @@ def _build_learner(raw: Any, *, file: str | None, circuits: Sequence[str]) -> Le
         kind=kind,
         selection=selection,
         epsilon=num("epsilon", minimum=0.0, maximum=1.0),
+        exploration=exploration,
         tau=num("tau", minimum=0.0, strict=True),
         alpha=num("alpha", minimum=0.0, maximum=1.0),
         gamma=num("gamma", minimum=0.0, maximum=1.0),

@@ -31,6 +31,7 @@ __all__ = [
     "compare_states",
     "compare_to_baseline",
     "modal_state_test",
+    "learning_effect",
 ]
 
 #: The paper's significance level (90 % confidence).
@@ -266,3 +267,38 @@ def modal_state_test(
     out = pd.concat(frames, ignore_index=True)
     out["test"] = f"modal-paired ({name})"
     return out
+
+
+def learning_effect(
+    learning: Sequence[float],
+    frozen: Sequence[float],
+    *,
+    alternative: Alternative = "greater",
+    alpha: float = ALPHA,
+) -> dict[str, Any]:
+    """The learning effect: a learning run against its frozen twin (DESIGN.md, "Controls").
+
+    Student's t over trials, as the paper tests (90 %), one-sided in the claimed
+    direction ``alternative`` (``p``), with the two-sided p beside it. ``significant``
+    is whether the learning run differs from the frozen one in that direction.
+
+    Examples
+    --------
+    >>> e = learning_effect([40.0, 42.0, 44.0], [30.0, 31.0, 35.0])
+    >>> e["difference"], e["significant"], e["p"] < e["p_two_sided"]
+    (10.0, True, True)
+    """
+    one = two_sample_test(learning, frozen, alternative=alternative, alpha=alpha,
+                          names=("learning", "frozen")).iloc[0]
+    two = two_sample_test(learning, frozen, alpha=alpha, names=("learning", "frozen")).iloc[0]
+    p = float(one["p"])
+    return {
+        "learning_mean": float(one["mean_a"]),
+        "frozen_mean": float(one["mean_b"]),
+        "difference": float(one["mean_a"] - one["mean_b"]),
+        "p": p if np.isfinite(p) else None,
+        "p_two_sided": float(two["p"]) if np.isfinite(two["p"]) else None,
+        "alternative": alternative,
+        "alpha": alpha,
+        "significant": bool(one["significant"]),
+    }

@@ -56,6 +56,8 @@ class TrialTask:
     convergence: ConvergenceSpec
     prediction: Prediction
     sweep_id: str = ""
+    experiment: str | None = None
+    overrides: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.index < 0:
@@ -93,6 +95,8 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
     from tavc_sched.simulation.backends import get_backend
 
     started = time.perf_counter()
+    if task.experiment is not None:
+        return _chain_row(task, started)
     seed = trial_seed(task.seed, task.point, task.index)
     (log,) = get_backend(task.backend).run_trials(task.scenario, [seed], hours=task.hours)
     row: dict[str, Any] = dict(task.params)
@@ -106,6 +110,22 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
     row.update(trial_outcomes(log, prediction=task.prediction, stable_from_h=task.stable_from_h,
                               end_h=task.hours, outcomes=task.outcomes,
                               convergence=task.convergence))
+    row["elapsed_s"] = time.perf_counter() - started
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    row["finished_at"] = time.time()
+    return row
+
+
+def _chain_row(task: TrialTask, started: float) -> dict[str, Any]:
+    """The row of one trial of an experiment sweep (:mod:`tavc_sched.sweeps.chains`)."""
+    from tavc_sched.sweeps.chains import chain_trial
+
+    row: dict[str, Any] = dict(task.params)
+    row.update(backend=task.backend, hours=float(task.hours),
+               stable_from_h=float(task.stable_from_h),
+               seed_entropy=canonical_json([int(task.seed)]), seed_spawn_key=int(task.index))
+    row.update(chain_trial(task.experiment, task.overrides, task.seed, task.index,
+                           backend=task.backend))
     row["elapsed_s"] = time.perf_counter() - started
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     row["finished_at"] = time.time()
@@ -147,7 +167,7 @@ def trial_tasks(spec: SweepSpec, preds: Mapping[str, Prediction],
     return [
         TrialTask(p.id, i, dict(p.params), p.scenario, spec.backend, spec.seed, spec.hours,
                   spec.convergence_hours, spec.outcomes, spec.convergence, preds[p.id],
-                  sweep_id)
+                  sweep_id, spec.experiment, {**spec.fixed, **p.params})
         for i in range(spec.trials)
         for p in spec.points
         if i not in skip.get(p.id, set())

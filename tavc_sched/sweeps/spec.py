@@ -91,6 +91,7 @@ _SWEEP_KEYS = (
     "convergence_hours",
     "backend",
     "outcomes",
+    "experiment",
 )
 _TOP_KEYS = ("sweep", "set", "grid", "sample", "convergence")
 
@@ -268,6 +269,7 @@ class SweepSpec:
     description: str = ""
     file: str | None = None
     source: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    experiment: str | None = None
 
     def __post_init__(self) -> None:
         if self.trials < 1:
@@ -304,6 +306,7 @@ class SweepSpec:
                 "band_pct": self.convergence.band_pct,
                 "step_hours": self.convergence.step,
             },
+            **({} if self.experiment is None else {"experiment": self.experiment}),
         }
 
     def with_trials(self, trials: int) -> SweepSpec:
@@ -464,6 +467,16 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
     if backend not in BACKENDS:
         raise _type_error(f"one of {', '.join(BACKENDS)}", backend, file=file,
                           key="sweep.backend")
+    experiment = head.get("experiment")
+    if experiment is not None:
+        from tavc_sched.sweeps.chains import CHAIN_RUNS_OF
+
+        if experiment not in CHAIN_RUNS_OF:
+            raise _type_error(f"one of {', '.join(CHAIN_RUNS_OF)}", experiment, file=file,
+                              key="sweep.experiment")
+        if "outcomes" in head:
+            raise ModelError("an experiment sweep records its chain's outcomes; drop outcomes",
+                             file=file, key="sweep.outcomes")
     outcomes = head.get("outcomes", list(OUTCOMES))
     if not isinstance(outcomes, list) or not outcomes:
         raise _type_error("a non-empty array of outcome names", outcomes, file=file,
@@ -504,6 +517,7 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
         convergence_hours=conv, backend=backend, outcomes=tuple(outcomes), fixed=fixed,
         parameters=parameters, points=expanded, convergence=convergence, mode=mode,
         description=description, file=file, source=copy.deepcopy(dict(data)),
+        experiment=experiment,
     )
 
 

@@ -384,6 +384,8 @@ def write_summary(root: str | os.PathLike[str], out: str | os.PathLike[str] | No
     """
     manifest = load_manifest(root)
     results = ResultStore(root).read()  # the manifest is checked just above
+    if manifest.get("fingerprint", {}).get("experiment"):
+        return _write_chain_summary(manifest, results, root, out, x=x, y=y, plots=plots)
     states = state_table(results, level=level) if "state_time_json" in results.columns else None
     table = point_table(results, manifest, level=level, states=states)
     out_dir = Path(out) if out is not None else Path(root) / "summary"
@@ -409,5 +411,34 @@ def write_summary(root: str | os.PathLike[str], out: str | os.PathLike[str] | No
                                   f">= {n} trials each")
         written["heatmaps"] = out_dir / "heatmaps.png"
         fig.savefig(written["heatmaps"], dpi=110)
+        plt.close(fig)
+    return written
+
+
+def _write_chain_summary(manifest: Mapping[str, Any], results: pd.DataFrame,
+                         root: str | os.PathLike[str], out: str | os.PathLike[str] | None, *,
+                         x: str | None, y: str | None, plots: bool) -> dict[str, Path]:
+    """``points.csv`` and ``heatmaps.png`` of an experiment sweep (``sweeps.chains``)."""
+    from tavc_sched.sweeps.chains import chain_heatmaps, chain_table
+
+    parameters = list(manifest.get("parameters", []))
+    table = chain_table(results, parameters)
+    out_dir = Path(out) if out is not None else Path(root) / "summary"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = {"points": out_dir / "points.csv"}
+    table.to_csv(written["points"], index=False)
+    x = x or ("learner.gamma" if "learner.gamma" in parameters else parameters[0])
+    rest = [p for p in parameters if p != x]
+    y = y or ("learner.epsilon" if "learner.epsilon" in rest else (rest[0] if rest else x))
+    facets = [p for p in parameters if p not in (x, y)]
+    if plots and len(parameters) >= 2:
+        import matplotlib.pyplot as plt
+
+        fig = chain_heatmaps(table, x, y, facets,
+                             title=f"{manifest.get('name', '')}: {len(table)} points, "
+                                   f">= {int(table['n_trials'].min())} trials each "
+                                   "(* learning effect at 90 %; boxed: predicted state modal)")
+        written["heatmaps"] = out_dir / "heatmaps.png"
+        fig.savefig(written["heatmaps"], dpi=100)
         plt.close(fig)
     return written

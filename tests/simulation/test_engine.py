@@ -256,19 +256,62 @@ def test_same_seed_same_log_and_different_seed_differs():
     assert not a.traversals.equals(c.traversals)
 
 
-def test_remove_by_circuit_takes_a_robot_whose_last_target_was_there():
-    # Robots start round-robin: r1, r3, r5 at the high sink, r2, r4, r6 at the low sink.
+def _initial_policies(sc, seed):
+    # Oracle for the breakdown rule: the same trial without events. Its time-0 Q snapshot
+    # holds every robot's initial table (the learner's stream is its own, so the event's
+    # draw from the timing stream does not change the tables).
+    from tavc_sched.simulation.policies import greedy_policies
+
+    plain = simulate(sc.with_overrides({"events": []}), seed, hours=0.01)
+    pol = greedy_policies([plain], 0.0)
+    return dict(zip(pol.robot, pol.policy, strict=True))
+
+
+def test_remove_by_circuit_prefers_robots_dedicated_to_it():
+    # Robots start round-robin: r1, r3, r5 (ids 0, 2, 4) at the high sink, ids 1, 3, 5 at
+    # the low sink. The breakdown draws from robots whose greedy policy is dedicated to
+    # "low"; only when there is none from those whose last target was on "low".
     ev = [{"at_hours": 0.0, "kind": "remove_robot", "circuit": "low"}]
-    removed = set()
-    for seed in range(8):
-        log = simulate(paper_like(events=ev), seed, hours=0.1)
-        r = log.events.robot.iloc[0]
+    removed, rules = set(), set()
+    # P(no robot dedicated to "low") = (3/4)^6 = 0.18 per seed: 30 seeds see both cases.
+    for seed in range(30):
+        sc = paper_like(events=ev)
+        policies = _initial_policies(sc, seed)
+        dedicated = {r for r, p in policies.items() if p == "dedicated-low"}
+        log = simulate(sc, seed, hours=0.1)
+        r = int(log.events.robot.iloc[0])
         removed.add(r)
-        assert r in (1, 3, 5)
+        if dedicated:
+            assert r in dedicated
+            assert "(dedicated)" in log.events.detail.iloc[0]
+        else:
+            assert r in (1, 3, 5)
+            assert "last target" in log.events.detail.iloc[0]
+        rules.add(bool(dedicated))
         assert r not in log.q_snapshots.robot.unique()
         assert r not in log.traversals.robot.unique()
         assert len(log.end_state["robots"]) == 5
     assert len(removed) > 1  # it is a random choice
+    assert rules == {True, False}  # both branches of the rule were exercised
+
+
+def test_breakdown_with_nobody_on_the_circuit_takes_the_next_visitor():
+    # Random robots, all starting at the high sink: nobody is dedicated to "low" or has
+    # visited it, so the breakdown waits for the first robot to visit a "low" target.
+    robots = [{"name": f"r{i}", "speed": 0.25, "start": "high"} for i in range(4)]
+    ev = [{"at_hours": 0.0, "kind": "remove_robot", "circuit": "low"}]
+    sc = scenario(robots, queueing=LOGNORMAL, circuits=TWO, events=ev,
+                  learner={"kind": "random"})
+    log = simulate(sc, 5, hours=1.0)
+    first_low = log.visits[log.visits.circuit == 1].iloc[0]
+    ev_log = log.events[log.events.robot >= 0]
+    assert len(ev_log) == 1
+    assert ev_log.robot.iloc[0] == first_low.robot and ev_log.time_s.iloc[0] == first_low.time_s
+    assert log.robots.removed_s.notna().sum() == 1
+    assert len(log.end_state["robots"]) == 3
+    # The broken robot makes no traversal after its breakdown.
+    gone = log.traversals[log.traversals.robot == first_low.robot]
+    assert (gone.end_s <= first_low.time_s).all()
 
 
 def test_set_value_and_add_robot_events():

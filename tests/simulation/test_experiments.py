@@ -42,8 +42,15 @@ def test_scenario_files_hold_the_papers_numbers():
     assert sorted((r.group, r.speed) for r in het.robots) == [("fast", 0.3)] * 3 + [("slow", 0.2)] * 3
     assert (het.learner.selection, het.learner.tau) == ("softmax", 0.005)
     assert het.convergence_hours == 15.0 and het.hours > 15.0
-    seeds = [scenario(r).seed for r in ex.RUNS]
-    assert len(set(seeds)) == len(seeds)  # every run has its own streams
+    own = [r for r, spec in ex.RUNS.items() if spec.role != "frozen"]
+    seeds = [scenario(r).seed for r in own]
+    assert len(set(seeds)) == len(seeds)  # every run has its own streams...
+    for r, spec in ex.RUNS.items():  # ...but a frozen twin shares its learning run's
+        if spec.role == "frozen":
+            assert ex.RUNS[spec.twin_of].learns and scenario(r).seed == scenario(spec.twin_of).seed
+    assert {r for r, spec in ex.RUNS.items() if spec.role == "frozen"} == {
+        "base-frozen", "vacancy-frozen", "no-vacancy-frozen", "heterogeneous-frozen"}
+    assert ex.RUNS["vacancy-frozen"].depends_on == "base-frozen"
 
 
 def test_experiments_have_the_papers_trial_counts_and_dependencies_first():
@@ -105,7 +112,7 @@ def test_result_json_figures_and_files(vacancy_result, tmp_path):
     assert t.columns[0] == "run" and (t["n_on_circuit"] >= 1).all()
     assert set(vacancy_result.eq9["circuit"]) == {0, 1}
     figs = vacancy_result.figures()
-    assert set(figs) == {"state_time", "performance"}
+    assert set(figs) == {"state_time", "performance", "policy_census"}
     written = {p.name for p in vacancy_result.save(tmp_path / "vac")}
     assert {"summary.csv", "statistics.csv", "state_time.png", "performance.png",
             "result.json"} <= written

@@ -26,8 +26,8 @@ import numpy as np
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, seed_record
-from tavc_sched.simulation.engine import check_starts, trial_streams
-from tavc_sched.simulation.learners import Learner, make_learner
+from tavc_sched.simulation.engine import breakdown_candidates, check_starts, trial_streams
+from tavc_sched.simulation.learners import Learner, dedicated_circuit, make_learner
 from tavc_sched.simulation.log import TrialLog, frame
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 from tavc_sched.simulation.spatial import kernel as K
@@ -122,6 +122,7 @@ class SpatialTrial:
         self.events: list[tuple[float, str, int, str]] = []
         self.step = 0
         self._pending_events = [e for e in scenario.events if e.at_s <= horizon]
+        self._pending: list[list[float]] = [[] for _ in scenario.circuits]  # breakdowns waiting
         snap = scenario.snapshot_minutes * 60.0
         self._snap_every = int(round(snap / self.dt)) if snap > 0 else 0
         self._next_snap = 0
@@ -245,7 +246,16 @@ class SpatialTrial:
         decisions = []
         for s, rid, k, target in self._visit_buf[:n_vis].tolist():
             now = s * self.dt
+            if self.istate[rid, K.I_ACTIVE] != 1:
+                continue  # broke down at an earlier visit of this chunk
             self.visits.append((now, rid, k, _TARGET[target]))
+            if self._pending[k]:
+                # A breakdown that found nobody on circuit k takes the first robot to visit
+                # it; it leaves at the end of this kernel chunk (at most one delivery later).
+                since = self._pending[k].pop(0)
+                self._remove(rid, f"circuit={self.names[k]} (first visit after the breakdown "
+                                  f"at {since:g} s)")
+                continue
             if target == 1:
                 t = now - self.tstart[rid]
                 value = self.values[k]
@@ -255,7 +265,8 @@ class SpatialTrial:
                 self.state[rid] = k
                 decisions.append(rid)
         for rid in decisions:
-            self._decide(rid, self.state[rid])
+            if self.istate[rid, K.I_ACTIVE] == 1:
+                self._decide(rid, self.state[rid])
 
     def _apply_event(self, ev) -> None:
         now = self.step * self.dt
@@ -269,18 +280,23 @@ class SpatialTrial:
             if ev.robot is not None:
                 matches = [r for r in range(n) if self.rows[r]["name"] == ev.robot and active[r]]
                 detail = f"robot={ev.robot}"
+                if not matches:
+                    self.events.append((now, ev.kind, -1, detail + " (no such robot present; skipped)"))
+                    return
             else:
                 k = self.scenario.circuit_index(ev.circuit)
-                matches = [r for r in range(n) if active[r] and self.istate[r, K.I_LAST] == k]
-                detail = f"circuit={ev.circuit}"
-            if not matches:
-                self.events.append((now, ev.kind, -1, detail + " (no such robot present; skipped)"))
-                return
+                matches, rule = breakdown_candidates(
+                    [r for r in range(n) if active[r]], k,
+                    lambda r: dedicated_circuit(self.lrn, r, len(self.names)),
+                    lambda r: int(self.istate[r, K.I_LAST]))
+                detail = f"circuit={ev.circuit} ({rule})"
+                if not matches:
+                    # Nobody serves the circuit now: the next robot to visit it breaks down.
+                    self._pending[k].append(now)
+                    self.events.append((now, ev.kind, -1, detail))
+                    return
             rid = matches[int(self._event_rng.integers(len(matches)))]
-            self.istate[rid, K.I_ACTIVE] = 0  # leaves the arena: its body no longer blocks
-            self.rows[rid]["removed_s"] = now
-            self.lrn.remove_robot(rid)
-            self.events.append((now, ev.kind, rid, detail))
+            self._remove(rid, detail)
         else:  # add_robot
             k = self.scenario.circuit_index(ev.circuit) if ev.circuit else 0
             pose = place_robots(self.world, [k], self.params, self._place_rng,
@@ -294,6 +310,13 @@ class SpatialTrial:
             self.events.append((now, ev.kind, rid,
                                 f"name={name} speed={ev.speed:g} circuit={self.names[k]}"))
             self._decide(rid, -1)
+
+    def _remove(self, rid: int, detail: str) -> None:
+        now = self.step * self.dt
+        self.istate[rid, K.I_ACTIVE] = 0  # leaves the arena: its body no longer blocks
+        self.rows[rid]["removed_s"] = now
+        self.lrn.remove_robot(rid)
+        self.events.append((now, "remove_robot", rid, detail))
 
     def _snapshot(self, now: float) -> None:
         tables = self.lrn.q_tables()

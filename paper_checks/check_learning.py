@@ -1,0 +1,194 @@
+"""What the learners learn (§4.4-4.5): policies, update counts and the lock-in mechanism.
+
+With the paper's γ = 0.95, α = 0.1, ε = 0.1 and Q-tables initialised in ±0.1, the
+learners' allocations cannot be told from those of robots that never learn. This check
+measures why, on the base experiment (and its vacancy continuation):
+
+* the **policy census**: greedy policies at 2.5 h, 10 h and the end, and how many still
+  equal the argmax of the robot's initial (random) table;
+* the **update counts**: how many TD updates each (state, action) pair got; the
+  explored action of a state gets ``ε/|A|`` of that state's decisions;
+* the **time constant** ``1 / (α (1 − γ))`` of a Q-value that bootstraps on itself,
+  beside the number of updates an explored action gets in 10 h;
+* the **Q trajectories** of typical robots (a figure);
+* **the vacancy**: whether robots dedicated to the low-value circuit at the breakdown
+  come to choose the high-value one.
+
+Everything claimed is measured here or derived in ``docs/learning.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from paper_checks._experiments import experiment, learning_note, parameter_sets, quick_note
+from paper_checks._framework import CheckResult, Claim, Context, timed
+from tavc_sched.simulation import policies
+
+NAME = "learning"
+TITLE = "§4.4-4.5: what the learners learn -- policies, update counts, the lock-in mechanism"
+
+
+def _time_constant(spec) -> float:
+    return float("inf") if spec.alpha == 0 or spec.gamma == 1 else 1.0 / (spec.alpha * (1 - spec.gamma))
+
+
+def update_table(logs, spec) -> pd.DataFrame:
+    """Per circuit state: updates of the greedy (most-updated) and explored action."""
+    counts = policies.explored_updates(policies.update_counts(logs))
+    rows = []
+    for state, sub in counts.groupby("state"):
+        rows.append({"state": int(state), "robots": len(sub),
+                     "greedy_updates_median": float(sub["most"].median()),
+                     "explored_updates_median": float(sub["least"].median()),
+                     "explored_updates_p90": float(sub["least"].quantile(0.9)),
+                     "time_constant_updates": _time_constant(spec)})
+    return pd.DataFrame(rows)
+
+
+def vacancy_response(base_logs, vacancy_logs) -> pd.DataFrame:
+    """Robots dedicated to the low circuit at the breakdown: did they turn to the high one?
+
+    Per trial and robot still present: its policy at the breakdown (the base trial's end)
+    and at the vacancy run's end, Q(low, high) - Q(low, low) at both, and how many
+    updates Q(low, high) got during the vacancy run.
+    """
+    start = policies.greedy_policies(base_logs, float("inf"))
+    end = policies.greedy_policies(vacancy_logs, float("inf"))
+    upd = policies.update_counts(vacancy_logs)
+    rows = []
+    for log_b, log_v, trial in zip(base_logs, vacancy_logs, range(len(base_logs)), strict=True):
+        present = set(log_v.robots.loc[log_v.robots["removed_s"].isna(), "robot"])
+        qb = _final_q(log_b)
+        qv = _final_q(log_v)
+        for robot in sorted(present):
+            s0 = start[(start.trial == trial) & (start.robot == robot)]
+            s1 = end[(end.trial == trial) & (end.robot == robot)]
+            if s0.empty or s1.empty or s0["policy"].iloc[0] != "dedicated-low":
+                continue
+            u = upd[(upd.trial == trial) & (upd.robot == robot) & (upd.state == 1) & (upd.action == 0)]
+            rows.append({"trial": trial, "robot": int(robot),
+                         "policy_at_end": s1["policy"].iloc[0],
+                         "gap_at_breakdown": qb[robot][1, 0] - qb[robot][1, 1],
+                         "gap_at_end": qv[robot][1, 0] - qv[robot][1, 1],
+                         "updates_low_to_high": int(u["updates"].sum())})
+    return pd.DataFrame(rows, columns=["trial", "robot", "policy_at_end", "gap_at_breakdown",
+                                       "gap_at_end", "updates_low_to_high"])
+
+
+def _final_q(log) -> dict[int, np.ndarray]:
+    q = log.q_snapshots
+    q = q[q["time_s"] == q["time_s"].max()]
+    out = {}
+    for robot, sub in q[q["state"] >= 0].groupby("robot"):
+        table = np.zeros((2, 2))
+        table[sub["state"].to_numpy(int), sub["action"].to_numpy(int)] = sub["q"].to_numpy(float)
+        out[int(robot)] = table
+    return out
+
+
+def _typical_robots(result) -> tuple[int, list[int]]:
+    """Trial 0's robots of different end-of-trial policy classes (at most three)."""
+    pol = policies.greedy_policies(result.logs["base"][:1], float("inf"))
+    chosen, seen = [], set()
+    for robot, policy in pol[["robot", "policy"]].itertuples(index=False):
+        if policy not in seen:
+            chosen.append(int(robot))
+            seen.add(policy)
+    return 0, chosen[:3]
+
+
+@timed
+def run(ctx: Context) -> CheckResult:
+    """Census, update counts against the time constant, Q trajectories, the vacancy."""
+    import matplotlib.pyplot as plt
+
+    claims, tables, figures = [], {}, {}
+    notes = [learning_note(), *quick_note(ctx)]
+    for label, parameters, seed in parameter_sets(ctx):
+        base = experiment(ctx, "base", parameters, seed)
+        vac = experiment(ctx, "vacancy", parameters, seed)
+        spec = learner_of(base)
+        tag = "" if parameters == "paper" else f" [{label}]"
+        suffix = "" if parameters == "paper" else "__" + label.replace(", ", "_").replace(" ", "_")
+        census = base.census["base"]
+        end = census["time_h"].max()
+        at_end = census[census["time_h"] == end].set_index("policy")["robots"]
+        total = int(at_end.get("total", 0))
+        dedicated = int(sum(v for k, v in at_end.items() if str(k).startswith("dedicated-")))
+        unchanged = int(at_end.get("unchanged", 0))
+        claims.append(Claim(
+            "§4.5" + tag, "robots consistently learned policies dedicated to a single circuit",
+            "consistently dedicated", f"{dedicated} of {total} greedy policies dedicated at "
+            f"{end:g} h ({100 * dedicated / max(total, 1):.0f} %)",
+            ">= 90 % of the robots' greedy policies dedicated at the end of the base trials",
+            "pass" if dedicated >= 0.9 * total else "fail", must_hold=parameters == "paper"))
+        claims.append(Claim(
+            "§4.4" + tag, "greedy policies that still equal the argmax of the initial table",
+            "-", f"{unchanged} of {total} at {end:g} h", "reported, no criterion", "info",
+            must_hold=False))
+        upd = update_table(base.logs["base"], spec)
+        tables[f"update_counts{suffix}"] = upd
+        tau = _time_constant(spec)
+        explored = float(upd["explored_updates_median"].median()) if len(upd) else float("nan")
+        claims.append(Claim(
+            "§4.4" + tag, "updates an explored action gets in a trial, against the time constant "
+            "1/(α(1-γ))", "-",
+            f"median {explored:.0f} updates per state vs 1/(α(1-γ)) = {tau:.0f} "
+            f"(α = {spec.alpha:g}, γ = {spec.gamma:g})", "reported, no criterion", "info",
+            must_hold=False))
+        resp = vacancy_response(base.logs["base"], vac.logs["vacancy"])
+        tables[f"vacancy_response{suffix}"] = resp
+        turned = int((resp["policy_at_end"] != "dedicated-low").sum()) if len(resp) else 0
+        claims.append(Claim(
+            "§6.1 (Table 2)" + tag, "robots dedicated to the low circuit at the breakdown that no "
+            "longer are at the end", "a low-circuit robot fills the vacancy",
+            f"{turned} of {len(resp)}; mean Q(low,high) - Q(low,low) "
+            f"{resp['gap_at_breakdown'].mean():.3g} -> {resp['gap_at_end'].mean():.3g} after a "
+            f"mean {resp['updates_low_to_high'].mean():.1f} updates" if len(resp) else "no such robot",
+            "reported, no criterion", "info", must_hold=False))
+        if parameters == "paper":
+            trial, robots = _typical_robots(base)
+            fig = policies.q_trajectory_figure(
+                base.logs["base"][trial], robots,
+                title=f"Q-values of robots of trial {trial} (solid: stay on the circuit; "
+                      f"dashed: switch), γ = {spec.gamma:g}")
+            path = ctx.figure_path("learning_q_trajectories")
+            fig.savefig(path, dpi=100, bbox_inches="tight")
+            plt.close(fig)
+            figures["Q-value trajectories of typical robots (paper's parameters)"] = str(
+                path.relative_to(ctx.out))
+            fig = policies.census_figure(base.census | vac.census, title="Greedy policies")
+            path = ctx.figure_path("learning_policy_census")
+            fig.savefig(path, dpi=100, bbox_inches="tight")
+            plt.close(fig)
+            figures["Policy census, base and vacancy (paper's parameters)"] = str(
+                path.relative_to(ctx.out))
+            tables["policy_census"] = pd.concat(
+                [c.assign(run=r) for r, c in (base.census | vac.census).items()], ignore_index=True)
+            notes.append(
+                f"Time constant: a Q-value whose target bootstraps on itself, Q <- Q + α(r + γQ - "
+                f"Q), approaches r/(1-γ) as 1 - (1 - α(1-γ))^n, i.e. in about 1/(α(1-γ)) = "
+                f"{tau:.0f} updates. The explored action of a state gets ε/|A| of that state's "
+                f"decisions (median {explored:.0f} updates in a trial here), so its value stays "
+                "far below the greedy action's, whatever the true difference: the greedy action "
+                "of the initial table keeps winning (docs/learning.md derives the lag).")
+    return CheckResult(NAME, TITLE, claims, tables=tables, figures=figures, notes=notes)
+
+
+def learner_of(result):
+    """The learner spec the base run actually used (from its trial log's meta)."""
+    from tavc_sched.simulation.scenario import LearnerSpec
+
+    meta = result.logs["base"][0].meta["learner"]
+    keys = {"selection", "epsilon", "tau", "alpha", "gamma", "reward_scale"}
+    return LearnerSpec(q_init=tuple(meta["q_init"]), **{k: meta[k] for k in keys if k in meta})
+
+
+if __name__ == "__main__":
+    import sys
+
+    from paper_checks._framework import main_for
+
+    sys.exit(main_for(__name__))
