@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import time
 
 import pytest
 
@@ -257,3 +258,38 @@ def test_a_scenario_without_robots_is_refused(capsys, tmp_path):
     status, err = _run(capsys, ["validate", str(path)])
     assert status == 2
     assert _error_line(err).endswith(f"{path}: robots.count: expected at least one robot, got 0")
+
+
+def test_slots_on_a_problem_that_is_not_count_based_names_the_file(capsys):
+    status, err = _run(capsys, ["slots", TABLE5, "--robots", "2"])
+    assert status == 2
+    assert _error_line(err).endswith(f"{TABLE5}: interaction.kind: slot values need a "
+                                     "count-based problem (interaction kind 'count'), got 'table'")
+
+
+def test_nash_idle_with_cost_payoffs_names_the_options(capsys):
+    status, err = _run(capsys, ["nash", str(model_path("teaching/idling.toml")), "--payoff",
+                                "cost", "--idle"])
+    assert status == 2 and "--idle" in _error_line(err) and "--payoff reward" in _error_line(err)
+
+
+@pytest.mark.parametrize("argv,words", [
+    # one class, 10^9 customers: the exact recursion would take hours; refused at once
+    (["mva", NETWORK, "-n", "1000000000"], "1,000,000,001 population vectors"),
+    (["mva", NETWORK, "-n", "10", "10"], "population needs 1 entries"),
+    (["mva", SCENARIO, "-n", "100000"], "at most 10,000 robots per circuit"),
+])
+def test_mva_refuses_too_large_or_inconsistent_populations(argv, words, capsys):
+    start = time.perf_counter()
+    status, err = _run(capsys, argv)
+    assert status == 2 and words in _error_line(err)
+    assert time.perf_counter() - start < 30
+
+
+def test_mva_population_from_the_file_is_checked_with_its_key(capsys, tmp_path):
+    path = tmp_path / "net.toml"
+    text = open(NETWORK).read()
+    assert "population = 3" in text
+    path.write_text(text.replace("population = 3", "population = [1, 2]"))  # one class
+    status, err = _run(capsys, ["mva", str(path)])
+    assert status == 2 and f"{path}: network.population:" in _error_line(err)

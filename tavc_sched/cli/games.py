@@ -8,6 +8,8 @@ game libraries are imported when a command runs, not when the parser is built.
 from __future__ import annotations
 
 import argparse
+import contextlib
+from collections.abc import Iterator
 from typing import Any
 
 from tavc_sched._errors import ModelError
@@ -18,6 +20,18 @@ def _load(path: str):
     from tavc_sched.model import load_problem
 
     return load_problem(path)
+
+
+@contextlib.contextmanager
+def _about(path: str) -> Iterator[None]:
+    """Name the file in a ModelError raised while analysing its problem (for example
+    ``slots`` on a problem that is not count-based)."""
+    try:
+        yield
+    except ModelError as exc:
+        if exc.file is not None or (exc.key or "").startswith("--"):
+            raise
+        raise ModelError(exc.reason, file=str(path), key=exc.key) from None
 
 
 def register(subparsers) -> None:
@@ -120,9 +134,14 @@ def _cmd_nash(args: argparse.Namespace) -> int:
     from tavc_sched.games import analysis
     from tavc_sched.games.from_problem import game_from_problem
 
+    if args.idle and args.payoff == "cost":
+        raise ModelError("idling has no processing time to minimise: use --idle with "
+                         "--payoff reward", key="--idle")
     problem = _load(args.file)
-    game = game_from_problem(problem, args.payoff, idle=args.idle or None)
-    report = analysis.analyse(game, epsilon=args.epsilon, use_gambit=args.gambit, name=problem.name)
+    with _about(args.file):
+        game = game_from_problem(problem, args.payoff, idle=args.idle or None)
+        report = analysis.analyse(game, epsilon=args.epsilon, use_gambit=args.gambit,
+                                  name=problem.name)
     if args.json:
         print(_args.dumps(report, indent=2))
     else:
@@ -140,7 +159,8 @@ def _cmd_response_graph(args: argparse.Namespace) -> int:
     from tavc_sched.games.response_graph import draw_response_graph
 
     problem = _load(args.file)
-    game = game_from_problem(problem, args.payoff)
+    with _about(args.file):
+        game = game_from_problem(problem, args.payoff)
     fig, ax = plt.subplots(figsize=(7, 6))
     draw_response_graph(game, args.kind, ax)
     ax.set_title(f"{problem.name}: {args.kind}-response graph ({args.payoff})\n"
@@ -161,7 +181,8 @@ def _cmd_slots(args: argparse.Namespace) -> int:
     from tavc_sched.games.vacancy import predict_vacancy
 
     problem = _load(args.file)
-    c = frequencies_of(problem)
+    with _about(args.file):
+        c = frequencies_of(problem)
     w = problem.values
     limit = c.shape[1] - 1
     if args.robots > limit:
@@ -173,7 +194,8 @@ def _cmd_slots(args: argparse.Namespace) -> int:
             f"machines); expected 1..{limit}", file=str(args.file), key="machines")
     c = c[:, : args.robots + 1]
     names = [k.name for k in problem.classes]
-    rep = slot_report(c, w, args.robots, allow_idle=args.idle)
+    with _about(args.file):
+        rep = slot_report(c, w, args.robots, allow_idle=args.idle)
     out: dict[str, Any] = {
         "problem": problem.name,
         "robots": args.robots,
@@ -254,9 +276,10 @@ def _cmd_design(args: argparse.Namespace) -> int:
     problem = _load(args.file)
     target = parse_allocation(problem, args.target, idle=problem.allow_idle)
     K = problem.K
-    rate = game_from_problem(problem, "reward", values=np.ones(K))
-    best = design_rewards(rate, target, "margin")
-    cheap = design_rewards(rate, target, "cheapest")
+    with _about(args.file):
+        rate = game_from_problem(problem, "reward", values=np.ones(K))
+        best = design_rewards(rate, target, "margin")
+        cheap = design_rewards(rate, target, "cheapest")
     names = [c.name for c in problem.classes]
     out: dict[str, Any] = {
         "problem": problem.name,

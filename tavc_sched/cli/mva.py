@@ -14,7 +14,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from tavc_sched._errors import ModelError
+from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.cli import _args
 
 #: ``--method`` choices (``tavc_sched.simulation.mva.METHODS``, spelled out so that the
@@ -39,6 +39,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="robot speed in m/s for a scenario whose robots differ in speed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+#: Largest --population of a scenario's circuit sweep (one table row per n).
+MAX_ROBOTS = 10_000
+
+
+def _check_size(net: Any, pop: Any, method: str) -> None:
+    """Refuse up front an exact recursion too long to finish: "auto" solves one class
+    exactly at any size (multi-class "auto" switches to Schweitzer by itself, and "exact"
+    refuses), so a single class of 10^9 customers would run for hours."""
+    from tavc_sched.simulation.mva import MAX_STATES, lattice_size
+
+    counts = pop if isinstance(pop, list) else [pop]
+    if not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in counts):
+        return  # mva() reports the malformed population
+    if method == "auto" and net.n_classes == 1 and len(counts) == 1 and \
+            lattice_size(counts) > MAX_STATES:
+        raise TooLargeError(
+            f"population {counts}: exact MVA would visit {lattice_size(counts):,} population "
+            f"vectors (limit {MAX_STATES:,}, about a second); use --method schweitzer")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -80,6 +100,7 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
         raise ModelError("no population: pass --population or set network.population",
                          file=str(args.file), key="network.population")
     from_file = not args.population
+    _check_size(net, pop, args.method)
     if from_file and (isinstance(pop, bool) or not isinstance(pop, int | list) or any(
             isinstance(n, bool) or not isinstance(n, int) for n in (pop if isinstance(pop, list) else [pop]))):
         raise ModelError(f"expected a whole number per class, got {pop!r}", file=str(args.file),
@@ -122,6 +143,9 @@ def _run_scenario(args: argparse.Namespace) -> int:
     max_n = args.population[0] if args.population else max(1, len(lay.speeds))
     if max_n < 1:
         raise ModelError("expected at least 1 robot per circuit", key="--population")
+    if max_n > MAX_ROBOTS:
+        raise TooLargeError(f"--population {max_n}: a circuit sweep prints one row per n; at "
+                            f"most {MAX_ROBOTS:,} robots per circuit")
     if args.method not in ("auto", "exact"):
         raise ModelError("circuits are solved by exact MVA; use --method auto or exact",
                          key="--method")
