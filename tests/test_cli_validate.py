@@ -16,7 +16,7 @@ SHIPPED = sorted(MODELS.rglob("*.toml"))
 
 #: The folder each shipped file lives in says what it is: an oracle for the kind rule.
 FOLDER_KIND = {"paper": "problem", "teaching": "problem", "scenarios": "scenario",
-               "networks": "network", "sweeps": "sweep"}
+               "networks": "network", "sweeps": "sweep", "parameters": "parameters"}
 
 
 def test_models_folder_has_every_kind():

@@ -79,8 +79,19 @@ def _sweep_summary(path: str) -> dict[str, Any]:
             "_text": f"{_n(len(spec.points), 'point')} x {_n(spec.trials, 'trial')}"}
 
 
+def _parameters_summary(path: str) -> dict[str, Any]:
+    from tavc_sched.simulation.experiments import load_parameter_set
+
+    sets = load_parameter_set(path)
+    changed = {k: v for table in sets.values() for k, v in table.items()}
+    return {"overrides": sets,
+            "_text": f"parameter set: {_n(len(changed), 'override')} "
+                     f"({', '.join(f'{k} = {v}' for k, v in changed.items()) or 'none'})"}
+
+
 _SUMMARY = {"problem": _problem_summary, "scenario": _scenario_summary,
-            "network": _network_summary, "sweep": _sweep_summary}
+            "network": _network_summary, "sweep": _sweep_summary,
+            "parameters": _parameters_summary}
 
 
 def _validate(args: argparse.Namespace) -> int:

@@ -29,6 +29,7 @@ CHECKS = (
     "check_table2",
     "check_table3",
     "check_table4",
+    "check_learning",
     "check_baselines",
     "check_predictions",
     "check_tables5_6",

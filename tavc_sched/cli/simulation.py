@@ -50,6 +50,12 @@ def register(subparsers: Any) -> None:
                     "NAME 'list' lists them.")
     e.add_argument("name", help="experiment name, or 'list'")
     _common(e)
+    e.add_argument("--parameters", choices=("paper", "working"), default="paper",
+                   help="the learners' parameters: the paper's as printed (default) or the "
+                        "working set chosen by the vacancy-chain sweep (docs/learning.md)")
+    e.add_argument("--seed", type=_args.seed,
+                   help="a fresh seed set, a non-negative integer: every run's root seed becomes "
+                        "[SEED, its scenario's seed] (default: the scenarios' own seeds)")
     e.set_defaults(func=_experiment)
 
 
@@ -117,7 +123,8 @@ def _experiment(args: argparse.Namespace) -> int:
         return 0
     result = run_experiment(args.name, backend=args.backend, trials=args.trials,
                             hours=args.hours, jobs=args.jobs, out=args.out,
-                            progress=_progress(args))
+                            progress=_progress(args), parameters=args.parameters,
+                            seed=args.seed)
     if args.out is not None:
         result.save(Path(args.out) / args.name)
     data = result.to_json()
@@ -137,8 +144,16 @@ def _experiment(args: argparse.Namespace) -> int:
            "random sd": {s: v["sd"] for s, v in control.items()},
            "binomial %": data["baseline"]}))
     print(_footer(data))
+    effects = data.get("learning_effect", {})
+    if effects:
+        print(f"\nlearning effect ({spec.main} against its frozen twin, same seeds, α = 0):")
+        for what, e in effects.items():
+            p = "-" if e["p"] is None else f"{e['p']:.3g}"
+            print(f"  {what}: learning {e['learning_mean']:.2f}, frozen {e['frozen_mean']:.2f}, "
+                  f"difference {e['difference']:.2f}, p = {p} (one-sided)"
+                  f"{'' if e['significant'] else ' -- not significant at 90 %'}")
     print("\nclaims:")
-    checks = result.checks.copy()
+    checks = result.checks[["claim", "expected", "observed", "holds"]].copy()
     checks["holds"] = checks["holds"].map({True: "yes", False: "NO"})
     print(checks.to_string(index=False))
     if args.out is not None:

@@ -57,6 +57,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--share", choices=("optimal", "equilibrium"), default="optimal",
                    help="which predicted state the share heatmap shows")
     r.add_argument("--no-plots", action="store_true", help="tables only")
+    r.add_argument("--working-set", metavar="FILE", type=_args.out_file((".toml",)),
+                   help="experiment sweeps only: select the working parameter set by the stated "
+                        "rule (tavc_sched.sweeps.chains.WORKING_SET_RULE) and write it to FILE "
+                        "(e.g. models/parameters/working.toml); needs --sweep")
+    r.add_argument("--sweep", metavar="FILE",
+                   help="the sweep file the store was run from (for --working-set)")
     r.set_defaults(func=_results)
 
 
@@ -151,9 +157,16 @@ def _results(args: argparse.Namespace) -> int:
     written = write_summary(args.dir, args.out, x=args.x, y=args.y, level=args.level,
                             share=f"{args.share}_share_pct", plots=not args.no_plots)
     table = pd.read_csv(written["points"])
-    cols = [c for c in table.columns if c in ("modal_state", "optimal_state", "n_trials")
-            or c.endswith("_mean") or c.startswith(("learner.", "circuits.", "robots.",
-                                                    "queueing.", "w1/w2"))]
+    cols = [c for c in table.columns if c in ("modal_state", "optimal_state", "n_trials", "all_hold")
+            or c.endswith(("_mean", "_predicted_pct", "_effect_p"))
+            or c.startswith(("learner.", "circuits.", "robots.", "queueing.", "w1/w2"))]
+    if args.working_set is not None:
+        from tavc_sched.sweeps.chains import write_working_set
+
+        if args.sweep is None:
+            raise ModelError("--working-set needs --sweep FILE (the sweep the store was run from)",
+                             key="--sweep")
+        written["working set"] = write_working_set(args.sweep, args.dir, args.working_set)
     with pd.option_context("display.width", 160, "display.max_columns", 20):
         print(table[cols].to_string(index=False, float_format=lambda v: f"{v:.3g}"))
     for name, path in written.items():

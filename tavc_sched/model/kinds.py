@@ -20,10 +20,11 @@ from tavc_sched._errors import ModelError
 
 __all__ = ["KINDS", "FileKind", "file_kind", "kind_of_mapping", "read_toml"]
 
-FileKind = Literal["problem", "scenario", "network", "sweep"]
+FileKind = Literal["problem", "scenario", "network", "sweep", "parameters"]
 
 #: The kinds of file, and the top-level tables that mark each (first match wins).
 KINDS: dict[str, tuple[str, ...]] = {
+    "parameters": ("parameters", "epsilon", "softmax"),
     "sweep": ("sweep", "grid", "sample", "set", "convergence"),
     "network": ("network", "stations"),
     "scenario": ("scenario", "circuits", "extends", "robots", "arena", "learner", "events",
@@ -90,19 +91,20 @@ def kind_of_mapping(data: Mapping[str, Any], *, file: str | None = None) -> File
     >>> kind_of_mapping({})
     Traceback (most recent call last):
     ...
-    tavc_sched._errors.ModelError: cannot tell the kind of file: expected a problem ([[machines]]), scenario ([[circuits]] or extends), network ([[stations]]) or sweep ([sweep]) file
+    tavc_sched._errors.ModelError: cannot tell the kind of file: expected a problem ([[machines]]), scenario ([[circuits]] or extends), network ([[stations]]), sweep ([sweep]) or parameter-set ([parameters]) file
     """
     for kind, marks in KINDS.items():
         if any(k in data for k in marks):
             return kind  # type: ignore[return-value]
     raise ModelError(
         "cannot tell the kind of file: expected a problem ([[machines]]), scenario "
-        "([[circuits]] or extends), network ([[stations]]) or sweep ([sweep]) file",
+        "([[circuits]] or extends), network ([[stations]]), sweep ([sweep]) or parameter-set "
+        "([parameters]) file",
         file=file)
 
 
 def file_kind(path: str | Path) -> FileKind:
-    """``"problem"``, ``"scenario"``, ``"network"`` or ``"sweep"``: which loader reads ``path``.
+    """``"problem"``, ``"scenario"``, ``"network"``, ``"sweep"`` or ``"parameters"``: which loader reads ``path``.
 
     Examples
     --------

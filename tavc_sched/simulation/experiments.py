@@ -529,6 +529,18 @@ def parameter_overrides(name: str = "paper",
     if not path.is_file():
         raise ModelError(f"no parameter set {name!r} (expected {path.name} in "
                          f"{path.parent}); known: {', '.join(PARAMETER_SETS)}", key="parameters")
+    return load_parameter_set(path)
+
+
+def load_parameter_set(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
+    """Read and check a parameter-set file: its ``[epsilon]`` and ``[softmax]`` overrides.
+
+    Each override table is applied to the scenario of a learning run of that selection
+    rule (``base.toml`` and ``heterogeneous.toml``) to check it: an unknown key or a bad
+    value is a ``ModelError`` naming the file and key.
+    """
+    from tavc_sched.simulation.scenario import load_scenario, read_toml
+
     data = read_toml(path)
     out: dict[str, dict[str, Any]] = {"epsilon": {}, "softmax": {}}
     for key, table in data.items():
@@ -538,6 +550,13 @@ def parameter_overrides(name: str = "paper",
             raise ModelError("expected the tables [parameters], [epsilon] and [softmax]",
                              file=str(path), key=key)
         out[key] = dict(table)
+    for selection, scenario in (("epsilon", "base.toml"), ("softmax", "heterogeneous.toml")):
+        if out[selection]:
+            try:
+                load_scenario(SCENARIO_DIR / scenario).with_overrides(out[selection])
+            except ModelError as exc:
+                raise ModelError(exc.reason, file=str(path),
+                                 key=f"{selection}.{exc.key}" if exc.key else selection) from None
     return out
 
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -36,7 +37,7 @@ from tavc_sched._errors import ModelError
 from tavc_sched._rng import child_seeds
 
 __all__ = ["chain_runs", "chain_trial", "chain_table", "select_working_set", "chain_heatmaps",
-           "CHAIN_RUNS_OF", "CENSUS_AT_H"]
+           "working_set", "write_working_set", "CHAIN_RUNS_OF", "CENSUS_AT_H", "WORKING_SET_RULE"]
 
 #: The learning runs whose outcomes a chain records, by experiment.
 CHAIN_RUNS_OF = {"base": ("base",), "vacancy": ("base", "vacancy"),
@@ -214,16 +215,20 @@ def chain_table(results: pd.DataFrame, parameters: Sequence[str], *,
     return pd.DataFrame(out)
 
 
+#: How :func:`select_working_set` chooses (stated in the parameter file and the report).
+WORKING_SET_RULE = (
+    "Among the points where every run's predicted state is modal and every learning effect "
+    "holds (all_hold): (1) fewest parameters changed from the paper's; (2) then the smallest "
+    "sum, over the changed parameters, of grid steps from the paper's value (a value not on "
+    "the grid counts as one step); (3) then the smallest largest p-value of the chain's "
+    "learning effects (the most clear-cut).")
+
+
 def select_working_set(table: pd.DataFrame, paper: Mapping[str, Any],
                        axes: Mapping[str, Sequence[Any]]) -> pd.Series | None:
     """The point nearest the paper's parameters at which every claim holds (``all_hold``).
 
-    The rule, in order: (1) fewest parameters that differ from ``paper``; (2) the
-    smallest sum, over the changed parameters, of how many grid steps each lies from
-    the paper's value in ``axes`` (a value the grid lacks counts as one step); (3) the
-    largest smallest learning-effect margin (the largest p-value of the chain's learning
-    effects, smallest first), so the most clear-cut of equally near points wins.
-    ``None`` when no point holds.
+    The rule is :data:`WORKING_SET_RULE`. ``None`` when no point holds.
 
     Examples
     --------
@@ -319,3 +324,97 @@ def chain_heatmaps(table: pd.DataFrame, x: str, y: str, facets: Sequence[str], *
     if title:
         fig.suptitle(title)
     return fig
+
+
+def _paper_value(scenario: Any, key: str) -> Any:
+    """The base scenario's value of a dotted sweep key (learner keys from the spec)."""
+    head, _, name = key.partition(".")
+    if head == "learner" and hasattr(scenario.learner, name):
+        value = getattr(scenario.learner, name)
+        return list(value) if isinstance(value, tuple) else value
+    node: Any = scenario.to_mapping()
+    for part in key.split("."):
+        node = node[part]
+    return node
+
+
+def working_set(sweep_file: str | Path, store: str | Path) -> dict[str, Any]:
+    """Select the working parameter set from an experiment sweep (the documented procedure).
+
+    Loads the sweep and its results store, aggregates the trials (:func:`chain_table`)
+    and applies :func:`select_working_set` with the base scenario's values as the
+    paper's. Returns the ``[parameters]`` record and the ``[epsilon]`` overrides (only
+    the parameters that differ from the paper's), or raises ``ModelError`` when no point
+    holds.
+
+    Examples
+    --------
+    >>> working_set("models/sweeps/vacancy_chains.toml", "no-such-store")  # doctest: +SKIP
+    """
+    from tavc_sched.sweeps.spec import load_sweep
+    from tavc_sched.sweeps.store import ResultStore
+
+    spec = load_sweep(sweep_file)
+    if spec.experiment is None:
+        raise ModelError("not an experiment sweep ([sweep] experiment = ...)", file=str(sweep_file),
+                         key="sweep.experiment")
+    results = ResultStore(store).read()
+    table = chain_table(results, spec.parameters)
+    paper = {p: _paper_value(spec.base, p) for p in spec.parameters}
+    axes = {p: list(spec.source.get("grid", {}).get(p, [])) for p in spec.parameters}
+    row = select_working_set(table, paper, axes)
+    if row is None:
+        raise ModelError(f"no point of {len(table)} has every claim and learning effect holding",
+                         file=str(sweep_file))
+    changed = {p: _plain_value(row[p]) for p in spec.parameters if row[p] != paper[p]}
+    measured = {c: _plain_value(row[c]) for c in table.columns
+                if c.endswith(("_predicted_pct", "_left_pct", "_effect_p", "_dedicated_pct", "_modal"))
+                or c == "n_trials"}
+    record = {
+        "name": "working",
+        "description": ("The sweep point nearest the paper's parameters at which the base, "
+                        "vacancy and no-vacancy claims and their learning effects all hold"),
+        "rule": WORKING_SET_RULE,
+        "sweep": Path(sweep_file).as_posix(),
+        "calibration_seed": int(spec.seed),
+        "points": len(table),
+        "points_holding": int(table["all_hold"].sum()),
+        "paper": {k: _plain_value(v) for k, v in paper.items()},
+        "changed": sorted(changed),
+        "calibration": measured,
+    }
+    return {"parameters": record, "epsilon": changed}
+
+
+def _plain_value(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def write_working_set(sweep_file: str | Path, store: str | Path, out: str | Path) -> Path:
+    """Write :func:`working_set` as a parameter-set file, keeping its ``[softmax]`` table.
+
+    Examples
+    --------
+    >>> write_working_set("models/sweeps/vacancy_chains.toml", "store", "w.toml")  # doctest: +SKIP
+    """
+    import tomllib
+
+    import tomli_w
+
+    data = working_set(sweep_file, store)
+    out = Path(out)
+    if out.is_file():
+        old = tomllib.loads(out.read_text(encoding="utf-8"))
+        if "softmax" in old:
+            data["softmax"] = old["softmax"]
+            data["parameters"]["softmax"] = old.get("parameters", {}).get("softmax", {})
+    text = ("# The working parameter set (tavc experiment NAME --parameters working).\n"
+            "# Written by `tavc results STORE --working-set FILE` from the experiment sweep\n"
+            "# named below ([epsilon]) and by paper_checks.softmax_scale ([softmax]); see\n"
+            "# docs/learning.md. Do not edit by hand: rerun the procedures.\n")
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_text(text + tomli_w.dumps(data), encoding="utf-8")
+    tmp.replace(out)
+    return out
