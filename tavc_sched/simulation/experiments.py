@@ -523,7 +523,6 @@ def parameter_overrides(name: str = "paper",
     """
     if name == "paper":
         return {"epsilon": {}, "softmax": {}}
-    from tavc_sched.simulation.scenario import read_toml
 
     path = Path(PARAMETERS_DIR if directory is None else directory) / f"{name}.toml"
     if not path.is_file():

@@ -10,7 +10,6 @@ from tavc_sched.games.game import Game
 from tavc_sched.games.pure import pure_equilibria
 
 
-
 @pytest.fixture(autouse=True)
 def _needs_pygambit(request):
     # The error path below runs without pygambit; every other test needs the oracle.
