@@ -1,6 +1,6 @@
 """Time exact, load-dependent, Schweitzer and multi-class MVA for growing populations.
 
-Run: ``/work/venv/bin/python benchmarks/bench_mva.py [--quick]``. Prints seconds per
+Run: ``.venv/bin/python benchmarks/bench_mva.py [--quick]``. Prints seconds per
 solution, the ratio to the exact single-class solution of the same network and
 population measured in the same run, and Schweitzer's relative throughput error.
 """

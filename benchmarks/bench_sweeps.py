@@ -11,7 +11,7 @@ speed-up together with the busy fraction and the load average. It also checks th
 Then (``--big``, default 1000) a sweep of that many short queueing trials on 2 workers,
 timed from the command (cluster start-up included), as ``tavc sweep`` would run it.
 
-Run: ``/work/venv/bin/python benchmarks/bench_sweeps.py [--trials 10] [--hours 10]
+Run: ``.venv/bin/python benchmarks/bench_sweeps.py [--trials 10] [--hours 10]
 [--big 1000] [--big-hours 2]``
 """
 

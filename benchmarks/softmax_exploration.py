@@ -5,7 +5,7 @@ Runs ``models/scenarios/heterogeneous.toml`` (3 fast + 3 slow robots) for each
 Q-table rows (states 0 and 1), and the share of stable-period traversals on the
 high-value circuit by fast and by slow robots. Results are quoted in docs/learning.md.
 
-Run: ``/work/venv/bin/python benchmarks/softmax_exploration.py [--trials 10]``  (~70 s)
+Run: ``.venv/bin/python benchmarks/softmax_exploration.py [--trials 10]``  (~70 s)
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ the report says so.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Set
+from collections.abc import Mapping, Sequence, Set
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -69,12 +69,13 @@ def experiment(ctx: Context, name: str, parameters: str = "paper", seed: int | N
     return ctx.shared(f"experiment:{name}:{parameters}:{seed}", make)
 
 
-def parameter_sets(ctx: Context) -> list[tuple[str, str, int | None]]:
+def parameter_sets(ctx: Context, extra_seeds: Sequence[int] = ()) -> list[tuple[str, str, int | None]]:
     """The (label, parameter set, seed) triples a table check reports.
 
     Always the paper's parameters on the run's seeds; when ``models/parameters/working.toml``
     exists, also the working set on the same (validation) seeds, which its selection never
-    saw, and on the calibration seeds it was selected on.
+    saw, on the calibration seeds it was selected on, and on each of ``extra_seeds``
+    (further validation sets).
     """
     from tavc_sched.simulation.experiments import PARAMETERS_DIR
 
@@ -86,6 +87,7 @@ def parameter_sets(ctx: Context) -> list[tuple[str, str, int | None]]:
         cal = int(read_toml(path)["parameters"]["calibration_seed"])
         sets += [("working, validation seeds", "working", None),
                  ("working, calibration seeds", "working", cal)]
+        sets += [(f"working, validation seeds {s}", "working", s) for s in extra_seeds]
     return sets
 
 
@@ -190,11 +192,11 @@ def quick_note(ctx: Context) -> list[str]:
 
 def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, source: str,
                 paper: Mapping[str, list], rows: tuple[tuple[str, str], ...],
-                captions: Mapping[str, str]) -> CheckResult:
+                captions: Mapping[str, str], extra_seeds: Sequence[int] = ()) -> CheckResult:
     """One check of Tables 1-4: paper beside ours, the measured claims, TV distances."""
     tables, claims, figures = {}, [], {}
     notes = [learning_note(), *quick_note(ctx)]
-    for label, parameters, seed in parameter_sets(ctx):
+    for label, parameters, seed in parameter_sets(ctx, extra_seeds):
         result = experiment(ctx, experiment_name, parameters, seed)
         tag = "" if parameters == "paper" else f" [{label}]"
         suffix = "" if parameters == "paper" else "__" + label.replace(", ", "_").replace(" ", "_")

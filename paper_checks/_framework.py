@@ -24,8 +24,8 @@ import pandas as pd
 from tavc_sched.simulation.backends import BACKENDS
 
 #: Verdicts. ``pass``/``fail`` for claims, ``erratum`` for a confirmed error of the paper,
-#: ``info`` for a figure reported without a criterion.
-VERDICTS = ("pass", "fail", "erratum", "info")
+#: ``info`` for a figure reported without a criterion, ``error`` for a check that crashed.
+VERDICTS = ("pass", "fail", "erratum", "info", "error")
 
 
 @dataclass

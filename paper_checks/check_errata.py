@@ -141,6 +141,43 @@ def _section72_total() -> Claim:
     )
 
 
+def _table4_significance() -> tuple[Claim, pd.DataFrame]:
+    """§6.2 calls the increase at the optimal state significant; Table 4's own figures say not.
+
+    The text's optimal state is 0:3 (an erratum above: it is 3:0). At 3:0 the table gives
+    TAVC 2.7 +- 4.1 against random 1.7 +- 0.6, 15 trials each. Student's t from those
+    summary figures: pooled s = sqrt((4.1^2 + 0.6^2) / 2) = 2.93, standard error
+    2.93 sqrt(2/15) = 1.07, t = 1.0 / 1.07 = 0.93 on 28 degrees of freedom, one-sided
+    p = 0.18: not significant at 90 %. At 0:3 as printed the time *falls* (0.5 +- 0.7
+    against 2.0 +- 1.1).
+    """
+    from scipy import stats as sps
+
+    n = int(P.TABLE4["trials"])
+    rows = []
+    for state in ("3:0", "0:3"):
+        i = P.TABLE4["states"].index(state)
+        a, sa = P.TABLE4["tavc_mu"][i], P.TABLE4["tavc_sd"][i]
+        r, sr = P.TABLE4["random_mu"][i], P.TABLE4["random_sd"][i]
+        res = sps.ttest_ind_from_stats(a, sa, n, r, sr, n, equal_var=True, alternative="greater")
+        rows.append({"state": state, "tavc_mean": a, "tavc_sd": sa, "random_mean": r,
+                     "random_sd": sr, "trials": n, "t": float(res.statistic),
+                     "p_one_sided": float(res.pvalue)})
+    frame = pd.DataFrame(rows)
+    p30 = float(frame.loc[frame.state == "3:0", "p_one_sided"].iloc[0])
+    t30 = float(frame.loc[frame.state == "3:0", "t"].iloc[0])
+    claim = _erratum(
+        "§6.2 / Table 4",
+        "the increase in time at the optimal state is statistically significant",
+        "significant (15 trials)",
+        f"Table 4's own 3:0 figures, 2.7 +- 4.1 vs 1.7 +- 0.6, n = {n}: Student's t = {t30:.2f}, "
+        f"one-sided p = {p30:.2f}; at 0:3 as printed the time falls",
+        "Student's t from the table's figures, 90 %",
+        p30 >= 0.10,
+    )
+    return claim, frame
+
+
 @timed
 def run(ctx: Context) -> CheckResult:
     """Every erratum of DESIGN.md with the computation that shows it."""
@@ -156,8 +193,11 @@ def run(ctx: Context) -> CheckResult:
         ref,
         _section72_total(),
     ]
+    significance, sig_table = _table4_significance()
+    claims.append(significance)
     return CheckResult(
-        NAME, TITLE, claims, tables={"eq14_vs_table5": eq14_table, "table4_reference": t4}
+        NAME, TITLE, claims, tables={"eq14_vs_table5": eq14_table, "table4_reference": t4,
+                                     "table4_significance": sig_table}
     )
 
 

@@ -22,7 +22,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from paper_checks._experiments import experiment, learning_note, parameter_sets, quick_note
+from paper_checks._experiments import (
+    experiment,
+    learning_note,
+    parameter_sets,
+    quick_note,
+    trials_dir,
+)
 from paper_checks._framework import CheckResult, Claim, Context, timed
 from tavc_sched.simulation import policies
 
@@ -75,6 +81,58 @@ def vacancy_response(base_logs, vacancy_logs) -> pd.DataFrame:
                          "updates_low_to_high": int(u["updates"].sum())})
     return pd.DataFrame(rows, columns=["trial", "robot", "policy_at_end", "gap_at_breakdown",
                                        "gap_at_end", "updates_low_to_high"])
+
+
+def utility_gaps(logs, stable_from_h: float) -> pd.DataFrame:
+    """Per robot: its estimated utility gap and ``(w_h - w_l) / p̄`` (§4.5).
+
+    The gap is the mean over the circuit states of ``Q(s, high) - Q(s, low)`` at the end
+    of the trial, in reward units; ``p̄`` is the robot's mean traversal time over the
+    stable period; ``x = reward_scale (w_h - w_l) / p̄`` is in the same units.
+    """
+    rows = []
+    for trial, log in enumerate(logs):
+        scale = float(log.meta["learner"]["reward_scale"])
+        w_h, w_l = (float(v) for v in log.meta["values"][:2])
+        t = log.traversals[log.traversals["end_s"] >= stable_from_h * 3600.0]
+        q = _final_q(log)
+        groups = log.robots.set_index("robot")["group"]
+        for robot, table in q.items():
+            times = t.loc[t["robot"] == robot, "duration_s"]
+            if times.empty:
+                continue
+            rows.append({"trial": trial, "robot": robot, "group": groups.get(robot),
+                         "gap": float(np.mean(table[:, 0] - table[:, 1])),
+                         "x": scale * (w_h - w_l) / float(times.mean())})
+    return pd.DataFrame(rows, columns=["trial", "robot", "group", "gap", "x"])
+
+
+def utility_correlation(ctx: Context, gamma: float) -> dict[str, float]:
+    """§4.5's correlation on the heterogeneous robots, ε-greedy so both actions are learned.
+
+    Runs ``heterogeneous.toml`` with ε-greedy 0.1 and discount ``gamma`` (15 trials of
+    25 h; ``--quick``: 5 of 8 h) and correlates, over robots, the utility gap with
+    ``(w_h - w_l) / p̄`` (Pearson r and its one-sided p).
+    """
+    from scipy import stats as sps
+
+    from tavc_sched.simulation.experiments import SCENARIO_DIR, run_seed
+    from tavc_sched.simulation.runner import run_trials
+    from tavc_sched.simulation.scenario import load_scenario
+
+    sc = load_scenario(SCENARIO_DIR / "heterogeneous.toml").with_overrides(
+        {"learner.selection": "epsilon", "learner.epsilon": 0.1, "learner.gamma": gamma})
+    trials, hours = (5, 8.0) if ctx.quick else (15, None)
+    out = trials_dir(ctx, ctx.backend) / "runs" / f"utility-gamma-{gamma:g}"
+    logs = ctx.shared(f"utility:{gamma}", lambda: run_trials(
+        sc, trials=trials, seed=run_seed(sc, ctx.run_seed), backend=ctx.backend, hours=hours,
+        jobs=ctx.jobs, out=out, progress=not ctx.quiet, label=f"utility γ={gamma:g}"))
+    stable = sc.convergence_hours * (1.0 if hours is None else hours / sc.hours)
+    gaps = utility_gaps(logs, stable)
+    r = sps.pearsonr(gaps["x"], gaps["gap"], alternative="greater")
+    slope = float(np.polyfit(gaps["x"], gaps["gap"], 1)[0])
+    return {"gamma": gamma, "robots": len(gaps), "r": float(r.statistic), "p": float(r.pvalue),
+            "slope": slope}
 
 
 def _final_q(log) -> dict[int, np.ndarray]:
@@ -174,6 +232,26 @@ def run(ctx: Context) -> CheckResult:
                 f"decisions (median {explored:.0f} updates in a trial here), so its value stays "
                 "far below the greedy action's, whatever the true difference: the greedy action "
                 "of the initial table keeps winning (docs/learning.md derives the lag).")
+    corr = [utility_correlation(ctx, g) for g in (0.95, 0.0)]
+    tables["utility_correlation"] = pd.DataFrame(corr)
+    paper_gamma, myopic = corr
+    holds = paper_gamma["p"] < 0.10 and paper_gamma["r"] > 0
+    for c, required in ((paper_gamma, True), (myopic, False)):
+        claims.append(Claim(
+            f"§4.5 (γ = {c['gamma']:g})",
+            "the difference in estimated task utility correlates with (w_h - w_l) / p̄",
+            "correlates", f"Pearson r = {c['r']:.2f} over {c['robots']} robots, one-sided "
+            f"p = {c['p']:.3g}, slope {c['slope']:.3g}",
+            "r > 0 at 90 % (heterogeneous robots, ε-greedy 0.1 so both actions are learned)",
+            ("pass" if c["p"] < 0.10 and c["r"] > 0 else "fail") if required else "info",
+            must_hold=required))
+    if not holds and myopic["p"] < 0.10 and myopic["r"] > 0:
+        claims.append(Claim(
+            "§4.5", "the utility difference is (w_h - w_l) / p̄", "holds for the paper's learner",
+            f"holds for γ = 0 (r = {myopic['r']:.2f}) but not for the paper's γ = 0.95 "
+            f"(r = {paper_gamma['r']:.2f}, p = {paper_gamma['p']:.2g}): with discounting the "
+            "Q-values are discounted sums that bootstrap on the greedy action, not rewards",
+            "the correlation at γ = 0 and at γ = 0.95", "erratum", must_hold=False))
     return CheckResult(NAME, TITLE, claims, tables=tables, figures=figures, notes=notes)
 
 

@@ -11,8 +11,13 @@ from paper_checks._framework import Context
 
 def test_every_erratum_is_confirmed(tmp_path):
     res = check_errata.run(Context(out=tmp_path, quick=True))
-    assert len(res.claims) == 8
+    assert len(res.claims) == 9
     assert [c for c in res.claims if c.verdict != "erratum"] == []
+    # Table 4's own 3:0 figures (2.7 +- 4.1 vs 1.7 +- 0.6, n = 15): pooled s 2.930,
+    # standard error 2.930 sqrt(2/15) = 1.070, t = 1.0 / 1.070 = 0.935 on 28 df.
+    sig = res.tables["table4_significance"].set_index("state")
+    assert abs(sig.loc["3:0", "t"] - 0.935) < 0.002
+    assert 0.17 < sig.loc["3:0", "p_one_sided"] < 0.19
     # Labels come from the games' strategy names, as printed in the paper.
     assert res.tables["eq14_vs_table5"]["allocation"].tolist() == [
         "[k1, k1]", "[k1, k2]", "[k2, k1]", "[k2, k2]"]

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
+from paper_checks.report import CHECKS
 from tavc_sched.cli import main
-from tavc_sched.cli.reproduce import CHECKS
 
 
 @pytest.fixture(scope="module")
@@ -17,8 +17,8 @@ def quick_run(tmp_path_factory):
 
 def test_quick_reproduce_writes_a_report(quick_run):
     out, status = quick_run
-    # 0: every required claim held; 1: some paper claim failed (reported, not an error).
-    assert status in (0, 1)
+    # 0: the report is complete, whatever the verdicts (1 only with --strict; 3 on a crash).
+    assert status == 0
     report = (out / "report.md").read_text()
     assert "## Summary" in report and "erratum" in report
     for name in CHECKS:
@@ -26,8 +26,8 @@ def test_quick_reproduce_writes_a_report(quick_run):
         assert (stored / "result.json").exists(), name
         meta = json.loads((stored / "result.json").read_text())
         assert meta["claims"], name
-        # A check that crashed is reported as a failed "the check runs" claim: none may.
-        assert all(c["statement"] != "the check runs" for c in meta["claims"]), meta["notes"]
+        # A check that crashed is reported with verdict "error": none may.
+        assert all(c["verdict"] != "error" for c in meta["claims"]), meta["notes"]
     assert (out / "data" / "summary.csv").exists()
     for line in report.splitlines():
         if line.startswith("!["):
@@ -43,3 +43,61 @@ def test_rerun_resumes_from_stored_results(quick_run, capsys):
     assert capsys.readouterr().err.count("stored result") == len(CHECKS)
     for n, text in before.items():
         assert (out / "checks" / n.removeprefix("check_") / "result.json").read_text() == text
+
+
+# --------------------------------------------------------------------------- exit codes, store
+
+
+def _errata_only(out, *extra):
+    return main(["reproduce", "--only", "errata", "--out", str(out), "--quiet", *extra])
+
+
+def test_check_names_of_the_parser_are_the_reports():
+    from paper_checks.report import check_names
+    from tavc_sched.cli.reproduce import CHECK_NAMES
+
+    assert list(CHECK_NAMES) == check_names()
+
+
+def test_exit_codes_strict_and_error(tmp_path, monkeypatch, capsys):
+    import paper_checks.check_errata as errata
+    from paper_checks._framework import CheckResult, Claim
+
+    assert _errata_only(tmp_path / "ok") == 0
+    assert "erratum" in capsys.readouterr().out
+
+    def failing(ctx):
+        return CheckResult("errata", errata.TITLE,
+                           [Claim("Eq. 1", "a required claim", "x", "y", "equal", "fail")],
+                           settings=ctx.settings())
+
+    monkeypatch.setattr(errata, "run", failing)
+    assert _errata_only(tmp_path / "f", "--fresh") == 0  # complete report: 0 whatever the verdicts
+    assert _errata_only(tmp_path / "f", "--fresh", "--strict") == 1
+
+    def crashing(ctx):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(errata, "run", crashing)
+    assert _errata_only(tmp_path / "e", "--fresh") == 3
+    report = (tmp_path / "e" / "report.md").read_text()
+    assert "| error |" in report and "the check crashed" in report
+    assert "1 error" in capsys.readouterr().out
+
+
+def test_another_configuration_is_refused_unless_fresh(tmp_path, capsys):
+    assert _errata_only(tmp_path) == 0
+    capsys.readouterr()
+    assert _errata_only(tmp_path, "--seed", "5") == 2
+    err = capsys.readouterr().err
+    assert "another configuration" in err and "run_seed" in err and "reproduce.json" in err
+    assert _errata_only(tmp_path, "--seed", "5", "--fresh") == 0
+
+
+def test_report_header_and_tally(tmp_path):
+    assert _errata_only(tmp_path) == 0
+    report = (tmp_path / "report.md").read_text()
+    head = report.split("## Summary")[0]
+    assert "tavc-sched" in head and "git commit" in head and "Python" in head
+    assert "**Tally:**" in head and "What does not come out" in head
+    assert "Per check: errata" in head

@@ -83,10 +83,9 @@ def _parameters_summary(path: str) -> dict[str, Any]:
     from tavc_sched.simulation.experiments import load_parameter_set
 
     sets = load_parameter_set(path)
-    changed = {k: v for table in sets.values() for k, v in table.items()}
-    return {"overrides": sets,
-            "_text": f"parameter set: {_n(len(changed), 'override')} "
-                     f"({', '.join(f'{k} = {v}' for k, v in changed.items()) or 'none'})"}
+    text = "; ".join(f"[{rule}] " + (", ".join(f"{k} = {v}" for k, v in table.items()) or "none")
+                     for rule, table in sets.items())
+    return {"overrides": sets, "_text": f"parameter set: {text}"}
 
 
 _SUMMARY = {"problem": _problem_summary, "scenario": _scenario_summary,

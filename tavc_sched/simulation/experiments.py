@@ -24,6 +24,7 @@ Column meanings are listed in ``docs/experiments.md``.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import time
@@ -599,7 +600,7 @@ def run_experiment(
     cache: dict[tuple, list[Any]] | None = None,
     bin_h: float = 0.5,
     executor: Any = None,
-    parameters: str = "paper",
+    parameters: str | Mapping[str, Mapping[str, Any]] = "paper",
     seed: int | None = None,
 ) -> ExperimentResult:
     """Run (or resume) one of the paper's experiments and analyse it.
@@ -623,7 +624,8 @@ def run_experiment(
         ``jobs`` workers for this call.
     parameters
         The learners' parameter set, one of :data:`PARAMETER_SETS` (see
-        :func:`parameter_overrides`).
+        :func:`parameter_overrides`), or a mapping ``{"epsilon": {...}, "softmax": {...}}``
+        of overrides (a calibration procedure's candidate).
     seed
         A fresh seed set for every run (:func:`run_seed`); default the scenarios' seeds.
 
@@ -644,7 +646,13 @@ def run_experiment(
     if n_trials < 2:
         raise ModelError(f"the statistics need at least 2 trials, got {n_trials}", key="trials")
     sdir = SCENARIO_DIR if scenario_dir is None else Path(scenario_dir)
-    overrides = parameter_overrides(parameters)
+    if isinstance(parameters, Mapping):
+        # An ad-hoc set (a calibration procedure's candidate): named by its hash.
+        overrides = {k: dict(parameters.get(k, {})) for k in ("epsilon", "softmax")}
+        parameters = "custom-" + hashlib.sha256(
+            json.dumps(overrides, sort_keys=True).encode()).hexdigest()[:10]
+    else:
+        overrides = parameter_overrides(parameters)
     tag = _store_tag(parameters, seed)
     cache = {} if cache is None else cache
     t0 = time.perf_counter()

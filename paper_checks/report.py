@@ -1,0 +1,327 @@
+"""Run the paper checks, resume them, and write the report (``tavc reproduce``).
+
+Each check's result is stored atomically under ``DIR/checks/<name>/`` with the settings
+it ran with; a rerun with the same settings loads it instead of running it again, so an
+interrupted reproduce resumes where it stopped (simulation trials resume trial by trial
+through the runner's store under ``DIR/trials/``). ``DIR/reproduce.json`` records the
+configuration the directory was written with; another configuration is refused (naming
+what differs) unless ``fresh``.
+
+Verdicts: ``pass`` / ``fail`` for claims, ``erratum`` for a confirmed error of the paper,
+``info`` for a figure without a criterion, ``error`` for a check that crashed (a bug of
+ours, never a verdict on the paper).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import platform
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from paper_checks._framework import CheckResult, Claim, Context, models_fingerprint
+from tavc_sched._errors import ModelError
+
+__all__ = ["CHECKS", "check_names", "select_checks", "run_checks", "summary_frame",
+           "tally", "write_report", "open_output", "SUMMARY_SENTENCES"]
+
+#: Check modules in report order.
+CHECKS = (
+    "check_theorem1",
+    "check_calibration",
+    "check_table1",
+    "check_table2",
+    "check_table3",
+    "check_table4",
+    "check_learning",
+    "check_baselines",
+    "check_predictions",
+    "check_tables5_6",
+    "check_slots",
+    "check_backends",
+    "check_errata",
+)
+
+#: The configuration file of an output directory.
+CONFIG = "reproduce.json"
+
+
+def check_names() -> list[str]:
+    """The names the report uses for the checks (``theorem1``, ``table1``, ...).
+
+    Examples
+    --------
+    >>> check_names()[:3]
+    ['theorem1', 'calibration', 'table1']
+    """
+    return [c.removeprefix("check_") for c in CHECKS]
+
+
+def select_checks(only: Sequence[str] | None) -> list[str]:
+    """The check modules to run: all, or those named in ``only`` (report names).
+
+    Examples
+    --------
+    >>> select_checks(["table1", "check_errata"])
+    ['check_table1', 'check_errata']
+    """
+    if not only:
+        return list(CHECKS)
+    names = check_names()
+    unknown = [n for n in only if n.removeprefix("check_") not in names]
+    if unknown:
+        raise ModelError(f"unknown check {unknown[0]!r}; expected one of {', '.join(names)}",
+                         key="--only")
+    wanted = {n.removeprefix("check_") for n in only}
+    return [c for c in CHECKS if c.removeprefix("check_") in wanted]
+
+
+def open_output(ctx: Context, *, fresh: bool) -> None:
+    """Create ``ctx.out`` or check that it holds a reproduce of the same configuration."""
+    path = ctx.out / CONFIG
+    config = {k: v for k, v in ctx.settings().items()}
+    if path.is_file() and not fresh:
+        try:
+            old = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise ModelError(f"not valid JSON ({exc}); use --fresh to start over",
+                             file=str(path)) from None
+        differ = sorted(k for k in set(old) | set(config) if old.get(k) != config.get(k))
+        if differ:
+            raise ModelError(
+                "this directory holds a reproduce with another configuration ("
+                + "; ".join(f"{k}: {old.get(k)!r} there, {config.get(k)!r} now" for k in differ)
+                + "); use another --out, or --fresh to replace it", file=str(path))
+    ctx.out.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{CONFIG}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(config, indent=1, sort_keys=True), encoding="utf-8")
+    tmp.replace(path)
+
+
+def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
+               log: Callable[[str], None] = print) -> list[CheckResult]:
+    """Run (or load) the named check modules and return their results.
+
+    A check that raises is reported with verdict ``error`` (and its traceback as a
+    note), not ``fail``: the others still run.
+    """
+    results = []
+    for name in names:
+        module = importlib.import_module(f"paper_checks.{name}")
+        store = ctx.out / "checks" / module.NAME
+        if not fresh and (store / "result.json").exists():
+            stored = CheckResult.load(store)
+            if stored.settings == ctx.settings():
+                log(f"[{module.NAME}] stored result ({stored.runtime_s:.1f} s when run)")
+                results.append(stored)
+                continue
+        log(f"[{module.NAME}] {module.TITLE} ...")
+        start = time.perf_counter()
+        try:
+            result = module.run(ctx)
+        except KeyboardInterrupt:
+            raise
+        except Exception as exc:  # a broken check is reported, not fatal for the others
+            result = CheckResult(
+                name=module.NAME, title=module.TITLE,
+                claims=[Claim(module.TITLE, "the check runs", "-", f"error: {exc}",
+                              "no exception", "error")],
+                notes=[traceback.format_exc()], runtime_s=time.perf_counter() - start,
+                settings=ctx.settings())
+        else:
+            result.save(store)
+        log(f"[{module.NAME}] {len(result.claims)} claims, {len(result.failed)} failed, "
+            f"{result.runtime_s:.1f} s")
+        results.append(result)
+    return results
+
+
+def summary_frame(results: Sequence[CheckResult]) -> pd.DataFrame:
+    """One row per claim over all checks."""
+    rows = []
+    for r in results:
+        for c in r.claims:
+            rows.append({
+                "check": r.name, "source": c.source, "claim": c.statement, "paper": c.paper,
+                "ours": c.ours, "criterion": c.criterion,
+                "verdict": c.verdict + ("" if c.must_hold or c.verdict != "fail"
+                                        else " (not required)"),
+            })
+    return pd.DataFrame(rows, columns=["check", "source", "claim", "paper", "ours", "criterion",
+                                       "verdict"])
+
+
+def tally(results: Sequence[CheckResult]) -> dict[str, int]:
+    """Claims per verdict (``fail`` counts required claims; ``fail (not required)`` apart).
+
+    Examples
+    --------
+    >>> r = CheckResult("x", "X", [Claim("s", "a", "-", "-", "-", "pass"),
+    ...                            Claim("s", "b", "-", "-", "-", "fail", must_hold=False)])
+    >>> tally([r])
+    {'pass': 1, 'fail': 0, 'fail (not required)': 1, 'erratum': 0, 'info': 0, 'error': 0}
+    """
+    out = {"pass": 0, "fail": 0, "fail (not required)": 0, "erratum": 0, "info": 0, "error": 0}
+    for r in results:
+        for c in r.claims:
+            key = "fail (not required)" if c.verdict == "fail" and not c.must_hold else c.verdict
+            out[key] += 1
+    return out
+
+
+def _md_table(frame: pd.DataFrame) -> str:
+    cols = list(frame.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, row in frame.iterrows():
+        cells = [_cell(v) for v in row]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        v = f"{v:.4g}"
+    return str(v).replace("|", "\\|").replace("\n", " ")
+
+
+def _anchor(title: str) -> str:
+    """The GitHub-style anchor of a Markdown heading."""
+    keep = "".join(ch for ch in title.lower() if ch.isalnum() or ch in " -_")
+    return keep.replace(" ", "-")
+
+
+def _header(ctx: Context, results: Sequence[CheckResult], total_s: float) -> list[str]:
+    import tavc_sched
+    from tavc_sched.simulation.runner import git_output
+
+    commit = git_output("rev-parse", "--short", "HEAD", cwd=Path(__file__).parent) or "none"
+    dirty = " (with uncommitted changes)" if git_output(
+        "status", "--porcelain", cwd=Path(__file__).parent) else ""
+    seeds = ("the scenarios' own seeds (models/scenarios/*.toml: 20040501-20040510)"
+             if ctx.run_seed is None else f"--seed {ctx.run_seed} (every run's root [seed, scenario seed])")
+    times = ", ".join(f"{r.name} {r.runtime_s:.1f} s" for r in results)
+    return [
+        f"tavc-sched {tavc_sched.__version__}, git commit {commit}{dirty}; Python "
+        f"{platform.python_version()} on {platform.platform()}, {os.cpu_count()} cores.",
+        f"Backend `{ctx.backend}`; "
+        f"{'quick run (fewer, shorter trials)' if ctx.quick else 'the paper trial counts and durations'}; "
+        f"seeds: {seeds}; deterministic checks: seed {ctx.seed}; models {models_fingerprint()}.",
+        f"Total run time {total_s:.0f} s (checks loaded from an earlier run count their time "
+        f"then). Per check: {times}.",
+    ]
+
+
+#: One sentence per table: what the printed algorithm reproduces, what only the working set
+#: does. Filled in from the verdicts (``{paper}`` / ``{working}``).
+SUMMARY_SENTENCES = {
+    "Table 1": "Table 1 (base, six robots)",
+    "Table 2": "Table 2 (vacancy after a high-circuit breakdown)",
+    "Table 3": "Table 3 (no vacancy after a low-circuit breakdown)",
+    "Table 4": "Table 4 (heterogeneous robots, softmax)",
+}
+
+
+def _table_sentences(results: Sequence[CheckResult]) -> list[str]:
+    lines = []
+    claims = [c for r in results for c in r.claims]
+    for table, label in SUMMARY_SENTENCES.items():
+        paper = [c for c in claims if c.source == table and c.verdict in ("pass", "fail")]
+        working = [c for c in claims if c.source == f"{table} [working, validation seeds]"
+                   and c.verdict in ("pass", "fail")]
+        if not paper:
+            continue
+        held = sum(c.verdict == "pass" for c in paper)
+        text = (f"- **{label}**: with the paper's parameters {held} of {len(paper)} claims hold"
+                f"{_which_fail(paper)}")
+        if working:
+            w_held = sum(c.verdict == "pass" for c in working)
+            only = [c.statement for c in working if c.verdict == "pass"
+                    and any(p.statement == c.statement and p.verdict == "fail" for p in paper)]
+            text += (f"; with the working set on fresh seeds {w_held} of {len(working)}"
+                     f"{_which_fail(working)}")
+            text += (f"; only the working set gives: {'; '.join(only)}." if only
+                     else "; the working set adds none.")
+        else:
+            text += "."
+        lines.append(text)
+    return lines
+
+
+def _which_fail(claims: Sequence[Claim]) -> str:
+    failed = [c.statement for c in claims if c.verdict == "fail"]
+    return f" (not: {'; '.join(failed)})" if failed else ""
+
+
+def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float = 0.0) -> Path:
+    """Write ``report.md`` (header, tally, what fails and why, one section per check) and
+    the CSVs behind it."""
+    data_dir = ctx.out / "data"
+    data_dir.mkdir(parents=True, exist_ok=True)
+    counts = tally(results)
+    summary = summary_frame(results)
+    summary.to_csv(data_dir / "summary.csv", index=False)
+    parts = ["# tavc-sched: the paper's claims, reproduced", "", *_header(ctx, results, total_s), "",
+             "**Tally:** " + ", ".join(f"{n} {k}" for k, n in counts.items()) + ".", "",
+             "Verdicts: `pass`/`fail` for claims the paper makes, `erratum` for a confirmed error "
+             "of the paper, `info` for a figure reported without a criterion, `error` for a check "
+             "that crashed (a bug of ours). A claim about the learners passes only if the learning "
+             "run also differs from its frozen twin (same seeds, learning rate 0) in the claimed "
+             "direction at 90 % (Student's t, one-sided).", "",
+             "## What the algorithm reproduces, table by table", "", *_table_sentences(results), "",
+             "## What does not come out, and why", ""]
+    failed = [(r, c) for r in results for c in r.claims if c.verdict in ("fail", "error")]
+    if not failed:
+        parts.append("Every claim holds.")
+    for r, c in failed:
+        why = "the check crashed" if c.verdict == "error" else f"ours: {c.ours}"
+        req = "" if c.must_hold or c.verdict == "error" else " (not required)"
+        parts.append(f"- {c.source}: {c.statement}{req} -- {why}; see "
+                     f"[{r.title}](#{_anchor(r.title)}).")
+    parts += ["", "## Summary", "", _md_table(summary) if len(summary) else "(no claims)"]
+    for r in results:
+        parts += ["", f"## {r.title}", "", f"Check `{r.name}`, {r.runtime_s:.1f} s.", ""]
+        claims = pd.DataFrame([{"claim": c.statement, "paper": c.paper, "ours": c.ours,
+                                "criterion": c.criterion, "verdict": c.verdict} for c in r.claims])
+        if len(claims):
+            parts.append(_md_table(claims))
+        for key, frame in r.tables.items():
+            frame.to_csv(data_dir / f"{r.name}__{key}.csv", index=False)
+            parts += ["", f"**{key}**", "", _md_table(frame)]
+        for caption, path in r.figures.items():
+            parts += ["", f"![{caption}]({_relative(ctx, path)})", "", f"*{caption}*"]
+        for note in r.notes:
+            parts += ["", "> " + note.replace("\n", "\n> ")]
+    report = ctx.out / "report.md"
+    tmp = report.with_suffix(".md.tmp")
+    tmp.write_text("\n".join(parts) + "\n", encoding="utf-8")
+    tmp.replace(report)
+    return report
+
+
+def _relative(ctx: Context, path: str) -> str:
+    for base in (ctx.out.resolve(), Path.cwd() / ctx.out):
+        try:
+            return Path(path).resolve().relative_to(base).as_posix()
+        except ValueError:
+            continue
+    return Path(path).as_posix()
+
+
+def reproduce(ctx: Context, *, only: Sequence[str] | None = None, fresh: bool = False,
+              log: Callable[[str], None] | None = None) -> tuple[list[CheckResult], Path, float]:
+    """Run every selected check (resuming), write the report; return results, report, seconds."""
+    log = log or (lambda s: print(s, file=sys.stderr))
+    names = select_checks(only)
+    open_output(ctx, fresh=fresh)
+    start = time.perf_counter()
+    results = run_checks(ctx, names, fresh=fresh, log=log)
+    total = time.perf_counter() - start
+    return results, write_report(ctx, results, total_s=total), total
