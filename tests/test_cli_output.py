@@ -181,10 +181,13 @@ def test_equilibria_as_floats_unless_exact_and_by_name():
     from tavc_sched.games.bimatrix import all_equilibria
     from tavc_sched.games.game import Game
 
-    # Rates 1/g of Table 6's times: float payoffs
+    # Rates 1/g of Table 6's times: float payoffs, so floats unless fractions are asked for;
+    # Table 6's integer times themselves give fractions by default.
     g = Game.from_bimatrix([[1 / 2, 1 / 4], [1 / 4, 1 / 2]], [[1 / 2, 1.0], [1.0, 1 / 2]])
-    exact = all_equilibria(g)
-    floats = all_equilibria(g, exact=False)
+    exact = all_equilibria(g, exact=True)
+    floats = all_equilibria(g)
+    ints = all_equilibria(Game.from_bimatrix([[2, 4], [4, 2]], [[2, 1], [1, 2]], maximize=False))
+    assert all(isinstance(p, Fraction) for e in ints.extreme for s in e.strategies for p in s)
     assert all(isinstance(p, Fraction) for e in exact.extreme for s in e.strategies for p in s)
     assert all(type(p) is float for e in floats.extreme for s in e.strategies for p in s)
     assert [e.as_floats() for e in exact.extreme] == [[list(s) for s in e.strategies]

@@ -6,11 +6,11 @@ import argparse
 import json
 import math
 import sys
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from tavc_sched._errors import ModelError
+from tavc_sched.cli import _args
 
 __all__ = ["register", "load_schedule"]
 
@@ -29,13 +29,11 @@ def load_schedule(problem: Any, path: str | Path) -> Any:
     (0,)
     >>> os.unlink(fh.name)
     """
+    from tavc_sched.model.kinds import read_toml
     from tavc_sched.scheduling.schedule import Schedule
 
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"not valid TOML: {exc}", file=str(path)) from None
+    data = read_toml(path)  # one rule for a directory, non-UTF-8 bytes and bad TOML
     unknown = set(data) - {"schedule"}
     if "schedule" not in data:
         raise ModelError(
@@ -298,7 +296,8 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("file", help="problem model file (TOML)")
     _solver_options(p)
-    p.add_argument("--out", required=True, metavar="PNG", help="image file to write")
+    p.add_argument("--out", required=True, metavar="PNG", type=_args.out_file(_args.IMAGE_EXTENSIONS),
+                   help="image file to write (an extension matplotlib writes: .png, .pdf, .svg, ...)")
     p.add_argument(
         "--view", choices=("machine", "job"), default="machine", help="rows are machines or jobs"
     )

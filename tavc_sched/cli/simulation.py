@@ -16,7 +16,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from tavc_sched._errors import ModelError
 from tavc_sched.cli import _args
 
 
@@ -68,9 +67,7 @@ def _simulate(args: argparse.Namespace) -> int:
     from tavc_sched.simulation.runner import run_trials
     from tavc_sched.simulation.scenario import load_scenario
 
-    if not args.file.is_file():
-        raise ModelError("no such scenario file", file=str(args.file))
-    scenario = load_scenario(args.file)
+    scenario = load_scenario(args.file)  # names a missing file, a directory, bad bytes
     trials = 1 if args.trials is None else args.trials
     logs = run_trials(scenario, trials=trials, seed=args.seed, backend=args.backend,
                       hours=args.hours, jobs=args.jobs, out=args.out,

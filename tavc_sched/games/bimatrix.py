@@ -171,7 +171,7 @@ def _vertices(
 
 
 def all_equilibria(
-    game: Game, *, exact: bool = True, max_denominator: int | None = None,
+    game: Game, *, exact: bool | None = None, max_denominator: int | None = None,
     max_bases: int = 200_000,
 ) -> BimatrixEquilibria:
     """All extreme Nash equilibria and maximal Nash subsets of a two-player game.
@@ -181,9 +181,10 @@ def all_equilibria(
     game
         A two-player game (rewards or costs).
     exact
-        ``True`` (default): probabilities and payoffs as :class:`fractions.Fraction`, as
-        computed; ``False``: the same equilibria with floats (what float payoffs are
-        usually compared with). The enumeration is exact either way.
+        ``True``: probabilities and payoffs as :class:`fractions.Fraction`, as computed;
+        ``False``: the same equilibria as floats. Default (``None``): fractions when every
+        payoff is an integer (the paper's tables), floats otherwise (float payoffs are
+        compared as floats). The enumeration is exact either way.
     max_denominator
         Round payoffs to fractions with at most this denominator (default: exact).
     max_bases
@@ -210,7 +211,7 @@ def all_equilibria(
     Floats instead of fractions, and names beside indices:
 
     >>> g = Game.from_bimatrix([[0.1, 0.3], [0.3, 0.1]], [[0.2, 0.1], [0.1, 0.2]], maximize=False)
-    >>> e = all_equilibria(g, exact=False).extreme[0]
+    >>> e = all_equilibria(g).extreme[0]         # float payoffs: floats by default
     >>> e.strategies, e.by_name[0]
     (((0.5, 0.5), (0.5, 0.5)), {'k1': 0.5, 'k2': 0.5})
     """
@@ -223,6 +224,8 @@ def all_equilibria(
             f"(limit max_bases={max_bases})"
         )
     u = game.utilities
+    if exact is None:
+        exact = bool(np.all(np.asarray(u, dtype=float) == np.round(np.asarray(u, dtype=float))))
     a = [[_to_fraction(u[0, i, j], max_denominator) for j in range(n)] for i in range(m)]
     b = [[_to_fraction(u[1, i, j], max_denominator) for j in range(n)] for i in range(m)]
     # Shift each matrix so its smallest entry is 1: the polytopes are then bounded.

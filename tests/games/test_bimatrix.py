@@ -90,7 +90,7 @@ def test_regret_of_every_reported_equilibrium_is_zero():
         g = random_game(rng, (3, 3))  # rewards: higher is better
         a = [[F(v) for v in row] for row in g.payoffs[0].tolist()]
         b = [[F(v) for v in row] for row in g.payoffs[1].tolist()]
-        for e in all_equilibria(g).extreme:
+        for e in all_equilibria(g, exact=True).extreme:
             x, y = e.strategies
             row_replies = [sum(a[i][j] * y[j] for j in range(3)) for i in range(3)]
             col_replies = [sum(x[i] * b[i][j] for i in range(3)) for j in range(3)]
