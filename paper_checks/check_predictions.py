@@ -94,9 +94,17 @@ def run(ctx: Context) -> CheckResult:
     for case, run_name, result, want in (("six robots", "base", base, "3:3"),
                                          ("high-circuit breakdown", "vacancy", vac, "3:2"),
                                          ("low-circuit breakdown", "no-vacancy", novac, "3:2")):
-        claims.append(Claim("§6.1", f"learners produce the predicted allocation ({case})", want,
-                            f"modal {learned[run_name]} ({mean_share(result, run_name, learned[run_name]):.1f} %)",
-                            "modal state = prediction", verdict(learned[run_name] == want)))
+        # "Produced by the algorithm" needs the learning effect: the prediction's share
+        # above the frozen twin's (same seeds, learning rate 0).
+        effect = result.learning_effect.get("predicted_share", {})
+        p = effect.get("p")
+        claims.append(Claim(
+            "§6.1", f"learners produce the predicted allocation ({case})", want,
+            f"modal {learned[run_name]} ({mean_share(result, run_name, learned[run_name]):.1f} %); "
+            f"{want}: learning {effect.get('learning_mean', float('nan')):.1f} % vs frozen "
+            f"{effect.get('frozen_mean', float('nan')):.1f} %, p = {'nan' if p is None else f'{p:.3g}'}",
+            "modal state = prediction, and learning > frozen twin at 90 %",
+            verdict(learned[run_name] == want and bool(effect.get("significant")))))
     pbr = pbr_distribution(sources["MVA"], w, 6)
     base_table = base.run_table("base")
     ours = dict(zip(base_table["state"], base_table["mean"], strict=True))

@@ -278,13 +278,17 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
              "## What the algorithm reproduces, table by table", "", *_table_sentences(results), "",
              "## What does not come out, and why", ""]
     failed = [(r, c) for r in results for c in r.claims if c.verdict in ("fail", "error")]
+    required = [(r, c) for r, c in failed if c.must_hold or c.verdict == "error"]
+    optional = [(r, c) for r, c in failed if (r, c) not in required]
     if not failed:
         parts.append("Every claim holds.")
-    for r, c in failed:
+    for r, c in required:
         why = "the check crashed" if c.verdict == "error" else f"ours: {c.ours}"
-        req = "" if c.must_hold or c.verdict == "error" else " (not required)"
-        parts.append(f"- {c.source}: {c.statement}{req} -- {why}; see "
-                     f"[{r.title}](#{_anchor(r.title)}).")
+        parts.append(f"- {c.source}: {c.statement} -- {why}; see [{r.title}](#{_anchor(r.title)}).")
+    if optional:
+        parts += ["", "Not the paper's claims (the working parameter set, cross-checks), failing:", ""]
+        parts += [f"- {c.source}: {c.statement} -- ours: {c.ours}; see "
+                  f"[{r.title}](#{_anchor(r.title)})." for r, c in optional]
     parts += ["", "## Summary", "", _md_table(summary) if len(summary) else "(no claims)"]
     for r in results:
         parts += ["", f"## {r.title}", "", f"Check `{r.name}`, {r.runtime_s:.1f} s.", ""]
