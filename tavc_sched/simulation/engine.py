@@ -35,11 +35,18 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, child_seeds, seed_record
-from tavc_sched.simulation.learners import dedicated_circuit, make_learner
-from tavc_sched.simulation.log import TrialLog, frame
+from tavc_sched.simulation.learners import (
+    FixedLearner,
+    QLearner,
+    RandomLearner,
+    dedicated_circuit,
+    make_learner,
+)
+from tavc_sched.simulation.log import COLUMNS, TrialLog
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 
 __all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown_candidates"]
@@ -47,6 +54,8 @@ __all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown
 _LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = 0, 1, 2, 3, 4, 5
 _ON_LEG, _QUEUED, _IN_SERVICE, _GONE = 0, 1, 2, 3
 _BLOCK = 4096
+# Learners the compiled kernel (engine_kernel.py) reproduces; exact classes only.
+_COMPILED_LEARNERS = (QLearner, RandomLearner, FixedLearner)
 
 
 def trial_streams(seed: RngLike) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
@@ -120,6 +129,7 @@ def simulate(
     hours: float | None = None,
     start: Mapping[str, Any] | None = None,
     learner: LearnerSpec | None = None,
+    fast: bool = True,
 ) -> TrialLog:
     """Simulate one trial of ``scenario`` with the queueing backend.
 
@@ -136,6 +146,11 @@ def simulate(
         positions) replace ``scenario.robots``; circuit values are the scenario's.
     learner
         Learner spec replacing ``scenario.learner``.
+    fast
+        Run the event loop in the compiled kernel of
+        :mod:`~tavc_sched.simulation.engine_kernel` when the learner is a built-in
+        ``q``, ``random`` or ``fixed`` (the log is bit-identical); ``False``, or any
+        other learner (WoLF-PHC, plug-ins), runs the Python loop below.
 
     Examples
     --------
@@ -476,6 +491,19 @@ def simulate(
     for rid in initial:
         state = restored.get(rid)
         lrn.add_robot(rid, state if state is not None and state.get("kind") == spec.kind else None)
+    if fast and type(lrn) in _COMPILED_LEARNERS:
+        # Imported here: numba loads only when a trial needs it (CLI start-up time).
+        from tavc_sched.simulation import engine_kernel
+
+        return engine_kernel.run_compiled(engine_kernel.TrialSetup(
+            scenario=scenario, spec=spec, seed=seed, horizon=horizon, rng=rng, lrn=lrn,
+            values=values, by_name=by_name, new_robot=new_robot, initial=initial,
+            next_id=next_id, resume=resume,
+            robots={"name": r_name, "speed": r_speed, "group": r_group, "added": r_added,
+                    "removed": r_removed, "start": r_start, "phase": r_phase, "pos": r_pos,
+                    "state": r_state, "circ": r_circ, "tstart": r_tstart, "last": r_last,
+                    "alive": r_alive},
+        ))
 
     for i, ev in enumerate(scenario.events):
         if ev.at_s <= horizon:
@@ -522,8 +550,8 @@ def simulate(
         scenario=scenario, spec=spec, seed=seed, horizon=horizon, lrn=lrn, values=values,
         robots=(r_name, r_speed, r_group, r_added, r_removed, r_start),
         alive=r_alive, state=r_state, last=r_last, circ=r_circ, tstart=r_tstart,
-        visits=visits, traversals=traversals, snapshots=snapshots, events=events_log,
-        next_id=next_id,
+        visits=tuple(zip(*visits, strict=True)) if visits else ((), (), ()),
+        traversals=traversals, snapshots=snapshots, events=events_log, next_id=next_id,
     )
 
 
@@ -564,28 +592,67 @@ def _restore(start, scenario, new_robot, r_state, restored, resume) -> tuple[lis
     return initial, next_id
 
 
+def _table(table: str, rows: Any) -> pd.DataFrame:
+    """``log.frame(table, rows)`` (the same frame), built with the dtypes from the start.
+
+    ``frame`` builds the DataFrame and then casts every column (``astype``), which costs
+    more than a whole compiled trial; converting the columns first needs no cast. Text
+    columns become object Series explicitly (pandas would infer its string dtype), and
+    missing text is ``None``, as ``frame`` makes it.
+
+    Examples
+    --------
+    >>> from tavc_sched.simulation.log import frame
+    >>> rows = [(1.5, 0, 1, "sink"), (2.0, 1, 0, None)]
+    >>> _table("visits", rows).equals(frame("visits", rows))
+    True
+    """
+    cols = COLUMNS[table]
+    if not isinstance(rows, Mapping):
+        rows = list(rows)
+        columns = list(zip(*rows, strict=True)) if rows else [()] * len(cols)
+        rows = dict(zip(cols, columns, strict=True))
+    data: dict[str, Any] = {}
+    for c, dtype in cols.items():
+        if dtype == "object":
+            values = np.asarray(rows[c], dtype=object)
+            missing = pd.isna(values)
+            if missing.any():
+                values = values.copy()
+                values[missing] = None
+            data[c] = pd.Series(values, dtype=object, copy=False)
+        else:
+            data[c] = np.asarray(rows[c], dtype=dtype)
+    return pd.DataFrame(data, copy=False)
+
+
 def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, state, last,
                circ, tstart, visits, traversals, snapshots, events, next_id) -> TrialLog:
+    """The trial log of either event loop.
+
+    ``visits`` is three columns (times, robots, targets); ``traversals`` and
+    ``snapshots`` are row tuples or column mappings (see ``log.frame``).
+    """
     names = scenario.circuit_names
     r_name, r_speed, r_group, r_added, r_removed, r_start = robots
     n = len(r_name)
-    robots_df = frame(
+    robots_df = _table(
         "robots",
         {
             "robot": list(range(n)), "name": r_name, "speed": r_speed, "group": r_group,
             "added_s": r_added, "removed_s": r_removed, "start_circuit": r_start,
         },
     )
-    if visits:
-        vt, vr, vtg = zip(*visits, strict=True)
+    vt, vr, vtg = visits
+    if len(vt):
         tg = np.asarray(vtg)
-        visits_df = frame(
+        visits_df = _table(
             "visits",
             {"time_s": vt, "robot": vr, "circuit": tg >> 1,
              "target": np.where(tg & 1, "sink", "source").astype(object)},
         )
     else:
-        visits_df = frame("visits", [])
+        visits_df = _table("visits", [])
     end_robots = []
     for r in range(n):
         if not alive[r]:
@@ -625,9 +692,9 @@ def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, sta
     return TrialLog(
         robots=robots_df,
         visits=visits_df,
-        traversals=frame("traversals", traversals),
-        q_snapshots=frame("q_snapshots", snapshots),
-        events=frame("events", events),
+        traversals=_table("traversals", traversals),
+        q_snapshots=_table("q_snapshots", snapshots),
+        events=_table("events", events),
         end_state=end_state,
         meta=meta,
     )

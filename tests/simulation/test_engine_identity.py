@@ -1,0 +1,177 @@
+"""Bit-identity of the queueing engine: every trial log pinned by a SHA-256 hash.
+
+The expected hashes were computed with the pure-Python event loop *before* the compiled
+kernel (``tavc_sched.simulation.engine_kernel``) existed, so they pin "today's" results
+for the same seed: any change of a draw, of the order of events or of a float operation
+changes a hash. Every case runs on both paths (``fast=True``, the default, and
+``fast=False``) and both must give the pinned hash; the cases cover every built-in
+learner (epsilon-greedy uniform and per-task, softmax, random, fixed), WoLF-PHC (a
+Python-only learner), continuation from an ``end_state`` (resumed traversals), every
+event kind and breakdown rule, and all four distributions with and without congestion.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tavc_sched.simulation.engine import simulate
+from tavc_sched.simulation.log import TrialLog
+from tavc_sched.simulation.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
+
+
+def log_hash(log: TrialLog) -> str:
+    """SHA-256 of every table (floats written in full precision), end state and meta."""
+    h = hashlib.sha256()
+    for name in ("robots", "visits", "traversals", "q_snapshots", "events"):
+        df = getattr(log, name)
+        h.update(name.encode())
+        h.update(df.to_csv(index=False, float_format="%.17g").encode())
+        h.update(repr(df.dtypes.tolist()).encode())
+    for extra in (log.end_state, log.meta):
+        h.update(json.dumps(extra, sort_keys=True, default=repr).encode())
+    return h.hexdigest()
+
+
+def _sc(name: str, overrides: dict | None = None):
+    sc = load_scenario(SCENARIOS / f"{name}.toml")
+    return sc.with_overrides(overrides) if overrides else sc
+
+
+def _events(*events: dict) -> dict:
+    return {"events": list(events)}
+
+
+# name -> (scenario name, overrides, seed, hours, case whose end state it continues)
+CASES: dict[str, tuple[str, dict | None, int, float, str | None]] = {
+    "base": ("base", None, 7, 10.0, None),
+    "vacancy": ("vacancy", None, 8, 4.0, "base"),
+    "no_vacancy": ("no_vacancy", None, 9, 4.0, "base"),
+    "heterogeneous": ("heterogeneous", {"scenario.hours": 6.0, "scenario.convergence_hours": 2.0}, 3, 6.0,
+                      None),
+    "hand_coded": ("hand_coded", None, 2, 4.0, None),
+    "hand_coded_breakdown": ("hand_coded_breakdown", None, 5, 2.0, "hand_coded"),
+    "random": ("base_random", None, 4, 4.0, None),
+    "per_task": ("base", {"learner.exploration": "per-task", "learner.epsilon": 0.2}, 11, 4.0, None),
+    "wolf": ("base", {"learner": {"kind": "wolf-phc", "epsilon": 0.05}}, 12, 3.0, None),
+    "lognormal_congested": (
+        "base",
+        {"queueing.distribution": "lognormal", "queueing.cv": 0.3, "queueing.congestion": 0.2,
+         **_events({"at_hours": 1.5, "kind": "remove_robot", "circuit": "high"},
+                   {"at_hours": 2.0, "kind": "remove_robot", "circuit": "low"})},
+        13, 4.0, None,
+    ),
+    "lognormal_congested_continued": (
+        "vacancy",
+        {"queueing.distribution": "lognormal", "queueing.cv": 0.3, "queueing.congestion": 0.2},
+        14, 2.0, "lognormal_congested",
+    ),
+    "gamma_congested_events": (
+        "base",
+        {"queueing.distribution": "gamma", "queueing.cv": 0.5, "queueing.congestion": 0.3,
+         "scenario.snapshot_minutes": 7.0,
+         **_events({"at_hours": 0.5, "kind": "remove_robot", "robot": "r3"},
+                   {"at_hours": 0.6, "kind": "remove_robot", "robot": "r3"},
+                   {"at_hours": 0.75, "kind": "add_robot", "speed": 0.3, "circuit": "low",
+                    "group": "new"},
+                   {"at_hours": 0.8, "kind": "add_robot", "name": "extra", "speed": 0.2},
+                   {"at_hours": 1.0, "kind": "set_value", "circuit": "high", "value": 1500.0},
+                   {"at_hours": 1.25, "kind": "remove_robot", "circuit": "high"},
+                   {"at_hours": 2.5, "kind": "set_value", "circuit": "low", "value": 2600.0})},
+        15, 4.0, None,
+    ),
+    "deterministic_congested": (
+        "base",
+        {"queueing.distribution": "deterministic", "queueing.congestion": 0.1,
+         "robots": [{"name": f"r{i}", "speed": 0.2 + 0.0173 * i} for i in range(6)]},
+        16, 3.0, None,
+    ),
+    "pending_breakdown": (
+        # Everybody starts on high: a breakdown on low finds nobody, so the next robot
+        # to visit low breaks down on arrival.
+        "base",
+        {"robots": [{"name": f"r{i}", "speed": 0.25, "start": "high"} for i in range(6)],
+         **_events({"at_hours": 0.0, "kind": "remove_robot", "circuit": "low"},
+                   {"at_hours": 0.0, "kind": "remove_robot", "circuit": "low"})},
+        17, 2.0, None,
+    ),
+    "random_breakdowns_added": (
+        "base_random",
+        {"queueing.congestion": 0.15,
+         **_events({"at_hours": 0.2, "kind": "remove_robot", "circuit": "low"},
+                   {"at_hours": 0.4, "kind": "add_robot", "speed": 0.25},
+                   {"at_hours": 0.9, "kind": "remove_robot", "circuit": "high"})},
+        18, 2.0, None,
+    ),
+    "fixed_events": (
+        "hand_coded",
+        {"queueing.distribution": "gamma", "queueing.cv": 0.4,
+         **_events({"at_hours": 0.3, "kind": "remove_robot", "circuit": "high"},
+                   {"at_hours": 0.5, "kind": "add_robot", "speed": 0.25, "circuit": "low"},
+                   {"at_hours": 0.7, "kind": "remove_robot", "robot": "r2"})},
+        19, 2.0, None,
+    ),
+}
+
+# Computed at commit 137ea88 (before the kernel), with the __main__ block below.
+EXPECTED: dict[str, str] = {
+    'base': '8ac51521d3a88fa997f46a0443c4a297dbcd0a810b02e4c5da86bf92dae72af4',
+    'vacancy': '1d4d5c63d81a92fdc80bbe773cd26f24a2e151dc56029d7052d8c6031157a733',
+    'no_vacancy': 'f4af522f7493a55eb2052c118ff7c1044b95d3ef1e550362b340be7e4dc080c1',
+    'heterogeneous': '8f41b428d2c835bcb9fad49a0bcd03ee42a3489b71037934deeeb03cd4345dc3',
+    'hand_coded': 'aa53fdfb9ca5b0505d558a3c7046358616b242e7d530249e1a484fa3c4c4c185',
+    'hand_coded_breakdown': '6bbea6eba11f145b85bdd074b765899116c003d89f5f5924bc608620bf71dbe5',
+    'random': 'e076c09bda65fae3c344a4ccea323c20b37a61339d0e81e1473de28452773167',
+    'per_task': '66a56b37e294ff72f871855112f3af716ee5834c094b7d25c1ba2017415c91c0',
+    'wolf': '040cb12aba3c1875ce245587aee3110a15f606b2dd5ac14e079bf41d071e648b',
+    'lognormal_congested': '2d47daa5bf5aa1b25ce5eeba72149f9faece3aa34197877b71fce23a766b977c',
+    'lognormal_congested_continued': '1aae5bdb089e6e670540264b386f40d6872834599fcf77ba446469e20bee3dbf',
+    'gamma_congested_events': '19d0b5abd0b95acfc6f03b64fc4891d80c8372783f1f1fb36b8aafd018a2b6fd',
+    'deterministic_congested': 'b7cac7d844e4c11ee0056b3d6dd60caddb5217cb060cfdcfa2f72529c32d54df',
+    'pending_breakdown': '37ad8cfb3af718f01f387f3c5208b26c1bee8c002c5339a5725662f7614bc2b5',
+    'random_breakdowns_added': 'a701051a04d3564d0d5be75908e367724e0df1d559c6b60be75191497b23bc39',
+    'fixed_events': '0678d49b1212eddfb911ce54c5aef462f15e9ea2cf416a021416e1843d53ea74',
+}
+
+
+def run_case(name: str, *, fast: bool, cache: dict[str, TrialLog] | None = None) -> TrialLog:
+    """Run case ``name`` (and, first, the case it continues from) on one path."""
+    scenario, overrides, seed, hours, parent = CASES[name]
+    start = None
+    if parent is not None:
+        key = f"{parent}/{fast}"
+        if cache is None or key not in cache:
+            parent_log = run_case(parent, fast=fast, cache=cache)
+            if cache is not None:
+                cache[key] = parent_log
+        start = (cache[key] if cache is not None else parent_log).end_state
+    return simulate(_sc(scenario, overrides), np.random.SeedSequence(seed), hours=hours,
+                    start=start, fast=fast)
+
+
+@pytest.fixture(scope="module")
+def logs() -> dict[str, TrialLog]:
+    return {}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_fast_path_is_bit_identical(name, logs):
+    log = run_case(name, fast=True, cache=logs)
+    assert log_hash(log) == EXPECTED[name]
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_python_path_is_bit_identical(name, logs):
+    log = run_case(name, fast=False, cache=logs)
+    assert log_hash(log) == EXPECTED[name]
+
+
+if __name__ == "__main__":  # prints the EXPECTED table (run once, before changing the engine)
+    for case in CASES:
+        print(f"    {case!r}: {log_hash(run_case(case, fast=False, cache={}))!r},")
