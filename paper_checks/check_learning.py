@@ -19,6 +19,8 @@ Everything claimed is measured here or derived in ``docs/learning.md``.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -232,6 +234,7 @@ def run(ctx: Context) -> CheckResult:
                 f"decisions (median {explored:.0f} updates in a trial here), so its value stays "
                 "far below the greedy action's, whatever the true difference: the greedy action "
                 "of the initial table keeps winning (docs/learning.md derives the lag).")
+    figures.update(_sweep_figure(ctx, tables))
     corr = [utility_correlation(ctx, g) for g in (0.95, 0.0)]
     tables["utility_correlation"] = pd.DataFrame(corr)
     paper_gamma, myopic = corr
@@ -253,6 +256,34 @@ def run(ctx: Context) -> CheckResult:
             "Q-values are discounted sums that bootstrap on the greedy action, not rewards",
             "the correlation at γ = 0 and at γ = 0.95", "erratum", must_hold=False))
     return CheckResult(NAME, TITLE, claims, tables=tables, figures=figures, notes=notes)
+
+
+def _sweep_figure(ctx: Context, tables: dict) -> dict[str, str]:
+    """The shipped vacancy-chain sweep's per-point table and heatmaps (docs/learning.md).
+
+    The sweep takes about ten minutes on two cores, so the report shows its stored
+    summary (``models/sweeps/vacancy_chains_points.csv``, written by ``tavc results``)
+    rather than running it.
+    """
+    import matplotlib.pyplot as plt
+
+    from tavc_sched.model import model_path
+    from tavc_sched.sweeps.chains import chain_heatmaps
+
+    path = Path(model_path("sweeps/vacancy_chains_points.csv"))
+    if not path.is_file():
+        return {}
+    table = pd.read_csv(path)
+    tables["vacancy_chain_sweep"] = table
+    fig = chain_heatmaps(table, "learner.gamma", "learner.epsilon",
+                         ["learner.exploration", "learner.reward_scale"],
+                         title="Where vacancy chains emerge (models/sweeps/vacancy_chains.toml, "
+                               "20 trials per point; * learning effect at 90 %; boxed: predicted "
+                               "state modal)")
+    out = ctx.figure_path("learning_vacancy_chain_sweep")
+    fig.savefig(out, dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return {"The vacancy-chain sweep (calibration seeds)": str(out.relative_to(ctx.out))}
 
 
 def learner_of(result):

@@ -11,7 +11,6 @@ object whose keys ``state_time_distribution``, ``modal_state``, ``performance`` 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -76,7 +75,7 @@ def _simulate(args: argparse.Namespace) -> int:
     summary = run_summary(logs, window)
     summary = {"scenario": scenario.name, "backend": args.backend, **summary}
     if args.json:
-        print(json.dumps(summary, indent=1))
+        print(_args.dumps(summary, indent=1))
         return 0
     print(f"{scenario.name}: {trials} trial(s), {args.backend} backend, "
           f"stable period {window[0]:g}-{window[1]:g} h")
@@ -114,7 +113,7 @@ def _experiment(args: argparse.Namespace) -> int:
         rows = [{"name": e.name, "trials": e.trials, "paper": e.paper, "title": e.title}
                 for e in EXPERIMENTS.values()]
         if args.json:
-            print(json.dumps(rows, indent=1))
+            print(_args.dumps(rows, indent=1))
         else:
             print(pd.DataFrame(rows).to_string(index=False))
         return 0
@@ -126,7 +125,7 @@ def _experiment(args: argparse.Namespace) -> int:
         result.save(Path(args.out) / args.name)
     data = result.to_json()
     if args.json:
-        print(json.dumps(data, indent=1))
+        print(_args.dumps(data, indent=1))
         return 0
     spec = result.spec
     print(f"{spec.title} ({spec.paper}); {data['trials']} trials per run, "
