@@ -98,16 +98,22 @@ def corridor_free(psi, length, ranges, hx, hy, max_range, half_width):
     (robot frame); ``(hx, hy)`` are the beams' hit points (:func:`hit_points`); returns
     at maximum range are free space, not obstacles.
     """
-    ux = math.cos(psi)
-    uy = math.sin(psi)
+    return _strip_free(math.cos(psi), math.sin(psi), length, ranges, hx, hy, max_range,
+                       half_width)
+
+
+@njit(cache=True)
+def _strip_free(ux, uy, length, ranges, hx, hy, max_range, half_width):
+    """:func:`corridor_free` along the unit vector ``(ux, uy)`` (robot frame)."""
+    # Count the returns in the strip rather than stop at the first: a loop without an
+    # exit is one the compiler runs several beams at a time, and most strips are free.
+    blocked = 0
     for b in range(ranges.shape[0]):
-        if ranges[b] >= max_range:
-            continue
         along = hx[b] * ux + hy[b] * uy
         lateral = abs(hx[b] * uy - hy[b] * ux)
-        if 0.0 < along < length and lateral < half_width:
-            return False
-    return True
+        blocked += ((ranges[b] < max_range) & (along > 0.0) & (along < length)
+                    & (lateral < half_width))
+    return blocked == 0
 
 
 @njit(cache=True)
@@ -145,11 +151,13 @@ def wall_follow_heading(ranges, hx, hy, p):
 
 
 @njit(cache=True)
-def steer(goal_bearing, goal_distance, ranges, hx, hy, v_max, p):
+def steer(goal_bearing, goal_distance, ranges, hx, hy, cos_b, sin_b, v_max, p):
     """Apply obstacle avoidance to a desired heading.
 
     Returns ``(v, omega, avoided, heading)``: the command, whether avoidance changed
-    the heading, and the heading (robot frame) actually steered for.
+    the heading, and the heading (robot frame) actually steered for. ``cos_b, sin_b``
+    are the beams' unit vectors (:func:`beam_directions`; the cosine and sine of
+    :func:`beam_angle`, so a beam's corridor is checked without trigonometry).
 
     ``goal_bearing`` is relative to the robot's heading. Directions outside the laser's
     field of view cannot be checked, so the robot turns on the spot towards them
@@ -166,20 +174,33 @@ def steer(goal_bearing, goal_distance, ranges, hx, hy, v_max, p):
         if not corridor_free(goal_bearing, length, ranges, hx, hy, max_range, half_width):
             avoided = True
             n = ranges.shape[0]
-            best = 1.0e30
+            # The free beam direction of least cost |a - goal_bearing|, ties to the lower
+            # beam. Ties go to the right-hand side (lower beams, a < goal_bearing, cost
+            # 1e-9 less), so two robots meeting head-on both swerve right and pass
+            # instead of mirroring each other. Beams are tried in order of cost, walking
+            # outwards from the goal bearing on both sides (beam angles increase with
+            # the index), and the first free one is taken: the beam a scan of all beams
+            # for the least cost would pick, found with few corridor checks.
+            hi = 0
+            while hi < n and beam_angle(hi, n, fov) < goal_bearing:
+                hi += 1
+            lo = hi - 1  # beams 0..lo lie right of the goal bearing, hi..n-1 left of it
             found = False
-            for b in range(n):
-                a = beam_angle(b, n, fov)
-                cost = abs(a - goal_bearing)
-                # Ties go to the right-hand side, so two robots meeting head-on both
-                # swerve right and pass instead of mirroring each other.
-                if a < goal_bearing:
-                    cost -= 1e-9
-                if cost < best and corridor_free(a, length, ranges, hx, hy, max_range,
-                                                 half_width):
-                    best = cost
-                    heading = a
+            while lo >= 0 or hi < n:
+                take_lo = hi >= n
+                if lo >= 0 and hi < n:
+                    take_lo = (abs(beam_angle(lo, n, fov) - goal_bearing) - 1e-9
+                               <= abs(beam_angle(hi, n, fov) - goal_bearing))
+                b = lo if take_lo else hi
+                if take_lo:
+                    lo -= 1
+                else:
+                    hi += 1
+                if _strip_free(cos_b[b], sin_b[b], length, ranges, hx, hy, max_range,
+                               half_width):
+                    heading = beam_angle(b, n, fov)
                     found = True
+                    break
             if not found:
                 left = 0.0
                 right = 0.0

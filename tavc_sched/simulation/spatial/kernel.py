@@ -65,9 +65,11 @@ from tavc_sched.simulation.spatial.params import (
 from tavc_sched.simulation.spatial.sensing import (
     build_grid,
     gather,
-    laser_scan,
     line_of_sight,
+    line_of_sight_near,
+    near_walls,
     overlaps,
+    scan,
 )
 
 # Columns of the integer robot state ``istate`` (R, N_ISTATE).
@@ -224,6 +226,9 @@ def advance(step, stop_step, pose, est, speed, istate, memory, targets, walls, p
     items = np.zeros(max(n, 1), np.int64)
     cands = np.zeros(max(n, 1), np.int64)
     ranges = np.empty(n_beams)
+    dxs = np.empty(n_beams)
+    dys = np.empty(n_beams)
+    wall_idx = np.empty(walls.shape[0], np.int64)
     hx = np.empty(n_beams)
     hy = np.empty(n_beams)
     cos_b = np.empty(n_beams)
@@ -240,7 +245,9 @@ def advance(step, stop_step, pose, est, speed, istate, memory, targets, walls, p
         decided = False
         first = step % n if n > 0 else 0
         for q in range(n):
-            i = (first + q) % n
+            i = first + q
+            if i >= n:  # (first + q) % n without a division per robot
+                i -= n
             if not active[i]:
                 continue
             x = pose[i, 0]
@@ -270,11 +277,16 @@ def advance(step, stop_step, pose, est, speed, istate, memory, targets, walls, p
                     cands[kept] = j
                     kept += 1
             nc = kept
+            # Walls beyond the laser's range can neither return a beam nor hide a target.
+            nw = near_walls(x, y, max_range, walls, wall_idx)
             # 1. laser (beam directions: the robot-frame unit vectors rotated by theta)
             cth = math.cos(th)
             sth = math.sin(th)
-            laser_scan(x, y, cth, sth, cos_b, sin_b, max_range, walls, pose, radius, cands, nc,
-                       ranges)
+            for b in range(n_beams):
+                dxs[b] = cth * cos_b[b] - sth * sin_b[b]
+                dys[b] = sth * cos_b[b] + cth * sin_b[b]
+            scan(x, y, dxs, dys, max_range, walls, wall_idx, nw, pose, radius, cands, nc,
+                 ranges)
             hit_points(ranges, cos_b, sin_b, hx, hy)
             # 2. targets: seeing any target resets the estimate (a perfect fix).
             phase = istate[i, I_PHASE]
@@ -285,8 +297,8 @@ def advance(step, stop_step, pose, est, speed, istate, memory, targets, walls, p
                 for s in range(2):
                     ax = targets[k, s, 0]
                     ay = targets[k, s, 1]
-                    if _target_in_view(x, y, th, ax, ay, fov, max_range) and line_of_sight(
-                            x, y, ax, ay, walls, pose, radius, cands, nc):
+                    if _target_in_view(x, y, th, ax, ay, fov, max_range) and line_of_sight_near(
+                            x, y, ax, ay, walls, wall_idx, nw, pose, radius, cands, nc):
                         est[i, 0] = x
                         est[i, 1] = y
                         est[i, 2] = th
@@ -326,7 +338,8 @@ def advance(step, stop_step, pose, est, speed, istate, memory, targets, walls, p
             if committed:
                 bearing = wrap(memory[i, M_COMMIT_HEADING] - th)
                 distance = 1.0e30
-            v, omega, avoided, heading = steer(bearing, distance, ranges, hx, hy, v_max, p)
+            v, omega, avoided, heading = steer(bearing, distance, ranges, hx, hy, cos_b, sin_b,
+                                               v_max, p)
             if avoided and not committed:
                 memory[i, M_COMMIT_UNTIL] = step + commit_steps
                 memory[i, M_COMMIT_HEADING] = th + heading

@@ -160,11 +160,129 @@ def cast(ox, oy, dx, dy, max_range, walls, pose, radius, cands, n_cands):
 
 
 @njit(cache=True)
+def near_walls(x, y, reach, walls, out):
+    """Write into ``out`` the walls a ray of length ``reach`` from ``(x, y)`` may end at.
+
+    Returns their count. :func:`scan` and :func:`cast_near` test only these walls, and
+    get exactly the ranges that testing every wall gives (:func:`cast`): a wall is left
+    out only if (a) every point of it is more than ``reach + 1e-6`` m away and (b) the
+    line through it passes at least 1 mm from ``(x, y)``. Under (b) the rounding error
+    of :func:`ray_segment`'s ``t`` and ``s`` is below 1e-9 m for arenas up to 1 km
+    (it grows like 1e-16 * size / distance-to-the-line), far inside the 1e-6 m of (a):
+    the computed ``t`` of such a wall is never below ``reach`` where it hits, and where
+    it misses, the computed ``s`` stays outside ``[0, 1]``. The walls of the arena's
+    boundary always satisfy (b) (no robot centre comes within its radius of them).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> walls = np.array([[0, 0, 12, 0], [12, 0, 12, 8], [12, 8, 0, 8], [0, 8, 0, 0.]])
+    >>> out = np.empty(4, np.int64)
+    >>> n = near_walls(2.0, 1.5, 5.0, walls, out)
+    >>> out[:n].tolist()
+    [0, 3]
+    """
+    lim = reach + 1e-6
+    lim2 = lim * lim
+    count = 0
+    for w in range(walls.shape[0]):
+        x1 = walls[w, 0]
+        y1 = walls[w, 1]
+        ex = walls[w, 2] - x1
+        ey = walls[w, 3] - y1
+        wx = x1 - x
+        wy = y1 - y
+        ll = ex * ex + ey * ey
+        s = 0.0
+        if ll > 0.0:
+            s = min(1.0, max(0.0, -(wx * ex + wy * ey) / ll))
+        qx = wx + s * ex
+        qy = wy + s * ey
+        cross = wx * ey - wy * ex  # distance to the line times the wall's length
+        if qx * qx + qy * qy <= lim2 or cross * cross < 1e-6 * ll:
+            out[count] = w
+            count += 1
+    return count
+
+
+@njit(cache=True, error_model="numpy")
+def scan(ox, oy, dxs, dys, max_range, walls, wall_idx, n_walls, pose, radius, cands,
+         n_cands, ranges):
+    """Fill ``ranges[b]``: the range along the unit ray ``(o, (dxs[b], dys[b]))``.
+
+    The same numbers as :func:`cast` for every beam (a range is a minimum over walls and
+    discs, and a minimum does not depend on the order it is taken in), computed wall by
+    wall and disc by disc over all beams: the terms that do not depend on the beam are
+    computed once, and the inner loops are branch-free so that the compiler can run
+    several beams at a time (SIMD). Only the walls ``wall_idx[:n_walls]`` are tested
+    (:func:`near_walls`). ``error_model="numpy"`` lets a division by a near-zero ``den``
+    produce a value that the mask then drops, where Python's model would check (and
+    branch on) every division.
+    """
+    n_b = ranges.shape[0]
+    for b in range(n_b):
+        ranges[b] = max_range
+    for q in range(n_walls):
+        w = wall_idx[q]
+        x1 = walls[w, 0]
+        y1 = walls[w, 1]
+        # ray_segment's expressions, those that do not depend on the beam hoisted.
+        ex = walls[w, 2] - x1
+        ey = walls[w, 3] - y1
+        wx = x1 - ox
+        wy = y1 - oy
+        num_t = wx * ey - wy * ex
+        for b in range(n_b):
+            dx = dxs[b]
+            dy = dys[b]
+            den = dx * ey - dy * ex
+            t = num_t / den
+            s = (wx * dy - wy * dx) / den
+            hit = ((abs(den) >= 1e-15) & (t >= 0.0) & (s >= 0.0) & (s <= 1.0)
+                   & (t < ranges[b]))
+            ranges[b] = t if hit else ranges[b]
+    r2 = radius * radius
+    for k in range(n_cands):
+        j = cands[k]
+        # ray_disc's expressions; c does not depend on the beam.
+        fx = pose[j, 0] - ox
+        fy = pose[j, 1] - oy
+        c = fx * fx + fy * fy - r2
+        inside = 0.0 if c <= 0.0 else INF
+        for b in range(n_b):
+            bb = fx * dxs[b] + fy * dys[b]
+            disc = bb * bb - c
+            t = bb - math.sqrt(max(disc, 0.0))
+            t = t if t >= 0.0 else inside
+            ranges[b] = t if (disc >= 0.0) & (t < ranges[b]) else ranges[b]
+
+
+@njit(cache=True)
+def cast_near(ox, oy, dx, dy, max_range, walls, wall_idx, n_walls, pose, radius, cands,
+              n_cands):
+    """:func:`cast` over the walls ``wall_idx[:n_walls]`` only (:func:`near_walls`)."""
+    best = max_range
+    for q in range(n_walls):
+        w = wall_idx[q]
+        t = ray_segment(ox, oy, dx, dy, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3])
+        if t < best:
+            best = t
+    for k in range(n_cands):
+        j = cands[k]
+        t = ray_disc(ox, oy, dx, dy, pose[j, 0], pose[j, 1], radius)
+        if t < best:
+            best = t
+    return best
+
+
+@njit(cache=True)
 def laser_scan(x, y, cth, sth, cos_b, sin_b, max_range, walls, pose, radius, cands, n_cands,
                ranges):
     """Fill ``ranges[b]``: beam ``b`` points along the robot-frame unit vector
     ``(cos_b[b], sin_b[b])`` (``behaviours.beam_directions``) rotated by the heading
-    ``(cth, sth) = (cos theta, sin theta)``. This is the kernel's laser.
+    ``(cth, sth) = (cos theta, sin theta)``. This is the kernel's laser: the kernel calls
+    :func:`scan` itself, with scratch arrays and the walls within range
+    (:func:`near_walls`); every range equals that of :func:`cast` along the beam.
 
     Examples
     --------
@@ -180,9 +298,14 @@ def laser_scan(x, y, cth, sth, cos_b, sin_b, max_range, walls, pose, radius, can
     >>> [float(round(v, 9)) for v in r]
     [1.0, 3.0, 1.0]
     """
-    for b in range(ranges.shape[0]):
-        ranges[b] = cast(x, y, cth * cos_b[b] - sth * sin_b[b], sth * cos_b[b] + cth * sin_b[b],
-                         max_range, walls, pose, radius, cands, n_cands)
+    n_b = ranges.shape[0]
+    dxs = np.empty(n_b)
+    dys = np.empty(n_b)
+    for b in range(n_b):
+        dxs[b] = cth * cos_b[b] - sth * sin_b[b]
+        dys[b] = sth * cos_b[b] + cth * sin_b[b]
+    scan(x, y, dxs, dys, max_range, walls, np.arange(walls.shape[0]), walls.shape[0], pose,
+         radius, cands, n_cands, ranges)
 
 
 @njit(cache=True)
@@ -196,6 +319,25 @@ def line_of_sight(x, y, tx, ty, walls, pose, radius, cands, n_cands):
     dx /= d
     dy /= d
     return cast(x, y, dx, dy, d, walls, pose, radius, cands, n_cands) >= d
+
+
+@njit(cache=True)
+def line_of_sight_near(x, y, tx, ty, walls, wall_idx, n_walls, pose, radius, cands,
+                       n_cands):
+    """:func:`line_of_sight` testing only the walls ``wall_idx[:n_walls]``.
+
+    Exact when those are the walls within the sight line's length of ``(x, y)``
+    (:func:`near_walls`): no other wall can cross it.
+    """
+    dx = tx - x
+    dy = ty - y
+    d = math.sqrt(dx * dx + dy * dy)
+    if d < 1e-12:
+        return True
+    dx /= d
+    dy /= d
+    return cast_near(x, y, dx, dy, d, walls, wall_idx, n_walls, pose, radius, cands,
+                     n_cands) >= d
 
 
 @njit(cache=True)
