@@ -54,6 +54,7 @@ __all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown
 _LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = 0, 1, 2, 3, 4, 5
 _ON_LEG, _QUEUED, _IN_SERVICE, _GONE = 0, 1, 2, 3
 _BLOCK = 4096
+_TARGET_NAMES = np.array(["source", "sink"], dtype=object)
 # Learners the compiled kernel (engine_kernel.py) reproduces; exact classes only.
 _COMPILED_LEARNERS = (QLearner, RandomLearner, FixedLearner)
 
@@ -649,7 +650,7 @@ def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, sta
         visits_df = _table(
             "visits",
             {"time_s": vt, "robot": vr, "circuit": tg >> 1,
-             "target": np.where(tg & 1, "sink", "source").astype(object)},
+             "target": _TARGET_NAMES[tg & 1]},  # object array: indexing shares two strs
         )
     else:
         visits_df = _table("visits", [])

@@ -23,6 +23,11 @@ What stays in Python, and why:
   an external event it rewinds the generator to the state just after the last block
   the kernel actually started, which is the state the Python loop has at that moment.
 * Building the trial log (``engine._build_log``), shared with the Python loop.
+* The learner object. The kernel copies in its Q-tables (``_q``) and its block of
+  uniforms (``_u``), and writes them back at every external event and at the end, so
+  the learner is then exactly what the Python loop leaves (``dedicated_circuit`` and
+  ``robot_state`` read it). This reaches into the learner classes, which is why only
+  the exact classes of :data:`COMPILED_LEARNERS` take this path.
 
 The kernel keeps its state in preallocated arrays (robots, global heap, per-leg heaps,
 queues, logs). When an array could overflow during the next event, the kernel returns
@@ -83,6 +88,7 @@ _jit = njit(cache=True, _nrt=False)
 _UNITS_PER_EVENT = 2  # most unit draws one event takes (a service start and a leg)
 _CHOICE_DRAWS = 2  # most learner uniforms one decision takes (explore, then which)
 _HEAP_PUSHES = 8  # more than the pushes of one event (at most four)
+_MAX_AHEAD = 16  # blocks a stream's flat buffer may hold before it is synced
 
 
 # ---- binary heaps keyed by (time, sequence number) ---------------------------------------
@@ -578,7 +584,7 @@ class _Trial:
                     np.array(s.values, dtype=np.float64), np.zeros((n_circ, n_ev)),
                     np.zeros(n_circ, dtype=np.int64))
         self._init_heap(sc, s)
-        self._init_logs(s.horizon, n_rob)
+        self._init_logs(n_rob)
         self.units = _Stream(s.rng, lambda: params.sample(1.0, s.rng, size=_BLOCK), np.empty(0), 0)
         self.learner = None
         if self.kind != K_FIXED:
@@ -625,8 +631,8 @@ class _Trial:
         self.ctl[0][C_SEQ] = self.ctl[0][C_HEAP] = len(entries)
         self.n_snap = n_snap
 
-    def _init_logs(self, horizon: float, n_rob: int) -> None:
-        visits = 4096
+    def _init_logs(self, n_rob: int) -> None:
+        visits = 4096  # doubled on demand; snapshots are counted exactly
         rows = n_rob * (self.n_circ + 1) * self.n_circ * (self.n_snap + 2)
         self.logs = (np.zeros(visits), np.zeros((visits, 2), dtype=np.int64),
                      np.zeros((visits // 2, 5)), np.zeros((visits // 2, 2), dtype=np.int64),
@@ -695,9 +701,10 @@ class _Trial:
         while status != DONE:
             action, actor = ACT_NONE, -1
             if status in (NEED_UNITS, NEED_LEARNER):
-                # Sync first, so only the block in use and one ahead are held.
-                self._sync()
-                self._top_up()
+                stream = self.units if status == NEED_UNITS else self.learner
+                if len(stream.flat) > _MAX_AHEAD * _BLOCK:
+                    self._sync()  # drop the used part (else each extend copies it all)
+                stream.extend()
             elif status == NEED_SPACE:
                 self._grow()
             elif status == PENDING_REMOVED:

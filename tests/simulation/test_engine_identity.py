@@ -175,3 +175,60 @@ def test_python_path_is_bit_identical(name, logs):
 if __name__ == "__main__":  # prints the EXPECTED table (run once, before changing the engine)
     for case in CASES:
         print(f"    {case!r}: {log_hash(run_case(case, fast=False, cache={}))!r},")
+
+
+def _frames_equal(a: TrialLog, b: TrialLog) -> bool:
+    return all(getattr(a, t).equals(getattr(b, t)) for t in
+               ("robots", "visits", "traversals", "q_snapshots", "events")) and log_hash(a) == log_hash(b)
+
+
+def test_paths_agree_on_a_long_trial():
+    # 100 h: the kernel's buffers grow several times and its random streams are
+    # re-synced mid-trial (more than _MAX_AHEAD blocks), which the pinned cases miss.
+    sc = _sc("base", {"queueing.congestion": 0.1, "scenario.hours": 100.0})
+    assert _frames_equal(simulate(sc, 21, fast=True), simulate(sc, 21, fast=False))
+
+
+def test_paths_agree_on_more_seeds():
+    for name, overrides in (("base", None), ("heterogeneous", {"scenario.hours": 3.0,
+                                                                "scenario.convergence_hours": 1.0}),
+                            ("vacancy", {"queueing.distribution": "gamma", "queueing.congestion": 0.25})):
+        sc = _sc(name, overrides)
+        for seed in (0, 1):
+            assert _frames_equal(simulate(sc, seed, hours=2.0, fast=True),
+                                 simulate(sc, seed, hours=2.0, fast=False)), (name, seed)
+
+
+def test_only_built_in_learners_take_the_kernel(monkeypatch):
+    from tavc_sched.simulation import engine_kernel
+    from tavc_sched.simulation.learners import QLearner, register_learner
+
+    calls = []
+    real = engine_kernel.run_compiled
+    monkeypatch.setattr(engine_kernel, "run_compiled", lambda setup: calls.append(1) or real(setup))
+
+    class Greedier(QLearner):  # a plug-in subclass: may change choose, so Python runs it
+        pass
+
+    register_learner("greedier-test", Greedier)
+    spec = {"learner": {"kind": "greedier-test"}}
+    for kind_overrides in (None, {"learner.kind": "random"}, spec,
+                           {"learner": {"kind": "wolf-phc"}}):
+        simulate(_sc("base", kind_overrides), 3, hours=0.2)
+    assert len(calls) == 2  # q and random; the subclass and WoLF-PHC stay in Python
+    plug_in, built_in = simulate(_sc("base", spec), 3, hours=0.5), simulate(_sc("base"), 3, hours=0.5)
+    for table in ("visits", "traversals", "q_snapshots"):  # same draws as QLearner's
+        assert getattr(plug_in, table).equals(getattr(built_in, table))
+
+
+def test_zero_length_traversal_is_an_error_on_both_paths():
+    from tavc_sched._errors import ModelError
+    from tavc_sched.simulation.scenario import Scenario
+
+    sc = Scenario.from_mapping({
+        "circuits": [{"name": "a", "value": 1.0, "source": [1, 1], "sink": [1, 1.5]}],
+        "robots": {"count": 1, "speed": 0.25},
+        "queueing": {"distribution": "deterministic", "service": {"a": {"source": 0.0, "sink": 0.0}}}})
+    for fast in (True, False):
+        with pytest.raises(ModelError, match="zero-length traversal"):
+            simulate(sc, 1, hours=0.01, fast=fast)
