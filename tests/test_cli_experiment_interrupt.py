@@ -16,6 +16,7 @@ def _finished(store: Path) -> set[str]:
     return {p.parent.name + "/" + p.name for p in store.rglob("trial_[0-9][0-9][0-9][0-9]")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [
     ["experiment", "base", "--trials", "40", "--hours", "2"],
     ["reproduce", "--only", "table1", "--quick"],

@@ -15,6 +15,7 @@ def quick_run(tmp_path_factory):
     return out, status
 
 
+@pytest.mark.slow
 def test_quick_reproduce_writes_a_report(quick_run):
     out, status = quick_run
     # 0: the report is complete, whatever the verdicts (1 only with --strict; 3 on a crash).
@@ -34,6 +35,7 @@ def test_quick_reproduce_writes_a_report(quick_run):
             assert (out / line.split("](")[1].rstrip(")")).exists(), line
 
 
+@pytest.mark.slow
 def test_rerun_resumes_from_stored_results(quick_run, capsys):
     out, status = quick_run
     before = {n: (out / "checks" / n.removeprefix("check_") / "result.json").read_text() for n in CHECKS}

@@ -13,7 +13,9 @@ from tavc_sched._errors import ModelError
 from tavc_sched.cli import main
 from tavc_sched.model import dump_problem, load_problem, model_path, problem_from_mapping
 
-SHIPPED = sorted(Path(model_path("paper/table5.toml")).parent.parent.glob("[pt]*/*.toml"))
+# Problem files: models/paper and models/teaching (the other folders hold other kinds).
+SHIPPED = sorted(p for folder in ("paper", "teaching")
+                 for p in (Path(model_path("paper/table5.toml")).parent.parent / folder).glob("*.toml"))
 
 BASE = {
     "machines": [{"name": "m1"}, {"name": "m2"}],

@@ -185,9 +185,14 @@ def test_gamma_zero_robot_converges_to_the_better_circuit_within_the_bound():
     decisions_needed = []
     for seed in range(10):
         log = _two_circuit_robot(seed)
-        pol = [(t, greedy_policies([log], t / 3600.0)["policy"].iloc[0])
-               for t in sorted(log.q_snapshots.time_s.unique())]
+        # Greedy action per snapshot and circuit state (ties to the lower index, as the
+        # learner's argmax); "dedicated-good" is "good" in both states.
+        q = log.q_snapshots[log.q_snapshots.state >= 0]
+        wide = q.pivot_table(index=["time_s", "state"], columns="action", values="q")
+        greedy = (wide[1] > wide[0]).astype(int).unstack("state")
+        pol = [(t, "dedicated-good" if (row == 0).all() else "other") for t, row in greedy.iterrows()]
         assert pol[-1][1] == "dedicated-good"
+        assert greedy_policies([log], pol[-1][0] / 3600.0)["policy"].iloc[0] == "dedicated-good"
         # Early on the policy can be "good" by luck and flip back (Q(s, bad) can still
         # pass a Q(s, good) with fewer than 7 updates); converged is from the last flip on.
         last_other = max((i for i, (_, p) in enumerate(pol) if p != "dedicated-good"), default=-1)

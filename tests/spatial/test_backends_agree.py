@@ -15,6 +15,7 @@ uses many shorter trials.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tavc_sched.model import model_path
 from tavc_sched.simulation.experiments import run_summary, stable_window
@@ -24,6 +25,7 @@ from tavc_sched.simulation.scenario import load_scenario
 TRIALS, HOURS = 20, 5.0
 
 
+@pytest.mark.slow
 def test_backends_agree_on_the_base_modal_state():
     scenario = load_scenario(model_path("scenarios/base.toml"))
     window = stable_window(scenario, HOURS)
