@@ -111,11 +111,7 @@ def malformed(draw, kind: str) -> bytes:
         data = tomli_w.dumps(doc).encode()
     except (TypeError, ValueError):  # e.g. a mixed-type array TOML cannot write
         data = tomli_w.dumps(BASES[kind]).encode()
-    text_ops = ["none", "none", "truncate", "splice"]
-    if kind != "schedule":
-        # The schedule loader (tavc_sched/cli/scheduling.py) reads text itself and does not
-        # yet report bytes that are not UTF-8 as an input error; see the hardening report.
-        text_ops.append("latin1")
+    text_ops = ["none", "none", "truncate", "splice", "latin1"]
     op = draw(st.sampled_from(text_ops))
     if op != "none" and data:
         at = draw(st.integers(0, len(data) - 1))
