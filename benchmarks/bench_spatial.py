@@ -468,12 +468,12 @@ def main() -> None:
           f"{args.hours} h, {args.workers or 'all'} workers, median of {args.repeat}")
     print(f"start-up (numba compile or cache load): {startup['current']:.1f} s")
     print(f"{'kernel':<10} {'wall s':>8} {'robot-steps/s':>14} {'real-time factor':>17} "
-          f"{'20 x 10 h x 6 robots':>21}")
+          f"{'20 x 10 h x 6 robots at this rate':>34}")
     for name in kernels:
         wall = statistics.median(walls[name])
         rate = robot_steps / wall
-        print(f"{name:<10} {wall:8.1f} {rate:14,.0f} {sim_s / wall:15,.0f} x "
-              f"{TARGET_ROBOT_STEPS / rate:19.0f} s")
+        print(f"{name:<10} {wall:8.2f} {rate:14,.0f} {sim_s / wall:15,.0f} x "
+              f"{TARGET_ROBOT_STEPS / rate:32.0f} s")
     if "reference" in kernels:
         speedup = statistics.median(walls["reference"]) / statistics.median(walls["current"])
         same = prints["current"] == prints["reference"]
