@@ -27,7 +27,7 @@ What stays in Python, and why:
   uniforms (``_u``), and writes them back at every external event and at the end, so
   the learner is then exactly what the Python loop leaves (``dedicated_circuit`` and
   ``robot_state`` read it). This reaches into the learner classes, which is why only
-  the exact classes of :data:`COMPILED_LEARNERS` take this path.
+  the exact classes of ``engine._COMPILED_LEARNERS`` take this path.
 
 The kernel keeps its state in preallocated arrays (robots, global heap, per-leg heaps,
 queues, logs). When an array could overflow during the next event, the kernel returns
@@ -47,13 +47,11 @@ from numba import njit
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.engine import _BLOCK, _build_log, breakdown_candidates
-from tavc_sched.simulation.learners import FixedLearner, QLearner, RandomLearner, dedicated_circuit
+from tavc_sched.simulation.learners import FixedLearner, RandomLearner, dedicated_circuit
 from tavc_sched.simulation.log import TrialLog
 
-__all__ = ["COMPILED_LEARNERS", "TrialSetup", "run_compiled"]
+__all__ = ["TrialSetup", "run_compiled"]
 
-#: Learner classes the kernel reproduces (exact classes: a subclass may change choose).
-COMPILED_LEARNERS = (QLearner, RandomLearner, FixedLearner)
 
 # Event codes and robot phases: the same numbers as engine.py.
 _LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = 0, 1, 2, 3, 4, 5
@@ -812,12 +810,25 @@ def run_compiled(setup: TrialSetup) -> TrialLog:
     ----------
     setup
         Built by ``engine.simulate`` after creating the robots and the learner, whose
-        class must be one of :data:`COMPILED_LEARNERS`.
+        class must be one of ``engine._COMPILED_LEARNERS`` (exact classes: a
+        subclass may change ``choose``).
 
     Returns
     -------
     TrialLog
         Bit-identical to the log of the Python event loop for the same trial.
+
+    Examples
+    --------
+    >>> from tavc_sched.simulation.engine import simulate
+    >>> from tavc_sched.simulation.scenario import Scenario
+    >>> sc = Scenario.from_mapping({
+    ...     "circuits": [{"name": "a", "value": 1.0, "source": [1, 1], "sink": [6, 1]},
+    ...                  {"name": "b", "value": 2.0, "source": [1, 6], "sink": [6, 6]}],
+    ...     "robots": {"count": 3, "speed": 0.25}, "queueing": {"congestion": 0.2}})
+    >>> fast, slow = simulate(sc, 4, hours=2.0), simulate(sc, 4, hours=2.0, fast=False)
+    >>> fast.traversals.equals(slow.traversals) and fast.q_snapshots.equals(slow.q_snapshots)
+    True
     """
     trial = _Trial(setup)
     events_log: list[tuple[float, str, int, str]] = []
