@@ -10,7 +10,9 @@ crowded 100-robot hall (many robots per grid cell and in laser range).
 
 A deliberate change of the simulation's semantics (a new behaviour rule, another
 random-number order) changes these digests: recompute them with
-``digest(name)`` and say so in the commit message.
+``digest(name)`` and say so in the commit message. They also assume this platform's
+maths library (glibc on x86-64): another ``libm`` may round a sine differently, and
+after a few thousand steps the trajectories part.
 
 Below them, the fast paths are checked against the plain computations they replace,
 value for value (``==`` on floats, not approx): the laser (:func:`scan` over
