@@ -39,7 +39,8 @@ def _base(ctx: Context, backend: str):
     trials, hours = OTHER_RUN[ctx.quick]
     out = trials_dir(ctx, backend, cross=True)
     return ctx.shared(f"cross:{backend}", lambda: run_experiment(
-        "base", backend=backend, trials=trials, hours=hours, jobs=ctx.jobs, out=out, progress=True))
+        "base", backend=backend, trials=trials, hours=hours, jobs=ctx.jobs, out=out,
+        progress=not ctx.quiet))
 
 
 def _dist(result) -> dict[str, float]:
