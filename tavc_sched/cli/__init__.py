@@ -55,7 +55,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
 
 #: Exit statuses of ``tavc`` (a public contract, printed by ``tavc --help``).
 EXIT_CODES = {
-    0: "done",
+    0: "done (tavc reproduce: the report is complete, whatever the verdicts)",
     1: "a required claim failed (tavc reproduce --strict)",
     2: "usage or input error (bad option, malformed or inconsistent file, unwritable output)",
     3: "internal error (a bug: please report it; TAVC_DEBUG=1 shows the traceback)",
