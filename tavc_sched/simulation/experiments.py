@@ -28,6 +28,7 @@ import hashlib
 import json
 import os
 import time
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -38,7 +39,7 @@ import pandas as pd
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation import metrics, policies, stats
-from tavc_sched.simulation.runner import make_executor, run_trials
+from tavc_sched.simulation.runner import run_trials, shared_executor
 
 __all__ = [
     "RunSpec",
@@ -620,8 +621,8 @@ def run_experiment(
         A dict shared between calls in one process, so experiments that need the same
         runs (base is needed by vacancy and no-vacancy) run them once.
     executor
-        A process pool to use (see :func:`runner.make_executor`); default: one of
-        ``jobs`` workers for this call.
+        A process pool to use (see :func:`runner.make_executor`); default: the
+        process's shared pool of ``jobs`` workers (:func:`runner.shared_executor`).
     parameters
         The learners' parameter set, one of :data:`PARAMETER_SETS` (see
         :func:`parameter_overrides`), or a mapping ``{"epsilon": {...}, "softmax": {...}}``
@@ -659,39 +660,34 @@ def run_experiment(
     logs: dict[str, list[Any]] = {}
     windows: dict[str, tuple[float, float]] = {}
     runtimes: dict[str, float] = {}
-    own = executor is None
-    try:
-        for run in spec.runs:
-            scenario = _load(run, sdir, overrides)
-            windows[run] = stable_window(scenario, hours)
-            role = RUNS[run].role
-            # Parameter sets change only the learners, so controls are shared between them.
-            key = (run, backend, n_trials, hours, str(sdir), seed,
-                   parameters if role in ("tavc", "frozen") else "paper")
-            if key in cache:
-                logs[run] = cache[key]
-                runtimes[run] = 0.0
-                continue
-            if executor is None and (jobs is None or jobs != 1):
-                executor = make_executor(jobs)
-            dep = RUNS[run].depends_on
-            starts = None if dep is None else [log.end_state for log in logs[dep]]
-            learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
-            store = None
-            if out is not None:
-                store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else
-                                              _store_tag("paper", seed)) / run
-            t1 = time.perf_counter()
-            logs[run] = run_trials(
-                scenario, trials=n_trials, seed=run_seed(scenario, seed), backend=backend,
-                hours=hours, starts=starts, learner=learner, jobs=jobs, out=store,
-                depends_on=dep, progress=progress, label=run, executor=executor,
-            )
-            runtimes[run] = time.perf_counter() - t1
-            cache[key] = logs[run]
-    finally:
-        if own and executor is not None:
-            executor.shutdown(wait=True, cancel_futures=True)
+    for run in spec.runs:
+        scenario = _load(run, sdir, overrides)
+        windows[run] = stable_window(scenario, hours)
+        role = RUNS[run].role
+        # Parameter sets change only the learners, so controls are shared between them.
+        key = (run, backend, n_trials, hours, str(sdir), seed,
+               parameters if role in ("tavc", "frozen") else "paper")
+        if key in cache:
+            logs[run] = cache[key]
+            runtimes[run] = 0.0
+            continue
+        if executor is None and (jobs is None or jobs != 1):
+            executor = shared_executor(jobs)
+        dep = RUNS[run].depends_on
+        starts = None if dep is None else [log.end_state for log in logs[dep]]
+        learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
+        store = None
+        if out is not None:
+            store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else
+                                          _store_tag("paper", seed)) / run
+        t1 = time.perf_counter()
+        logs[run] = run_trials(
+            scenario, trials=n_trials, seed=run_seed(scenario, seed), backend=backend,
+            hours=hours, starts=starts, learner=learner, jobs=jobs, out=store,
+            depends_on=dep, progress=progress, label=run, executor=executor,
+        )
+        runtimes[run] = time.perf_counter() - t1
+        cache[key] = logs[run]
     result = analyse(spec, logs, windows, bin_h=bin_h)
     result.runtime_s = time.perf_counter() - t0
     result.run_runtime_s = runtimes
@@ -719,15 +715,11 @@ def run_experiments(
     names = experiment_names() if names is None else list(names)
     cache = options.pop("cache", None)
     cache = {} if cache is None else cache
-    executor = None if jobs == 1 else make_executor(jobs)
-    try:
-        return {
-            name: run_experiment(name, jobs=jobs, cache=cache, executor=executor, **options)
-            for name in names
-        }
-    finally:
-        if executor is not None:
-            executor.shutdown(wait=True, cancel_futures=True)
+    executor = None if jobs == 1 else shared_executor(jobs)
+    return {
+        name: run_experiment(name, jobs=jobs, cache=cache, executor=executor, **options)
+        for name in names
+    }
 
 
 # --------------------------------------------------------------------------------------
@@ -744,16 +736,14 @@ def analyse(
     """Tables, statistics and claims of an experiment from its runs' logs."""
     dists, summaries, perfs, travs, eq9 = {}, [], [], [], []
     for run, run_logs in logs.items():
-        a, b = windows[run]
-        travs.append(metrics.traversal_time_summary(run_logs, start_h=a, end_h=b)
-                     .assign(run=run))
-        eq9.append(metrics.eq9_check(run_logs, start_h=a, end_h=b).assign(run=run))
-        d = metrics.state_time_distribution(run_logs, start_h=a, end_h=b)
-        dists[run] = d
-        s = metrics.summarize_state_time(d)
+        m = _run_metrics(run_logs, windows[run])
+        travs.append(m["traversal_times"].assign(run=run))
+        eq9.append(m["eq9"].assign(run=run))
+        dists[run] = m["distribution"].copy()
+        s = m["summary"].copy()
         s.insert(0, "run", run)
         summaries.append(s)
-        p = metrics.performance(run_logs, start_h=a, end_h=b)
+        p = m["performance"].copy()
         p.insert(0, "run", run)
         perfs.append(p)
     by = metrics.state_space(logs[spec.main][0]).by
@@ -768,8 +758,10 @@ def analyse(
     for label, chain in _lines_with_twins(spec):
         offset = 0.0
         for run in chain:
-            frame = metrics.performance_over_time(logs[run], bin_h=bin_h, end_h=windows[run][1],
-                                                  offset_h=offset)
+            frame = _memo(("performance_over_time", bin_h, windows[run][1], offset), logs[run],
+                          lambda run=run, offset=offset: metrics.performance_over_time(
+                              logs[run], bin_h=bin_h, end_h=windows[run][1],
+                              offset_h=offset)).copy()
             frame.insert(0, "run", run)
             frame.insert(0, "line", label)
             pot.append(frame)
@@ -798,7 +790,79 @@ def _census(run: str, logs: Mapping[str, list[Any]], windows: Mapping[str, tuple
         first = RUNS[first].depends_on
     end = windows[run][1]
     times = sorted({t for t in CENSUS_HOURS if t <= end} | {end})
-    return policies.policy_census(logs[run], times, initial=logs[first])
+    return _memo(("census", tuple(times)), logs[run], lambda: policies.policy_census(
+        logs[run], times, initial=logs[first]), logs[first]).copy()
+
+
+#: Per-run analysis already done in this process (see :func:`_memo`), held by the first
+#: log of a run so that it goes when the run's logs go.
+#: ``id(first log) -> (weak reference to it, {key: (weak references to the logs, value)})``
+#: (trial logs are dataclasses, unhashable, so no WeakKeyDictionary).
+_MEMO: dict[int, tuple[Any, dict[tuple, Any]]] = {}
+
+
+def _forget(ref: Any, key: int) -> None:
+    if key in _MEMO and _MEMO[key][0] is ref:
+        del _MEMO[key]
+
+
+def _memo(what: tuple, run_logs: Sequence[Any], compute: Any, *more: Sequence[Any]) -> Any:
+    """``compute()`` once per run's logs (the same log objects, in order) and ``what``.
+
+    The experiments of one process share runs (``base`` is analysed by ``base``,
+    ``vacancy`` and ``no-vacancy``; the controls by every parameter set), and every
+    per-run metric depends only on the run's logs and window, so each is computed once.
+    An entry is found by the identities of the logs (checked through weak references,
+    so an id reused by a new log never matches) and dropped with the run's first log;
+    callers copy a frame before changing it.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> logs, calls = [SimpleNamespace()], []
+    >>> _ = _memo(("x",), logs, lambda: calls.append(1)); _ = _memo(("x",), logs, lambda: 2)
+    >>> len(calls)
+    1
+    """
+    every = [log for group in (run_logs, *more) for log in group]
+    if not every:
+        return compute()
+    first = every[0]
+    slot = _MEMO.get(id(first))
+    if slot is None or slot[0]() is not first:
+        try:
+            ref = weakref.ref(first, lambda r, k=id(first): _forget(r, k))
+        except TypeError:  # a log that takes no weak reference: no memo
+            return compute()
+        slot = _MEMO[id(first)] = (ref, {})
+    entries = slot[1]
+    key = (*what, tuple(len(group) for group in (run_logs, *more)), tuple(map(id, every)))
+    hit = entries.get(key)
+    if hit is not None and all(ref() is log for ref, log in zip(hit[0], every, strict=True)):
+        return hit[1]
+    value = compute()
+    try:
+        entries[key] = ([weakref.ref(log) for log in every], value)
+    except TypeError:
+        pass
+    return value
+
+
+def _run_metrics(run_logs: Sequence[Any], window: tuple[float, float]) -> dict[str, pd.DataFrame]:
+    """The per-run frames of :func:`analyse` over the run's stable ``window`` (memoised)."""
+    a, b = window
+
+    def compute() -> dict[str, pd.DataFrame]:
+        dist = metrics.state_time_distribution(run_logs, start_h=a, end_h=b)
+        return {
+            "traversal_times": metrics.traversal_time_summary(run_logs, start_h=a, end_h=b),
+            "eq9": metrics.eq9_check(run_logs, start_h=a, end_h=b),
+            "distribution": dist,
+            "summary": metrics.summarize_state_time(dist),
+            "performance": metrics.performance(run_logs, start_h=a, end_h=b),
+        }
+
+    return _memo(("run", float(a), float(b)), run_logs, compute)
 
 
 def _lines_with_twins(spec: ExperimentSpec) -> list[tuple[str, tuple[str, ...]]]:

@@ -45,6 +45,7 @@ __all__ = [
     "scenario_hash",
     "load_run",
     "make_executor",
+    "shared_executor",
     "Progress",
     "MANIFEST",
 ]
@@ -236,6 +237,40 @@ def make_executor(jobs: int | None = None) -> Executor | None:
     return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
 
 
+_SHARED: dict[int, ProcessPoolExecutor] = {}
+
+
+def shared_executor(jobs: int | None = None) -> Executor | None:
+    """One process pool of ``jobs`` workers per process, kept for every later run.
+
+    Starting spawned workers costs seconds (each imports numpy, pandas and numba and
+    loads the compiled kernels), far more than a run of the queueing backend, so the
+    runs of one process (``tavc reproduce`` runs dozens) share one pool. It is shut
+    down when the interpreter exits; a pool whose worker died is replaced. ``None`` for
+    ``jobs=1``.
+
+    Examples
+    --------
+    >>> shared_executor(1) is None
+    True
+    """
+    n = _jobs(jobs)
+    if n == 1:
+        return None
+    pool = _SHARED.get(n)
+    if pool is None or getattr(pool, "_broken", False) or getattr(pool, "_shutdown_thread", False):
+        pool = _SHARED[n] = ProcessPoolExecutor(
+            max_workers=n, mp_context=multiprocessing.get_context("spawn"))
+    return pool
+
+
+def _drop_shared(pool: Executor) -> None:
+    for n, p in list(_SHARED.items()):
+        if p is pool:
+            del _SHARED[n]
+            p.shutdown(wait=False, cancel_futures=True)
+
+
 def _jobs(jobs: int | None) -> int:
     if jobs is None or jobs == 0:
         return max(1, os.cpu_count() or 1)
@@ -367,8 +402,9 @@ def run_trials(
     progress
         ``True`` for a progress line on stderr, ``False`` for none, or a stream.
     executor
-        An existing pool to use (then ``jobs`` is ignored), so several runs can share
-        one set of worker processes.
+        An existing pool to use (then ``jobs`` is ignored); default the process's
+        :func:`shared_executor` of ``jobs`` workers, so several runs share one set of
+        worker processes.
     on_trial
         Called as ``on_trial(index, log)`` when a trial finishes (in trial completion order).
 
@@ -439,23 +475,28 @@ def run_trials(
         if on_trial is not None:
             on_trial(index, log)
 
-    own_pool = None
     try:
         pool = executor
         if pool is None and len(pending) > 1:
-            pool = own_pool = make_executor(jobs)
+            pool = shared_executor(jobs)
         if pool is None:
             for task in pending:
                 finished(*_run_task(task))
         else:
             futures: set[Future] = {pool.submit(_run_task, task) for task in pending}
-            while futures:
-                done, futures = wait(futures, return_when=FIRST_COMPLETED)
-                for fut in sorted(done, key=lambda f: f.result()[0]):
-                    finished(*fut.result())
+            try:
+                while futures:
+                    done, futures = wait(futures, return_when=FIRST_COMPLETED)
+                    for fut in sorted(done, key=lambda f: f.result()[0]):
+                        finished(*fut.result())
+            except BaseException:
+                for fut in futures:
+                    fut.cancel()
+                # Trials still in flight would run on for nobody: a shared pool starts
+                # afresh next time (a pool of the caller's is the caller's).
+                _drop_shared(pool)
+                raise
     finally:
-        if own_pool is not None:
-            own_pool.shutdown(wait=True, cancel_futures=True)
         if bar is not None:
             bar.close()
     return [results[i] for i in range(trials)]
