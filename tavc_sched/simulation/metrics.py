@@ -250,14 +250,21 @@ def _robot_groups(robots: pd.DataFrame, space: StateSpace) -> dict[int, int]:
     return out
 
 
-def _location_changes(log: Any) -> pd.DataFrame:
-    """Rows (time_s, order, robot, code): a robot's location code from that time on."""
+def _location_arrays(log: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(time_s, robot, code)`` of every location change, in time order: a robot's
+    location code from that time on.
+
+    Ties: a robot is added before it visits and removed after; stable for the rest
+    (additions in ``robots`` order, visits in log order).
+    """
     robots = _table(log, "robots")
     visits = _table(log, "visits")
-    added = robots["added_s"] if "added_s" in robots.columns else pd.Series(0.0, robots.index)
-    removed = (
-        robots["removed_s"] if "removed_s" in robots.columns else pd.Series(np.nan, robots.index)
-    )
+    rid = robots["robot"].to_numpy(int)
+    added = (robots["added_s"].to_numpy(float) if "added_s" in robots.columns
+             else np.zeros(len(robots)))
+    added = np.where(np.isnan(added), 0.0, added)
+    removed = (robots["removed_s"].to_numpy(float) if "removed_s" in robots.columns
+               else np.full(len(robots), np.nan))
     # A robot joins counted on the circuit of the sink it stands at (``start_circuit``).
     start = (
         robots["start_circuit"].fillna(_UNDEFINED).to_numpy(int)
@@ -265,27 +272,30 @@ def _location_changes(log: Any) -> pd.DataFrame:
         else np.full(len(robots), _UNDEFINED)
     )
     start = np.where(start >= 0, start, _UNDEFINED)
-    parts = [
-        pd.DataFrame(
-            {"time_s": added.fillna(0.0).to_numpy(float), "order": 0,
-             "robot": robots["robot"].to_numpy(int), "code": start}
-        ),
-        pd.DataFrame(
-            {"time_s": visits["time_s"].to_numpy(float), "order": 1,
-             "robot": visits["robot"].to_numpy(int), "code": visits["circuit"].to_numpy(int)}
-        ),
-    ]
-    gone = removed.notna().to_numpy()
-    if gone.any():
-        parts.append(
-            pd.DataFrame(
-                {"time_s": removed[gone].to_numpy(float), "order": 2,
-                 "robot": robots["robot"][gone].to_numpy(int), "code": _ABSENT}
-            )
-        )
-    rows = pd.concat(parts, ignore_index=True)
-    # Ties: a robot is added before it visits and removed after; stable for the rest.
-    return rows.sort_values(["time_s", "order"], kind="stable").reset_index(drop=True)
+    gone = ~np.isnan(removed)
+    n_gone = int(gone.sum())
+    times = np.concatenate([added, visits["time_s"].to_numpy(float), removed[gone]])
+    order = np.concatenate([np.zeros(len(rid), np.int64), np.ones(len(visits), np.int64),
+                            np.full(n_gone, 2, np.int64)])
+    who = np.concatenate([rid, visits["robot"].to_numpy(int), rid[gone]])
+    code = np.concatenate([start, visits["circuit"].to_numpy(int),
+                           np.full(n_gone, _ABSENT, dtype=int)]).astype(int)
+    sort = np.lexsort((order, times))  # stable: by time, then order, then position
+    return times[sort], who[sort], code[sort]
+
+
+def _previous_of_same(who: np.ndarray, code: np.ndarray, fill: int) -> np.ndarray:
+    """Each row's previous ``code`` of the same ``who`` (``fill`` for a first row)."""
+    perm = np.argsort(who, kind="stable")
+    w, c = who[perm], code[perm]
+    prev = np.empty_like(c)
+    if len(c):
+        prev[0] = fill
+        prev[1:] = c[:-1]
+        prev[np.r_[True, w[1:] != w[:-1]]] = fill
+    out = np.empty_like(c)
+    out[perm] = prev
+    return out
 
 
 def _count_matrix(log: Any, space: StateSpace) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -294,18 +304,24 @@ def _count_matrix(log: Any, space: StateSpace) -> tuple[np.ndarray, np.ndarray, 
     Returns ``times`` (n,), ``counts`` (n, G, K) of robots per group and circuit and
     ``undefined`` (n,) robots present without a target yet.
     """
-    rows = _location_changes(log)
+    times, who, codes = _location_arrays(log)
     groups = _robot_groups(_table(log, "robots"), space)
     n_groups = max(1, len(space.groups)) if space.by == "group" else 1
     k = space.n_circuits
     width = n_groups * (k + 1)  # column k of each group holds the undefined robots
-    codes = rows["code"].to_numpy(int)
-    old = rows.groupby("robot")["code"].shift(1, fill_value=_ABSENT).to_numpy(int)
-    g = np.array([groups.get(int(r), 0) for r in rows["robot"]], dtype=int)
+    old = _previous_of_same(who, codes, _ABSENT)
+    g = np.zeros(len(who), dtype=int)
+    if groups:
+        ids = np.fromiter(groups.keys(), dtype=np.int64, count=len(groups))
+        vals = np.fromiter(groups.values(), dtype=np.int64, count=len(groups))
+        srt = np.argsort(ids, kind="stable")
+        ids, vals = ids[srt], vals[srt]
+        pos = np.clip(np.searchsorted(ids, who), 0, len(ids) - 1)
+        g = np.where(ids[pos] == who, vals[pos], 0)  # robots not in the table: group 0
     if len(codes) and codes.max(initial=0) >= k:
         raise ModelError(f"a visit names circuit {codes.max()} but there are {k} circuits")
-    delta = np.zeros((len(rows), width), dtype=np.int64)
-    idx = np.arange(len(rows))
+    delta = np.zeros((len(who), width), dtype=np.int64)
+    idx = np.arange(len(who))
 
     def column(code: np.ndarray, mask: np.ndarray) -> np.ndarray:
         return g[mask] * (k + 1) + np.where(code[mask] == _UNDEFINED, k, code[mask])
@@ -314,8 +330,27 @@ def _count_matrix(log: Any, space: StateSpace) -> tuple[np.ndarray, np.ndarray, 
     np.add.at(delta, (idx[has_old], column(old, has_old)), -1)
     has_new = codes != _ABSENT
     np.add.at(delta, (idx[has_new], column(codes, has_new)), 1)
-    counts = np.cumsum(delta, axis=0).reshape(len(rows), n_groups, k + 1)
-    return rows["time_s"].to_numpy(float), counts[:, :, :k], counts[:, :, k].sum(axis=1)
+    counts = np.cumsum(delta, axis=0).reshape(len(who), n_groups, k + 1)
+    return times, counts[:, :, :k], counts[:, :, k].sum(axis=1)
+
+
+def _row_labels(table: np.ndarray) -> np.ndarray:
+    """``"a:b:..."`` of every row of an integer table (object array), one join per
+    distinct row."""
+    if len(table) == 0:
+        return np.array([], dtype=object)
+    table = np.asarray(table, dtype=np.int64).reshape(len(table), -1)
+    shifted = table - table.min()
+    base = int(shifted.max()) + 1
+    if float(base) ** table.shape[1] < 2.0**62:
+        # One integer per row (digits in base ``base``): a 1-d unique is far faster.
+        key = shifted @ (base ** np.arange(table.shape[1], dtype=np.int64))
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        uniq = table[first]
+    else:
+        uniq, inverse = np.unique(table, axis=0, return_inverse=True)
+    labels = np.array([":".join(map(str, row)) for row in uniq.tolist()], dtype=object)
+    return labels[inverse.reshape(-1)]
 
 
 def _labels_of(counts: np.ndarray, space: StateSpace) -> np.ndarray:
@@ -323,7 +358,7 @@ def _labels_of(counts: np.ndarray, space: StateSpace) -> np.ndarray:
         table = counts.sum(axis=1)
     else:
         table = counts[:, :, space.circuit]
-    return np.array([":".join(map(str, row)) for row in table.tolist()], dtype=object)
+    return _row_labels(table)
 
 
 def state_intervals(
@@ -370,14 +405,14 @@ def state_intervals(
     labels = _labels_of(counts, space)
     labels = np.where(undefined > 0, None, labels)
     present = counts.sum(axis=2) if space.by == "group" else counts.sum(axis=(1, 2))[:, None]
-    present_labels = [":".join(map(str, row)) for row in present.tolist()]
+    present_labels = _row_labels(present)
     frame = pd.DataFrame(
         {
             "start_s": lo[keep],
             "end_s": hi[keep],
             "duration_s": (hi - lo)[keep],
             "state": labels[keep],
-            "present": np.array(present_labels, dtype=object)[keep],
+            "present": present_labels[keep],
         }
     )
     return frame.reset_index(drop=True)
@@ -402,6 +437,8 @@ def possible_states(presents: Iterable[str], space: StateSpace) -> list[str]:
     ['0:1', '1:0', '0:2', '1:1', '2:0']
     """
     labels: list[str] = []
+    if isinstance(presents, pd.Series | np.ndarray | pd.Index):
+        presents = pd.unique(np.asarray(presents, dtype=object))  # one str() per distinct label
     for present in sorted({str(p) for p in presents}, key=lambda p: [int(x) for x in p.split(":")]):
         for label in space.labels(_present_dict(present, space)):
             if label not in labels:
