@@ -96,16 +96,25 @@ def greedy_policies(logs: Sequence[Any], at_h: float) -> pd.DataFrame:
         names = _names(log)
         n = len(names)
         snaps = log.q_snapshots
-        snaps = snaps[(snaps["time_s"] <= limit) & (snaps["state"] >= 0) & (snaps["state"] < n)]
-        if snaps.empty:
+        t = snaps["time_s"].to_numpy(float)
+        state = snaps["state"].to_numpy(int)
+        keep = (t <= limit) & (state >= 0) & (state < n)
+        if not keep.any():
             continue
-        last = snaps.groupby("robot")["time_s"].transform("max")
-        snaps = snaps[snaps["time_s"] == last]
-        for robot, sub in snaps.groupby("robot", sort=True):
-            q = np.full((n, n), -np.inf)
-            q[sub["state"].to_numpy(int), sub["action"].to_numpy(int)] = sub["q"].to_numpy(float)
-            greedy = tuple(int(a) for a in q.argmax(axis=1))  # ties to the lowest index
-            rows.append({"trial": i, "robot": int(robot), "time_s": float(sub["time_s"].iloc[0]),
+        t, state = t[keep], state[keep]
+        robot = snaps["robot"].to_numpy(int)[keep]
+        action = snaps["action"].to_numpy(int)[keep]
+        value = snaps["q"].to_numpy(float)[keep]
+        ids, which = np.unique(robot, return_inverse=True)
+        last = np.full(len(ids), -np.inf)
+        np.maximum.at(last, which, t)
+        at_last = t == last[which]  # each robot's last snapshot (every row of it)
+        q = np.full((len(ids), n, n), -np.inf)
+        q[which[at_last], state[at_last], action[at_last]] = value[at_last]
+        greedy_all = q.argmax(axis=2)  # ties to the lowest index
+        for j, rid in enumerate(ids.tolist()):
+            greedy = tuple(int(a) for a in greedy_all[j])
+            rows.append({"trial": i, "robot": int(rid), "time_s": float(last[j]),
                          "policy": classify_policy(greedy, names), "greedy": greedy})
     return pd.DataFrame(rows, columns=["trial", "robot", "time_s", "policy", "greedy"])
 
