@@ -160,8 +160,14 @@ class TrialLog:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
         try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
             for name in _TABLES:
-                getattr(self, name).to_parquet(tmp / f"{name}.parquet", index=False)
+                # What DataFrame.to_parquet(index=False) writes, byte for byte, without
+                # its per-call overhead (a third of the save time of a short trial).
+                table = pa.Table.from_pandas(getattr(self, name), preserve_index=False)
+                pq.write_table(table, tmp / f"{name}.parquet")
             for name in ("end_state", "meta"):
                 with open(tmp / f"{name}.json", "w", encoding="utf-8") as fh:
                     json.dump(getattr(self, name), fh, default=_json_default, indent=1)
