@@ -761,15 +761,20 @@ def traversal_table(
 
 def _own_circuit_at(log: Any, robots: np.ndarray, times: np.ndarray) -> np.ndarray:
     """Circuit of each robot's last visit at or before the given time (-1 if none)."""
-    visits = _table(log, "visits").sort_values("time_s", kind="stable")
+    visits = _table(log, "visits")
+    vt = visits["time_s"].to_numpy(float)
+    order = np.argsort(vt, kind="stable")  # by time, ties in log order
+    vt = vt[order]
+    vr = visits["robot"].to_numpy(int)[order]
+    vc = visits["circuit"].to_numpy(int)[order]
     out = np.full(len(robots), _UNDEFINED, dtype=int)
-    for robot, rows in visits.groupby("robot"):
-        mask = robots == int(robot)
+    for robot in np.unique(vr).tolist():
+        mask = robots == robot
         if not mask.any():
             continue
-        vt = rows["time_s"].to_numpy(float)
-        pos = np.searchsorted(vt, times[mask], side="right") - 1
-        circ = rows["circuit"].to_numpy(int)
+        mine = vr == robot
+        pos = np.searchsorted(vt[mine], times[mask], side="right") - 1
+        circ = vc[mine]
         out[mask] = np.where(pos >= 0, circ[np.maximum(pos, 0)], _UNDEFINED)
     return out
 
