@@ -7,6 +7,10 @@ measured in the same run, is one base experiment (20 learning trials of 10 h, th
 frozen twins and 20 random trials) run alone through the library: the part of a
 reproduce run that is pure simulation of one table.
 
+Beside each figure it prints the one measured before the analysis was made faster
+(issue 14 item 2: commit f317f2f, same 2-core machine, warm numba cache), so old and new
+can be read side by side; ``benchmarks/bench_metrics.py`` compares the metrics themselves.
+
 Run: ``.venv/bin/python benchmarks/bench_reproduce.py [--mode quick|full|both] [--jobs N]``
 (the numba caches should be warm: run it twice, or once after ``tavc reproduce --quick``).
 """
@@ -20,6 +24,20 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+
+#: Wall time and per-check run times (s) of ``tavc reproduce [--quick] --quiet`` at commit
+#: f317f2f, before the shared pool, the per-run memo and the vectorised metrics.
+BEFORE = {
+    True: (53.2, {"backends": 2.6, "baselines": 0.0, "calibration": 0.4, "errata": 0.0,
+                  "learning": 6.5, "predictions": 0.0, "slots": 0.1, "table1": 8.3,
+                  "table2": 9.7, "table3": 9.2, "table4": 12.9, "tables5_6": 0.9,
+                  "theorem1": 0.9}),
+    False: (118.2, {"backends": 15.4, "baselines": 0.0, "calibration": 0.3, "errata": 0.0,
+                    "learning": 7.8, "predictions": 0.2, "slots": 0.1, "table1": 13.0,
+                    "table2": 26.2, "table3": 22.2, "table4": 25.2, "tables5_6": 4.0,
+                    "theorem1": 2.5}),
+}
 
 
 def _reference(jobs: int | None) -> float:
@@ -60,10 +78,13 @@ def main() -> int:
     for quick in modes:
         wall, checks, trials = _reproduce(quick, args.jobs)
         label = "tavc reproduce --quick" if quick else "tavc reproduce"
-        print(f"\n{label}: {wall:.1f} s wall, {trials} simulated trials "
-              f"({wall / ref:.1f} x the reference); target {'20' if quick else '60'} s")
+        before_wall, before = BEFORE[quick]
+        print(f"\n{label}: {wall:.1f} s wall (before: {before_wall:.1f} s), {trials} simulated "
+              f"trials ({wall / ref:.1f} x the reference); target {'20' if quick else '60'} s")
+        print(f"  {'check':<12} {'now':>7} {'before':>8}")
         for name, seconds in sorted(checks, key=lambda c: -c[1]):
-            print(f"  {name:<12} {seconds:6.1f} s")
+            old = before.get(name)
+            print(f"  {name:<12} {seconds:6.1f} s {'' if old is None else f'{old:6.1f} s'}")
     return 0
 
 

@@ -622,7 +622,8 @@ def run_experiment(
         runs (base is needed by vacancy and no-vacancy) run them once.
     executor
         A process pool to use (see :func:`runner.make_executor`); default: the
-        process's shared pool of ``jobs`` workers (:func:`runner.shared_executor`).
+        process's shared pool of ``jobs`` workers (:func:`runner.shared_executor`), or
+        none for runs short enough to be cheaper in this process (:func:`runner.run_trials`).
     parameters
         The learners' parameter set, one of :data:`PARAMETER_SETS` (see
         :func:`parameter_overrides`), or a mapping ``{"epsilon": {...}, "softmax": {...}}``
@@ -671,8 +672,6 @@ def run_experiment(
             logs[run] = cache[key]
             runtimes[run] = 0.0
             continue
-        if executor is None and (jobs is None or jobs != 1):
-            executor = shared_executor(jobs)
         dep = RUNS[run].depends_on
         starts = None if dep is None else [log.end_state for log in logs[dep]]
         learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None

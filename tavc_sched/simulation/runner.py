@@ -264,6 +264,32 @@ def shared_executor(jobs: int | None = None) -> Executor | None:
     return pool
 
 
+#: With the default ``jobs``, queueing runs of at most this many trial-hours run in this
+#: process: a queueing trial takes milliseconds (about 0.5 ms per simulated hour plus
+#: ~10 ms to store it), less than handing it to a worker, and far less than starting
+#: the workers (seconds).
+IN_PROCESS_TRIAL_HOURS = 100.0
+
+
+def _in_process(jobs: int | None, backend: str, scenario: Any, hours: float | None,
+                pending: int) -> bool:
+    """Whether the default-``jobs`` run of ``pending`` trials is cheaper in this process.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> sc = SimpleNamespace(hours=10.0)
+    >>> _in_process(None, "queueing", sc, 4.0, 5), _in_process(None, "queueing", sc, None, 20)
+    (True, False)
+    >>> _in_process(2, "queueing", sc, 4.0, 5), _in_process(None, "spatial", sc, 4.0, 5)
+    (False, False)
+    """
+    if jobs is not None or backend != "queueing":
+        return False
+    trial_hours = float(hours) if hours is not None else float(getattr(scenario, "hours", np.inf))
+    return pending * trial_hours <= IN_PROCESS_TRIAL_HOURS
+
+
 def _drop_shared(pool: Executor) -> None:
     for n, p in list(_SHARED.items()):
         if p is pool:
@@ -394,7 +420,9 @@ def run_trials(
     learner
         Learner override passed to the backend.
     jobs
-        Worker processes; default all cores; ``1`` runs in this process.
+        Worker processes; default all cores (short queueing runs, at most
+        :data:`IN_PROCESS_TRIAL_HOURS` trial-hours, then run in this process); ``1`` runs
+        in this process.
     out
         Output directory for resumable runs (``None``: keep results in memory only).
     depends_on
@@ -477,7 +505,8 @@ def run_trials(
 
     try:
         pool = executor
-        if pool is None and len(pending) > 1:
+        if pool is None and len(pending) > 1 and not _in_process(jobs, backend, scenario, hours,
+                                                                  len(pending)):
             pool = shared_executor(jobs)
         if pool is None:
             for task in pending:
