@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -80,8 +81,8 @@ def main() -> int:
         same = True
         for run, logs in result.logs.items():
             a, b = result.windows[run]
-            to, x = _best(lambda: getattr(old, name)(logs, start_h=a, end_h=b), args.repeat)
-            tn, y = _best(lambda: getattr(metrics, name)(logs, start_h=a, end_h=b), args.repeat)
+            to, x = _best(partial(getattr(old, name), logs, start_h=a, end_h=b), args.repeat)
+            tn, y = _best(partial(getattr(metrics, name), logs, start_h=a, end_h=b), args.repeat)
             t_old, t_new, same = t_old + to, t_new + tn, same and _same(x, y)
         totals[0] += t_old
         totals[1] += t_new

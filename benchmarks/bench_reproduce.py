@@ -25,7 +25,6 @@ import tempfile
 import time
 from pathlib import Path
 
-
 #: Wall time and per-check run times (s) of ``tavc reproduce [--quick] --quiet`` at commit
 #: f317f2f, before the shared pool, the per-run memo and the vectorised metrics.
 BEFORE = {

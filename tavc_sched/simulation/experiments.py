@@ -817,11 +817,12 @@ def _memo(what: tuple, run_logs: Sequence[Any], compute: Any, *more: Sequence[An
 
     Examples
     --------
-    >>> from types import SimpleNamespace
-    >>> logs, calls = [SimpleNamespace()], []
-    >>> _ = _memo(("x",), logs, lambda: calls.append(1)); _ = _memo(("x",), logs, lambda: 2)
-    >>> len(calls)
-    1
+    >>> from tavc_sched.simulation.log import TrialLog
+    >>> logs = [TrialLog.empty()]
+    >>> _memo(("x",), logs, lambda: 1), _memo(("x",), logs, lambda: 2)
+    (1, 1)
+    >>> _memo(("x",), [TrialLog.empty()], lambda: 3)   # other logs
+    3
     """
     every = [log for group in (run_logs, *more) for log in group]
     if not every:
@@ -830,7 +831,8 @@ def _memo(what: tuple, run_logs: Sequence[Any], compute: Any, *more: Sequence[An
     slot = _MEMO.get(id(first))
     if slot is None or slot[0]() is not first:
         try:
-            ref = weakref.ref(first, lambda r, k=id(first): _forget(r, k))
+            first_id = id(first)
+            ref = weakref.ref(first, lambda r: _forget(r, first_id))
         except TypeError:  # a log that takes no weak reference: no memo
             return compute()
         slot = _MEMO[id(first)] = (ref, {})
