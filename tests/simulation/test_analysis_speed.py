@@ -95,3 +95,17 @@ def test_shared_pool_is_reused_and_gives_the_in_process_logs():
         for a, b in zip(alone, logs, strict=True):
             pd.testing.assert_frame_equal(a.visits, b.visits, check_exact=True)
             pd.testing.assert_frame_equal(a.q_snapshots, b.q_snapshots, check_exact=True)
+
+
+def test_memo_entry_goes_with_the_logs():
+    import gc
+
+    from tavc_sched.simulation.log import TrialLog
+
+    logs = [TrialLog.empty()]
+    experiments._memo(("gone",), logs, lambda: 1)
+    key = id(logs[0])
+    assert key in experiments._MEMO
+    del logs
+    gc.collect()
+    assert key not in experiments._MEMO
