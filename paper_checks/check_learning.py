@@ -262,28 +262,24 @@ def _sweep_figure(ctx: Context, tables: dict) -> dict[str, str]:
     """The shipped vacancy-chain sweep's per-point table and heatmaps (docs/learning.md).
 
     The sweep takes about ten minutes on two cores, so the report shows its stored
-    summary (``models/sweeps/vacancy_chains_points.csv``, written by ``tavc results``)
-    rather than running it.
+    summary (``models/sweeps/vacancy_chains_points.csv`` and ``_heatmaps.png``, both
+    written by ``tavc results``) rather than running it.
     """
-    import matplotlib.pyplot as plt
+    import shutil
 
     from tavc_sched.model import model_path
-    from tavc_sched.sweeps.chains import chain_heatmaps
 
-    path = Path(model_path("sweeps/vacancy_chains_points.csv"))
-    if not path.is_file():
+    points = Path(model_path("sweeps/vacancy_chains_points.csv"))
+    heatmaps = Path(model_path("sweeps/vacancy_chains_heatmaps.png"))
+    if not points.is_file():
         return {}
-    table = pd.read_csv(path)
-    tables["vacancy_chain_sweep"] = table
-    fig = chain_heatmaps(table, "learner.gamma", "learner.epsilon",
-                         ["learner.exploration", "learner.reward_scale"],
-                         title="Where vacancy chains emerge (models/sweeps/vacancy_chains.toml, "
-                               "20 trials per point; * learning effect at 90 %; boxed: predicted "
-                               "state modal)")
+    tables["vacancy_chain_sweep"] = pd.read_csv(points)
+    if not heatmaps.is_file():
+        return {}
     out = ctx.figure_path("learning_vacancy_chain_sweep")
-    fig.savefig(out, dpi=90, bbox_inches="tight")
-    plt.close(fig)
-    return {"The vacancy-chain sweep (calibration seeds)": str(out.relative_to(ctx.out))}
+    shutil.copyfile(heatmaps, out)
+    return {"The vacancy-chain sweep (calibration seeds; * learning effect at 90 %, boxed: "
+            "predicted state modal)": str(out.relative_to(ctx.out))}
 
 
 def learner_of(result):
