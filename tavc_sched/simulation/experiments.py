@@ -941,29 +941,15 @@ def _trial_gaps(logs: Sequence[Any]) -> np.ndarray:
     unless the trials have ``fast`` and ``slow`` groups.
     """
     # What metrics.q_summary([log], states="circuits") gives per log, for every log at
-    # once: the per-robot frames are computed alike, and each trial's group means are
-    # taken over the same values in the same order.
+    # once: the same per-robot gaps (metrics.q_per_robot), averaged per trial and group.
     if not logs:
         return np.asarray([])
     first = logs[0].robots
     if "group" not in first.columns or not {"fast", "slow"} <= set(first["group"].dropna()):
         return np.array([])  # (the first log's summary has no fast and slow rows)
-    final = metrics.final_q_tables(logs)
-    final = final[final["state"] >= 0]
-    if final.empty:
+    _, diff = metrics.q_per_robot(logs, states="circuits")
+    if diff.empty:
         return np.array([])
-    groups = []
-    for i, log in enumerate(logs):
-        robots = log.robots
-        g = robots["group"] if "group" in robots.columns else pd.Series("all", robots.index)
-        groups.append(pd.DataFrame({"trial": i, "robot": robots["robot"], "group": g.fillna("all")}))
-    final = final.merge(pd.concat(groups), on=["trial", "robot"], how="left")
-    values = metrics._circuit_values(logs[0], metrics._n_circuits(logs[0]))
-    high = int(np.nanargmax(values)) if np.isfinite(values).any() else 0
-    per_robot = final.groupby(["group", "trial", "robot", "action"])["q"].mean().reset_index()
-    wide = per_robot.pivot_table(index=["group", "trial", "robot"], columns="action", values="q")
-    rest = [c for c in wide.columns if c != high]
-    diff = wide[high] - wide[rest].mean(axis=1)
     present = set(zip(diff.index.get_level_values("group"), diff.index.get_level_values("trial"),
                       strict=True))
     gaps = []

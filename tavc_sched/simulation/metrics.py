@@ -54,6 +54,7 @@ __all__ = [
     "measured_completion_frequencies",
     "q_table_snapshots",
     "final_q_tables",
+    "q_per_robot",
     "q_summary",
     "delivery_log",
     "eq9_check",
@@ -1008,6 +1009,46 @@ def final_q_tables(logs: Sequence[Any]) -> pd.DataFrame:
     return last.drop(columns=["time_s"])
 
 
+def q_per_robot(logs: Sequence[Any], *, high: int | None = None,
+                states: Literal["all", "circuits"] = "all") -> tuple[pd.DataFrame, pd.Series]:
+    """Each robot's final Q-values averaged over states, and its high-minus-rest gap.
+
+    Returns ``wide`` (index ``group, trial, robot``, one column per action) and ``diff``
+    (same index): Q of the highest-value circuit (or ``high``) minus the mean of the
+    others. ``states = "circuits"`` leaves out the initial-state row. Both empty when
+    there are no Q-tables.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from types import SimpleNamespace
+    >>> q = pd.DataFrame({"time_s": [1.0] * 4, "robot": [0] * 4, "state": [0, 0, 1, 1],
+    ...                   "action": [0, 1, 0, 1], "q": [0.5, 0.1, 0.3, 0.1]})
+    >>> log = SimpleNamespace(q_snapshots=q, robots=pd.DataFrame({"robot": [0]}),
+    ...                       meta={"values": [2.0, 1.0], "circuits": ["h", "l"]})
+    >>> round(float(q_per_robot([log])[1].iloc[0]), 6)        # (0.5 + 0.3)/2 - (0.1 + 0.1)/2
+    0.3
+    """
+    final = final_q_tables(logs)
+    if states == "circuits":
+        final = final[final["state"] >= 0]
+    if final.empty:
+        return pd.DataFrame(), pd.Series(dtype=float)
+    groups = []
+    for i, log in enumerate(logs):
+        robots = _table(log, "robots")
+        g = robots["group"] if "group" in robots.columns else pd.Series("all", robots.index)
+        groups.append(pd.DataFrame({"trial": i, "robot": robots["robot"], "group": g.fillna("all")}))
+    final = final.merge(pd.concat(groups), on=["trial", "robot"], how="left")
+    if high is None:
+        values = _circuit_values(logs[0], _n_circuits(logs[0]))
+        high = int(np.nanargmax(values)) if np.isfinite(values).any() else 0
+    per_robot = final.groupby(["group", "trial", "robot", "action"])["q"].mean().reset_index()
+    wide = per_robot.pivot_table(index=["group", "trial", "robot"], columns="action", values="q")
+    rest = [c for c in wide.columns if c != high]
+    return wide, wide[high] - wide[rest].mean(axis=1)
+
+
 def q_summary(logs: Sequence[Any], *, high: int | None = None,
               states: Literal["all", "circuits"] = "all") -> pd.DataFrame:
     """Mean final Q-value per group and action, and the high-minus-other difference.
@@ -1022,24 +1063,9 @@ def q_summary(logs: Sequence[Any], *, high: int | None = None,
     DataFrame
         ``group, action, q_mean, n_robots`` and rows with ``action = "high-minus-rest"``.
     """
-    final = final_q_tables(logs)
-    if states == "circuits":
-        final = final[final["state"] >= 0]
-    if final.empty:
+    wide, diff = q_per_robot(logs, high=high, states=states)
+    if wide.empty:
         return pd.DataFrame(columns=["group", "action", "q_mean", "n_robots"])
-    groups = []
-    for i, log in enumerate(logs):
-        robots = _table(log, "robots")
-        g = robots["group"] if "group" in robots.columns else pd.Series("all", robots.index)
-        groups.append(pd.DataFrame({"trial": i, "robot": robots["robot"], "group": g.fillna("all")}))
-    final = final.merge(pd.concat(groups), on=["trial", "robot"], how="left")
-    if high is None:
-        values = _circuit_values(logs[0], _n_circuits(logs[0]))
-        high = int(np.nanargmax(values)) if np.isfinite(values).any() else 0
-    per_robot = final.groupby(["group", "trial", "robot", "action"])["q"].mean().reset_index()
-    wide = per_robot.pivot_table(index=["group", "trial", "robot"], columns="action", values="q")
-    rest = [c for c in wide.columns if c != high]
-    diff = wide[high] - wide[rest].mean(axis=1)
     rows = []
     for group, sub in wide.groupby(level="group"):
         for action in wide.columns:

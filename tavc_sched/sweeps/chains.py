@@ -84,10 +84,13 @@ def _left_state(base_state: str | None, scenario: Any) -> str | None:
 
 
 def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index: int, *,
-                backend: str = "queueing") -> dict[str, Any]:
+                backend: str = "queueing", hours: float | None = None) -> dict[str, Any]:
     """Run trial ``index`` of ``experiment``'s learning chain at one sweep point.
 
-    Returns the row's outcome columns (see the module docstring).
+    ``hours`` (the sweep's ``hours``) replaces every run's trial length, and each run's
+    stable window keeps its share of the trial (:func:`experiments.stable_window`), as
+    ``tavc experiment --hours`` does. Returns the row's outcome columns (see the module
+    docstring).
 
     Examples
     --------
@@ -115,12 +118,12 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
         trial_seed = child_seeds(run_seed(scenario, seed), index + 1)[index]
         learner = replace(scenario.learner, alpha=0.0) if spec.role == "frozen" else None
         start = None if spec.depends_on is None else ends[spec.depends_on]
-        kwargs: dict[str, Any] = {"starts": None if start is None else [start]}
+        kwargs: dict[str, Any] = {"starts": None if start is None else [start], "hours": hours}
         if learner is not None:
             kwargs["learner"] = learner
         (log,) = run_backend.run_trials(scenario, [trial_seed], **kwargs)
         ends[run] = log.end_state
-        a, b = stable_window(scenario)
+        a, b = stable_window(scenario, hours)
         dist = metrics.state_time_distribution([log], start_h=a, end_h=b)
         share = dict(zip(dist["state"], dist["share_pct"], strict=True))
         predicted = _predicted(learning)

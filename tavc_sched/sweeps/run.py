@@ -125,7 +125,7 @@ def _chain_row(task: TrialTask, started: float) -> dict[str, Any]:
                stable_from_h=float(task.stable_from_h),
                seed_entropy=canonical_json([int(task.seed)]), seed_spawn_key=int(task.index))
     row.update(chain_trial(task.experiment, task.overrides, task.seed, task.index,
-                           backend=task.backend))
+                           backend=task.backend, hours=task.hours))
     row["elapsed_s"] = time.perf_counter() - started
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     row["finished_at"] = time.time()

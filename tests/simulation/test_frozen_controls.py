@@ -219,3 +219,17 @@ def test_every_breakdown_trial_ends_with_five_robots(backend):
             for log in r.logs[run]:
                 assert len(log.end_state["robots"]) == 5, (run, log.events)
                 assert log.robots["removed_s"].notna().sum() == 1
+
+
+def test_trial_gaps_are_the_per_trial_q_summary():
+    # Oracle: metrics.q_summary of each trial alone (circuit states only), fast minus slow.
+    from tavc_sched.simulation import metrics
+
+    r = ex.run_experiment("heterogeneous", trials=3, hours=1.0, jobs=1, progress=False)
+    logs = r.logs["heterogeneous"]
+    want = []
+    for log in logs:
+        q = metrics.q_summary([log], states="circuits")
+        gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
+        want.append(gap["fast"] - gap["slow"])
+    np.testing.assert_allclose(ex._trial_gaps(logs), want, rtol=0, atol=1e-15)
