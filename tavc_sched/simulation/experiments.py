@@ -169,11 +169,6 @@ class ExperimentSpec:
             visit(name)
         return tuple(order)
 
-    @property
-    def learning_runs(self) -> tuple[str, ...]:
-        """The runs whose robots learn (each has a frozen twin in :attr:`runs`)."""
-        return tuple(r for r in self.runs if RUNS[r].learns)
-
 
 #: Every run of the paper's experiments, and the frozen twin of every learning run.
 RUNS: dict[str, RunSpec] = _with_twins(
