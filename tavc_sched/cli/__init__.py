@@ -137,8 +137,14 @@ def _os_error(exc: OSError) -> str | None:
 
 def _run(args: argparse.Namespace) -> int:
     from tavc_sched._errors import TavcError
+    from tavc_sched.cli._args import check_outputs
 
     command = args.command
+    try:
+        check_outputs(args)  # no command writes over a file it reads
+    except argparse.ArgumentTypeError as exc:
+        _say(command, f"error: {exc}")
+        return 2
     try:
         status = args.func(args)
     except TavcError as exc:

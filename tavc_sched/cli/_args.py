@@ -30,6 +30,8 @@ __all__ = [
     "JOBS_HELP",
     "check_out_dir",
     "check_out_file",
+    "check_outputs",
+    "OutputPath",
     "dumps",
     "jsonable",
     "finite_float",
@@ -239,6 +241,55 @@ def jobs(text: str) -> int:
 # ------------------------------------------------------------------------ output paths
 
 
+class OutputPath(type(Path())):  # type: ignore[misc]
+    """A path the command will write (what :func:`out_file` and :func:`out_dir` return).
+
+    The marker lets :func:`check_outputs` tell outputs from inputs in a parsed namespace,
+    so one rule keeps every command from writing over a file it reads.
+    """
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse a namespace whose output path is one of its input files.
+
+    Outputs are the :class:`OutputPath` values; inputs are the other string or path
+    values that name an existing file. Paths are compared after resolving symbolic
+    links and ``..`` (:func:`tavc_sched._io.same_file`), so ``ln -s in.toml out.png``
+    is caught too.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        ``--OPTION PATH is the input file FILE ...``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = (d / "i.toml").write_text("x")
+    >>> ns = argparse.Namespace(file=str(d / "i.toml"), write_schedule=OutputPath(d / "i.toml"))
+    >>> check_outputs(ns)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: --write-schedule .../i.toml is the input file .../i.toml; write the output elsewhere
+    """
+    from tavc_sched._io import same_file
+
+    values = vars(args)
+    outputs = {k: v for k, v in values.items() if isinstance(v, OutputPath)}
+    if not outputs:
+        return
+    inputs = {k: v for k, v in values.items()
+              if not isinstance(v, OutputPath) and isinstance(v, str | os.PathLike)
+              and os.path.isfile(v)}
+    for key, out in outputs.items():
+        for _, src in inputs.items():
+            if same_file(out, src):
+                option = "--" + key.replace("_", "-")
+                raise argparse.ArgumentTypeError(
+                    f"{option} {out} is the input file {src}; write the output elsewhere")
+
+
 def _nearest_existing(path: Path) -> Path:
     probe = path
     while not probe.exists() and probe != probe.parent:
@@ -270,7 +321,7 @@ def check_out_dir(path: str | os.PathLike[str]) -> Path:
     ...
     argparse.ArgumentTypeError: cannot write .../f: it is an existing file, expected a directory
     """
-    path = Path(path)
+    path = OutputPath(path)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(
             f"cannot write {path}: it is an existing file, expected a directory")
@@ -304,7 +355,7 @@ def check_out_file(path: str | os.PathLike[str], extensions: Iterable[str] | Non
     ...
     argparse.ArgumentTypeError: cannot write .../missing/g.png: directory .../missing does not exist
     """
-    path = Path(path)
+    path = OutputPath(path)
     if extensions is not None:
         exts = tuple(e.lower().lstrip(".") for e in extensions)
         if path.suffix.lower().lstrip(".") not in exts:
@@ -321,7 +372,28 @@ def check_out_file(path: str | os.PathLike[str], extensions: Iterable[str] | Non
         raise argparse.ArgumentTypeError(f"cannot write {path}: {parent} is not a directory")
     if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise argparse.ArgumentTypeError(f"cannot write {path}: permission denied")
+    problem = _cannot_create_in(parent)
+    if problem:
+        raise argparse.ArgumentTypeError(f"cannot write {path}: {problem}")
     return path
+
+
+def _cannot_create_in(directory: Path) -> str | None:
+    """Why no file can be created in ``directory`` (None if one can).
+
+    Permission bits do not tell (root may write anywhere, ``/proc`` refuses new files
+    whatever its bits say), so this creates and removes a temporary file: the same
+    operation an atomic write starts with.
+    """
+    import tempfile
+
+    try:
+        fd, name = tempfile.mkstemp(prefix=".tavc-probe-", dir=directory)
+    except OSError as exc:
+        return f"cannot create a file in {directory} ({exc.strerror or exc})"
+    os.close(fd)
+    os.unlink(name)
+    return None
 
 
 def out_dir() -> Callable[[str], Path]:

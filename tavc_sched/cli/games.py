@@ -165,7 +165,9 @@ def _cmd_response_graph(args: argparse.Namespace) -> int:
     draw_response_graph(game, args.kind, ax)
     ax.set_title(f"{problem.name}: {args.kind}-response graph ({args.payoff})\n"
                  "green: pure equilibria, red: closed cycles")
-    fig.savefig(args.out, dpi=120, bbox_inches="tight")
+    from tavc_sched._io import save_figure
+
+    save_figure(fig, args.out, dpi=120, bbox_inches="tight")
     plt.close(fig)
     print(f"wrote {args.out}")
     return 0

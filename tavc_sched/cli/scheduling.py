@@ -172,9 +172,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if args.write_schedule and result.schedule is not None:
         import tomli_w
 
-        Path(args.write_schedule).write_text(
-            tomli_w.dumps({"schedule": result.schedule.to_mapping(problem)})
-        )
+        from tavc_sched._io import write_text
+
+        write_text(args.write_schedule,
+                   tomli_w.dumps({"schedule": result.schedule.to_mapping(problem)}))
     status = EXIT_INTERRUPTED if result.status == "interrupted" else 0
     if args.json:
         out: dict[str, Any] = {
@@ -216,8 +217,10 @@ def _cmd_gantt(args: argparse.Namespace) -> int:
     problem, result, evaluation = _solve(args)
     if evaluation is None:
         raise ModelError(f"no schedule to draw (status {result.status})", file=str(args.file))
+    from tavc_sched._io import save_figure
+
     fig = evaluation.figure(view=args.view)
-    fig.savefig(args.out, dpi=120)
+    save_figure(fig, args.out, dpi=120)
     plt.close(fig)
     print(f"{problem.name}: Σ w C = {_fmt(result.objective)} [{result.status}] -> {args.out}")
     return EXIT_INTERRUPTED if result.status == "interrupted" else 0
@@ -287,6 +290,7 @@ def register(subparsers: Any) -> None:
         "--write-schedule",
         metavar="TOML",
         default=None,
+        type=_args.out_file(("toml",)),
         help="also write the schedule in the format `tavc evaluate` reads",
     )
     p.set_defaults(func=_cmd_solve)

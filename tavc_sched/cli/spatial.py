@@ -136,7 +136,9 @@ def _calibrate(args: argparse.Namespace) -> int:
     if args.out:
         data = scenario.to_mapping()
         data["queueing"] = fit.params.to_mapping()
-        Path(args.out).write_text(tomli_w.dumps(data), encoding="utf-8")
+        from tavc_sched._io import write_text
+
+        write_text(args.out, tomli_w.dumps(data))
         _say(f"wrote {args.out}")
     return 0
 

@@ -376,5 +376,7 @@ def dump_problem(problem: Problem, path: str | Path | None = None) -> str:
     """Write a problem as TOML (to ``path`` if given) and return the text."""
     text = tomli_w.dumps(problem_to_mapping(problem))
     if path is not None:
-        Path(path).write_text(text, encoding="utf-8")
+        from tavc_sched._io import write_text
+
+        write_text(path, text)
     return text

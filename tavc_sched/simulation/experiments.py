@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 
 from tavc_sched._errors import ModelError
+from tavc_sched._io import save_figure, write_text, write_with
 from tavc_sched.simulation import metrics, policies, stats
 from tavc_sched.simulation.runner import run_trials, shared_executor
 
@@ -436,19 +437,13 @@ class ExperimentResult:
         for name in ("state_time", "summary", "baseline", "performance",
                      "performance_over_time", "statistics", "checks", "traversal_times",
                      "eq9"):
-            path = out / f"{name}.csv"
-            getattr(self, name).to_csv(path, index=False)
-            written.append(path)
+            frame = getattr(self, name)
+            written.append(write_with(out / f"{name}.csv",
+                                      lambda tmp, frame=frame: frame.to_csv(tmp, index=False)))
         for name, fig in self.figures().items():
-            path = out / f"{name}.png"
-            fig.savefig(path, dpi=120, bbox_inches="tight")
+            written.append(save_figure(fig, out / f"{name}.png", dpi=120, bbox_inches="tight"))
             plt.close(fig)
-            written.append(path)
-        path = out / "result.json"
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(self.to_json(), indent=1), encoding="utf-8")
-        os.replace(tmp, path)
-        written.append(path)
+        written.append(write_text(out / "result.json", json.dumps(self.to_json(), indent=1)))
         return written
 
 

@@ -37,6 +37,7 @@ import numpy as np
 
 import tavc_sched
 from tavc_sched._errors import ModelError
+from tavc_sched._io import write_json
 from tavc_sched._rng import as_seed_sequence, child_seeds, seed_record
 
 __all__ = [
@@ -328,10 +329,7 @@ _IDENTITY = ("format", "scenario_hash", "backend", "hours", "seed", "learner")
 
 
 def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(data, fh, indent=1, sort_keys=True)
-    os.replace(tmp, path)
+    write_json(path, data, indent=1, sort_keys=True)
 
 
 def _open_manifest(out: Path, head: dict[str, Any]) -> dict[str, Any]:

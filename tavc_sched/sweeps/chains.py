@@ -34,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from tavc_sched._errors import ModelError
+from tavc_sched._io import write_text
 from tavc_sched._rng import child_seeds
 
 __all__ = ["chain_runs", "chain_trial", "chain_table", "select_working_set", "chain_heatmaps",
@@ -417,7 +418,4 @@ def write_working_set(sweep_file: str | Path, store: str | Path, out: str | Path
             "# Written by `tavc results STORE --working-set FILE` from the experiment sweep\n"
             "# named below ([epsilon]) and by paper_checks.softmax_scale ([softmax]); see\n"
             "# docs/learning.md. Do not edit by hand: rerun the procedures.\n")
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(text + tomli_w.dumps(data), encoding="utf-8")
-    tmp.replace(out)
-    return out
+    return write_text(out, text + tomli_w.dumps(data))

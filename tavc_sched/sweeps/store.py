@@ -37,6 +37,7 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from tavc_sched._errors import ModelError
+from tavc_sched._io import write_json
 from tavc_sched.simulation.runner import git_output, scenario_hash
 from tavc_sched.simulation.runner import package_version as _package_version
 from tavc_sched.sweeps.spec import SweepSpec, canonical_json
@@ -77,12 +78,7 @@ def _hash(obj: Any) -> str:
 
 
 def _write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}.tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(data, fh, indent=1, sort_keys=True, allow_nan=True)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    write_json(path, data, indent=1, sort_keys=True, allow_nan=True)
 
 
 def load_manifest(root: str | os.PathLike[str]) -> dict[str, Any]:

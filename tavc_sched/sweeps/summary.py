@@ -25,6 +25,7 @@ import pandas as pd
 from scipy import stats
 
 from tavc_sched._errors import ModelError
+from tavc_sched._io import save_figure, write_with
 from tavc_sched.sweeps.store import ResultStore, load_manifest
 
 __all__ = ["random_share", "t_interval", "point_table", "state_table", "plot_heatmaps",
@@ -391,10 +392,10 @@ def write_summary(root: str | os.PathLike[str], out: str | os.PathLike[str] | No
     out_dir = Path(out) if out is not None else Path(root) / "summary"
     out_dir.mkdir(parents=True, exist_ok=True)
     written = {"points": out_dir / "points.csv"}
-    table.to_csv(written["points"], index=False)
+    write_with(written["points"], lambda tmp: table.to_csv(tmp, index=False))
     if "state_time_json" in results.columns:
         written["states"] = out_dir / "states.csv"
-        states.to_csv(written["states"], index=False)
+        write_with(written["states"], lambda tmp: states.to_csv(tmp, index=False))
     dx, dy = default_axes(table, manifest.get("parameters", []))
     x, y = x or dx, y or dy
     for axis, flag in ((x, "--x"), (y, "--y")):
@@ -410,7 +411,7 @@ def write_summary(root: str | os.PathLike[str], out: str | os.PathLike[str] | No
                             title=f"{manifest.get('name', '')}: {len(table)} points, "
                                   f">= {n} trials each")
         written["heatmaps"] = out_dir / "heatmaps.png"
-        fig.savefig(written["heatmaps"], dpi=110)
+        save_figure(fig, written["heatmaps"], dpi=110)
         plt.close(fig)
     return written
 
@@ -426,7 +427,7 @@ def _write_chain_summary(manifest: Mapping[str, Any], results: pd.DataFrame,
     out_dir = Path(out) if out is not None else Path(root) / "summary"
     out_dir.mkdir(parents=True, exist_ok=True)
     written = {"points": out_dir / "points.csv"}
-    table.to_csv(written["points"], index=False)
+    write_with(written["points"], lambda tmp: table.to_csv(tmp, index=False))
     x = x or ("learner.gamma" if "learner.gamma" in parameters else parameters[0])
     rest = [p for p in parameters if p != x]
     y = y or ("learner.epsilon" if "learner.epsilon" in rest else (rest[0] if rest else x))
@@ -439,6 +440,6 @@ def _write_chain_summary(manifest: Mapping[str, Any], results: pd.DataFrame,
                                    f">= {int(table['n_trials'].min())} trials each "
                                    "(* learning effect at 90 %; boxed: predicted state modal)")
         written["heatmaps"] = out_dir / "heatmaps.png"
-        fig.savefig(written["heatmaps"], dpi=100)
+        save_figure(fig, written["heatmaps"], dpi=100)
         plt.close(fig)
     return written

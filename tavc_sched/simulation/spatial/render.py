@@ -159,8 +159,9 @@ def render_png(scenario: Scenario, out: str | Path, *, seconds: float = 120.0,
     draw_world(ax, rec, -1)
     ax.set_title(f"{scenario.name}: t = {rec.times[-1]:.0f} s, trails of the last 30 s")
     fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=dpi)
+    from tavc_sched._io import save_figure
+
+    out = save_figure(fig, out, dpi=dpi)
     plt.close(fig)
     return out
 
@@ -181,7 +182,8 @@ def render_gif(scenario: Scenario, out: str | Path, *, seconds: float = 60.0,
     fig, ax = _figure(rec.world)
     anim = FuncAnimation(fig, lambda f: draw_world(ax, rec, f, trail_seconds=20.0),
                          frames=len(rec.times), interval=1000 / fps)
-    out = Path(out)
-    anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
+    from tavc_sched._io import write_with
+
+    out = write_with(out, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi))
     plt.close(fig)
     return out
