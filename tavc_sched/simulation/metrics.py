@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -196,17 +196,56 @@ class StateSpace:
         if not 0 <= self.circuit < self.n_circuits:
             raise ModelError(f"counted circuit {self.circuit} is not a circuit index")
 
-    def labels(self, present: dict[str | None, int]) -> list[str]:
-        """All state labels for the given number of present robots per group, in order."""
+    def size(self, present: dict[str | None, int]) -> int:
+        """The number of states for the given present robots, without listing them.
+
+        Examples
+        --------
+        >>> StateSpace("circuit", 12).size({None: 100})   # C(111, 11): never listed
+        473239787751081
+        """
         if self.by == "circuit":
             n = sum(present.values())
-            tuples = [
-                c for c in itertools.product(range(n + 1), repeat=self.n_circuits) if sum(c) == n
-            ]
+            return math.comb(n + self.n_circuits - 1, self.n_circuits - 1)
+        return math.prod(present.get(g, 0) + 1 for g in self.groups)
+
+    def labels(self, present: dict[str | None, int]) -> list[str]:
+        """All state labels for the given number of present robots per group, in order.
+
+        Raises ``ModelError`` when there are more than :data:`MAX_LISTED_STATES` (a
+        hundred robots on twelve circuits have 4.7e14 states).
+        """
+        size = self.size(present)
+        if size > MAX_LISTED_STATES:
+            raise ModelError(f"the state space has {size:.3g} states, too many to list (at "
+                             f"most {MAX_LISTED_STATES}); only visited states can be reported")
+        if self.by == "circuit":
+            tuples = list(_compositions(sum(present.values()), self.n_circuits))
         else:
             ranges = [range(present.get(g, 0) + 1) for g in self.groups]
             tuples = list(itertools.product(*ranges))
         return [":".join(map(str, t)) for t in sorted(tuples)]
+
+
+#: The most states :meth:`StateSpace.labels` lists. Beyond it, distributions list only
+#: the states visited (an unvisited state's zero is then implied, not printed).
+MAX_LISTED_STATES = 10_000
+
+
+def _compositions(n: int, k: int) -> Iterator[tuple[int, ...]]:
+    """Every ``k``-tuple of non-negative integers summing to ``n``, in lexicographic order.
+
+    Examples
+    --------
+    >>> list(_compositions(2, 2))
+    [(0, 2), (1, 1), (2, 0)]
+    """
+    if k == 1:
+        yield (n,)
+        return
+    for first in range(n + 1):
+        for rest in _compositions(n - first, k - 1):
+            yield (first, *rest)
 
 
 def state_space(log: Any, by: StateBy | None = None, circuit: int | None = None) -> StateSpace:
@@ -426,21 +465,35 @@ def _present_dict(present: str, space: StateSpace) -> dict[str | None, int]:
     return dict(zip(space.groups, counts, strict=True))
 
 
-def possible_states(presents: Iterable[str], space: StateSpace) -> list[str]:
+def possible_states(presents: Iterable[str], space: StateSpace,
+                    observed: Iterable[str] | None = None) -> list[str]:
     """Every state label possible for the ``present`` labels of :func:`state_intervals`.
 
     In state order: by number of robots present (ascending), then ``space.labels``;
-    each label once.
+    each label once. When that would be more than :data:`MAX_LISTED_STATES` labels,
+    only the ``observed`` states are listed, in the same order.
 
     Examples
     --------
     >>> possible_states(["2", "1", "2"], StateSpace("circuit", 2))
     ['0:1', '1:0', '0:2', '1:1', '2:0']
+    >>> possible_states(["100"], StateSpace("circuit", 12), observed=["0:100" + ":0" * 10])
+    ['0:100:0:0:0:0:0:0:0:0:0:0']
     """
-    labels: list[str] = []
     if isinstance(presents, pd.Series | np.ndarray | pd.Index):
         presents = pd.unique(np.asarray(presents, dtype=object))  # one str() per distinct label
-    for present in sorted({str(p) for p in presents}, key=lambda p: [int(x) for x in p.split(":")]):
+    distinct = sorted({str(p) for p in presents}, key=lambda p: [int(x) for x in p.split(":")])
+    total = sum(space.size(_present_dict(p, space)) for p in distinct)
+    if total > MAX_LISTED_STATES:
+        if observed is None:
+            raise ModelError(f"the state space has {total:.3g} states, too many to list (at "
+                             f"most {MAX_LISTED_STATES})")
+        seen = {str(s) for s in observed}
+        # Label order within a robot count is lexicographic in the counts.
+        return sorted(seen, key=lambda s: (sum(int(x) for x in s.split(":")),
+                                           [int(x) for x in s.split(":")]))
+    labels: list[str] = []
+    for present in distinct:
         for label in space.labels(_present_dict(present, space)):
             if label not in labels:
                 labels.append(label)
@@ -482,8 +535,8 @@ def state_time(
     space = state_space(log, by, circuit)
     iv = state_intervals(log, start_h=start_h, end_h=end_h, by=space.by, circuit=space.circuit)
     defined = iv[iv["state"].notna()]
-    labels = possible_states(defined["present"], space)
     times = defined.groupby("state")["duration_s"].sum()
+    labels = possible_states(defined["present"], space, observed=times.index)
     time_s = np.array([float(times.get(label, 0.0)) for label in labels])
     total = time_s.sum()
     share = 100.0 * time_s / total if total > 0 else np.full(len(labels), np.nan)

@@ -244,7 +244,8 @@ def _window_shares(iv: pd.DataFrame, a: float, b: float, n_circuits: int) -> dic
         return {}
     time_s = pd.Series(hi[keep] - lo[keep]).groupby(iv["state"].to_numpy(object)[keep]).sum()
     labels = metrics.possible_states(iv["present"].to_numpy(object)[keep],
-                                     metrics.StateSpace("circuit", n_circuits))
+                                     metrics.StateSpace("circuit", n_circuits),
+                                     observed=time_s.index)
     total = float(time_s.sum())
     return {x: 100.0 * float(time_s.get(x, 0.0)) / total for x in labels}
 
