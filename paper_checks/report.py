@@ -31,7 +31,7 @@ from paper_checks._framework import CheckResult, Claim, Context, models_fingerpr
 from tavc_sched._errors import ModelError
 
 __all__ = ["CHECKS", "check_names", "select_checks", "run_checks", "summary_frame",
-           "tally", "write_report", "open_output", "SUMMARY_SENTENCES"]
+           "claims_text", "tally", "write_report", "open_output", "SUMMARY_SENTENCES"]
 
 #: Check modules in report order.
 CHECKS = (
@@ -157,6 +157,38 @@ def summary_frame(results: Sequence[CheckResult]) -> pd.DataFrame:
             })
     return pd.DataFrame(rows, columns=["check", "source", "claim", "paper", "ours", "criterion",
                                        "verdict"])
+
+
+def claims_text(results: Sequence[CheckResult], width: int = 100) -> str:
+    """The claims for a terminal: a heading per check, one wrapped entry per claim.
+
+    Every line fits in ``width`` columns; the paper's figure, ours and the criterion
+    are in the report, not here.
+
+    Examples
+    --------
+    >>> r = CheckResult("table1", "Table 1", [Claim("Table 1", "3:3 is the modal state "
+    ...     "of the six learning robots over the stable period", "-", "-", "-", "pass")])
+    >>> print(claims_text([r], width=40))
+    Table 1
+      pass     Table 1: 3:3 is the modal
+               state of the six learning
+               robots over the stable period
+    """
+    import textwrap
+
+    lines: list[str] = []
+    for r in results:
+        lines.append(r.title)
+        for c in r.claims:
+            verdict = c.verdict + ("" if c.must_hold or c.verdict != "fail" else "*")
+            lines += textwrap.wrap(f"{c.source}: {c.statement}", width=max(20, width),
+                                   initial_indent=f"  {verdict:<8} ",
+                                   subsequent_indent=" " * 11, break_long_words=True)
+    if any(c.verdict == "fail" and not c.must_hold for r in results for c in r.claims):
+        lines.append("(fail* = fails, but not a claim of the paper: the working set, "
+                     "cross-checks)")
+    return "\n".join(lines)
 
 
 def tally(results: Sequence[CheckResult]) -> dict[str, int]:
@@ -289,7 +321,11 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
         parts += ["", "Not the paper's claims (the working parameter set, cross-checks), failing:", ""]
         parts += [f"- {c.source}: {c.statement} -- ours: {c.ours}; see "
                   f"[{r.title}](#{_anchor(r.title)})." for r, c in optional]
-    parts += ["", "## Summary", "", _md_table(summary) if len(summary) else "(no claims)"]
+    # The paper's figure, ours and the criterion are long: they are in each check's section.
+    parts += ["", "## Summary", "", "One row per claim; each check's section below gives the "
+              "paper's figure, ours and the criterion.", "",
+              _md_table(summary[["check", "source", "claim", "verdict"]]) if len(summary)
+              else "(no claims)"]
     for r in results:
         parts += ["", f"## {r.title}", "", f"Check `{r.name}`, {r.runtime_s:.1f} s.", ""]
         claims = pd.DataFrame([{"claim": c.statement, "paper": c.paper, "ours": c.ours,

@@ -103,3 +103,13 @@ def test_report_header_and_tally(tmp_path):
     assert "tavc-sched" in head and "git commit" in head and "Python" in head
     assert "**Tally:**" in head and "What does not come out" in head
     assert "Per check: errata" in head
+
+
+def test_claims_fit_a_terminal(tmp_path, capsys):
+    # The claims used to print as one pandas table about 250 columns wide.
+    assert main(["reproduce", "--only", "errata", "theorem1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    claims = out[: out.index("")]
+    assert len(claims) > 10
+    assert max(map(len, claims)) <= 100, max(claims, key=len)
+    assert any(line.startswith("  erratum  ") for line in claims)

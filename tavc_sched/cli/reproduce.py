@@ -56,7 +56,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
     from paper_checks._framework import Context
-    from paper_checks.report import reproduce, summary_frame, tally
+    from paper_checks.report import claims_text, reproduce, tally
 
     out = Path(args.out or ("reproduce-quick" if args.quick else "reproduce-out"))
     ctx = Context(out=out, quick=args.quick, backend=args.backend, jobs=args.jobs,
@@ -66,14 +66,12 @@ def _reproduce(args: argparse.Namespace) -> int:
     results, report, total = reproduce(ctx, only=args.only, fresh=args.fresh, log=log)
     counts = tally(results)
     if not args.quiet:
-        import pandas as pd
+        import shutil
 
-        summary = summary_frame(results)
-        with pd.option_context("display.max_colwidth", 48, "display.width", 200):
-            print(summary[["check", "source", "claim", "verdict"]].to_string(index=False))
+        print(claims_text(results, width=min(100, shutil.get_terminal_size().columns)))
         print()
-    print(f"{sum(counts.values())} claims: " + ", ".join(f"{n} {k}" for k, n in counts.items())
-          + f"; report: {report} ({total:.0f} s)")
+    print(f"{sum(counts.values())} claims: " + ", ".join(f"{n} {k}" for k, n in counts.items()))
+    print(f"report: {report} ({total:.0f} s)")
     if counts["error"]:
         print("tavc reproduce: a check crashed (verdict 'error'; its traceback is in the report); "
               "please report it", file=sys.stderr)
