@@ -380,9 +380,12 @@ class ExperimentResult:
         out["runs"] = runs
         out["baseline"] = {str(s): float(v) for s, v in
                            self.baseline[["state", "binomial_pct"]].itertuples(index=False)}
-        main_times = self.traversal_times[self.traversal_times["run"] == self.spec.main]
-        c = metrics._completion_frequencies_from_summary(main_times, self.logs[self.spec.main])
-        out["measured_c"] = [[_num(x) for x in row] for row in c]
+        if len(self.traversal_times):
+            main_times = self.traversal_times[self.traversal_times["run"] == self.spec.main]
+            c = metrics._completion_frequencies_from_summary(main_times, self.logs[self.spec.main])
+            out["measured_c"] = [[_num(x) for x in row] for row in c]
+        else:  # a lean analysis (a learning-curve point) has no traversal-time table
+            out["measured_c"] = None
         twin = frozen_name(self.spec.main)
         if twin in runs:
             frozen = runs[twin]
@@ -491,9 +494,15 @@ def _load(run: str, scenario_dir: Path, overrides: Mapping[str, Mapping[str, Any
     return scenario
 
 
-#: Parameter sets of the learners: the paper's as printed, and the working set chosen by
-#: the vacancy-chain sweep (``models/parameters/working.toml``, ``docs/learning.md``).
-PARAMETER_SETS = ("paper", "working")
+#: Parameter sets of the learners: the paper's as printed; ``paper-horizon``, the paper's
+#: learners trained for longer (``models/parameters/paper-horizon.toml``: only the
+#: training horizon changes, chosen by ``paper_checks.horizon``); and the working set
+#: chosen by the vacancy-chain sweep (``models/parameters/working.toml``,
+#: ``docs/learning.md``).
+PARAMETER_SETS = ("paper", "paper-horizon", "working")
+
+#: The longest training horizon a parameter set may ask for (hours).
+MAX_HORIZON_H = 10_000.0
 
 #: Where parameter-set files live (``models/parameters`` of the repository).
 PARAMETERS_DIR = SCENARIO_DIR.parent / "parameters"
@@ -506,15 +515,18 @@ def parameter_overrides(name: str = "paper",
     ``paper`` changes nothing. Any other name reads ``models/parameters/<name>.toml``,
     whose tables ``[epsilon]`` and ``[softmax]`` hold dotted scenario overrides (as
     :meth:`Scenario.with_overrides` takes them) for the learning runs whose learners
-    select by that rule; the frozen twins get the same overrides.
+    select by that rule; the frozen twins get the same overrides. Its ``[horizon]``
+    table gives, per selection rule, a training horizon in hours: an experiment whose
+    learners select by that rule runs every run (controls included) that long, as
+    ``tavc experiment --hours H`` does.
 
     Examples
     --------
     >>> parameter_overrides("paper")
-    {'epsilon': {}, 'softmax': {}}
+    {'epsilon': {}, 'softmax': {}, 'horizon': {}}
     """
     if name == "paper":
-        return {"epsilon": {}, "softmax": {}}
+        return {"epsilon": {}, "softmax": {}, "horizon": {}}
 
     path = Path(PARAMETERS_DIR if directory is None else directory) / f"{name}.toml"
     if not path.is_file():
@@ -533,14 +545,24 @@ def load_parameter_set(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]
     from tavc_sched.simulation.scenario import load_scenario, read_toml
 
     data = read_toml(path)
-    out: dict[str, dict[str, Any]] = {"epsilon": {}, "softmax": {}}
+    out: dict[str, dict[str, Any]] = {"epsilon": {}, "softmax": {}, "horizon": {}}
     for key, table in data.items():
         if key == "parameters":
             continue
         if key not in out or not isinstance(table, Mapping):
-            raise ModelError("expected the tables [parameters], [epsilon] and [softmax]",
-                             file=str(path), key=key)
+            raise ModelError("expected the tables [parameters], [epsilon], [softmax] and "
+                             "[horizon]", file=str(path), key=key)
         out[key] = dict(table)
+    for rule, hours in out["horizon"].items():
+        if rule not in ("epsilon", "softmax"):
+            raise ModelError("expected a horizon per selection rule: epsilon = H, softmax = H",
+                             file=str(path), key=f"horizon.{rule}")
+        if (isinstance(hours, bool) or not isinstance(hours, int | float)
+                or not 0 < float(hours) <= MAX_HORIZON_H):
+            raise ModelError(f"expected a training horizon in hours, > 0 and at most "
+                             f"{MAX_HORIZON_H:g}, got {hours!r}", file=str(path),
+                             key=f"horizon.{rule}")
+        out["horizon"][rule] = float(hours)
     for selection, scenario in (("epsilon", "base.toml"), ("softmax", "heterogeneous.toml")):
         if out[selection]:
             try:
@@ -593,6 +615,8 @@ def run_experiment(
     executor: Any = None,
     parameters: str | Mapping[str, Mapping[str, Any]] = "paper",
     seed: int | None = None,
+    premade: Mapping[str, Sequence[Any]] | None = None,
+    lean: bool = False,
 ) -> ExperimentResult:
     """Run (or resume) one of the paper's experiments and analyse it.
 
@@ -620,6 +644,14 @@ def run_experiment(
         of overrides (a calibration procedure's candidate).
     seed
         A fresh seed set for every run (:func:`run_seed`); default the scenarios' seeds.
+    premade
+        Logs to use instead of running some runs (run name -> one log per trial), for
+        example the controls of a learning curve cut from one long run
+        (:meth:`TrialLog.truncated`). They are analysed over the same windows as a run.
+    lean
+        Only what the claims need (distributions, performance, statistics, checks and
+        learning effects): no traversal-time table, Eq. 9, policy census or performance
+        over time. A learning curve analyses each horizon this way.
 
     Every learning run comes with its frozen twin (same scenario and seeds, learning
     rate 0), so the result can tell learning from initial conditions.
@@ -640,12 +672,17 @@ def run_experiment(
     sdir = SCENARIO_DIR if scenario_dir is None else Path(scenario_dir)
     if isinstance(parameters, Mapping):
         # An ad-hoc set (a calibration procedure's candidate): named by its hash.
-        overrides = {k: dict(parameters.get(k, {})) for k in ("epsilon", "softmax")}
+        overrides = {k: dict(parameters.get(k, {})) for k in ("epsilon", "softmax", "horizon")}
         parameters = "custom-" + hashlib.sha256(
             json.dumps(overrides, sort_keys=True).encode()).hexdigest()[:10]
     else:
         overrides = parameter_overrides(parameters)
     tag = _store_tag(parameters, seed)
+    if hours is None and RUNS[spec.main].learns and overrides.get("horizon"):
+        # The set's training horizon for this experiment's learners (their selection rule).
+        selection = _load(spec.main, sdir, {}).learner.selection
+        hours = overrides["horizon"].get(selection)
+    premade = {} if premade is None else dict(premade)
     cache = {} if cache is None else cache
     t0 = time.perf_counter()
     logs: dict[str, list[Any]] = {}
@@ -655,6 +692,13 @@ def run_experiment(
         scenario = _load(run, sdir, overrides)
         windows[run] = stable_window(scenario, hours)
         role = RUNS[run].role
+        if run in premade:
+            logs[run] = list(premade[run])[:n_trials]
+            if len(logs[run]) < n_trials:
+                raise ModelError(f"premade run {run!r} has {len(logs[run])} trials, need "
+                                 f"{n_trials}", key="premade")
+            runtimes[run] = 0.0
+            continue
         # Parameter sets change only the learners, so controls are shared between them.
         key = (run, backend, n_trials, hours, str(sdir), seed,
                parameters if role in ("tavc", "frozen") else "paper")
@@ -667,8 +711,11 @@ def run_experiment(
         learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
         store = None
         if out is not None:
-            store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else
-                                          _store_tag("paper", seed)) / run
+            # Controls are shared between parameter sets, so their folder names their
+            # length when it is not the scenario's (a set's horizon runs them longer).
+            control_tag = _store_tag("paper", seed) + ("" if hours is None else
+                                                       f"{'-' if seed is not None else ''}h{hours:g}")
+            store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else control_tag) / run
         t1 = time.perf_counter()
         logs[run] = run_trials(
             scenario, trials=n_trials, seed=run_seed(scenario, seed), backend=backend,
@@ -677,7 +724,7 @@ def run_experiment(
         )
         runtimes[run] = time.perf_counter() - t1
         cache[key] = logs[run]
-    result = analyse(spec, logs, windows, bin_h=bin_h)
+    result = analyse(spec, logs, windows, bin_h=bin_h, lean=lean)
     result.runtime_s = time.perf_counter() - t0
     result.run_runtime_s = runtimes
     result.parameters, result.seed = parameters, seed
@@ -721,13 +768,18 @@ def analyse(
     windows: Mapping[str, tuple[float, float]],
     *,
     bin_h: float = 0.5,
+    lean: bool = False,
 ) -> ExperimentResult:
-    """Tables, statistics and claims of an experiment from its runs' logs."""
+    """Tables, statistics and claims of an experiment from its runs' logs.
+
+    ``lean`` leaves out what no claim needs (see :func:`run_experiment`).
+    """
     dists, summaries, perfs, travs, eq9 = {}, [], [], [], []
     for run, run_logs in logs.items():
-        m = _run_metrics(run_logs, windows[run])
-        travs.append(m["traversal_times"].assign(run=run))
-        eq9.append(m["eq9"].assign(run=run))
+        m = _run_metrics(run_logs, windows[run], lean=lean)
+        if not lean:
+            travs.append(m["traversal_times"].assign(run=run))
+            eq9.append(m["eq9"].assign(run=run))
         dists[run] = m["distribution"].copy()
         s = m["summary"].copy()
         s.insert(0, "run", run)
@@ -744,7 +796,7 @@ def analyse(
     baseline = _baseline(logs[spec.main][0], by).reset_index()
 
     pot = []
-    for label, chain in _lines_with_twins(spec):
+    for label, chain in ([] if lean else _lines_with_twins(spec)):
         offset = 0.0
         for run in chain:
             frame = _memo(("performance_over_time", bin_h, windows[run][1], offset), logs[run],
@@ -755,13 +807,15 @@ def analyse(
             frame.insert(0, "line", label)
             pot.append(frame)
             offset += windows[run][1]
-    performance_over_time = pd.concat(pot, ignore_index=True)
+    performance_over_time = (pd.concat(pot, ignore_index=True) if pot else pd.DataFrame(
+        columns=["line", "run", "trial", "bin_start_h", "bin_end_h", "value_per_hour"]))
 
     effects = learning_effects(spec, dists, performance, logs)
     statistics, checks = _claims(spec, dists, performance, baseline, logs, windows, effects)
-    traversal_times = _run_first(pd.concat(travs, ignore_index=True))
-    eq9_table = _run_first(pd.concat(eq9, ignore_index=True))
-    census = {run: _census(run, logs, windows) for run in logs if RUNS[run].learns}
+    traversal_times = _run_first(pd.concat(travs, ignore_index=True)) if travs else pd.DataFrame()
+    eq9_table = _run_first(pd.concat(eq9, ignore_index=True)) if eq9 else pd.DataFrame()
+    census = {} if lean else {run: _census(run, logs, windows) for run in logs
+                              if RUNS[run].learns}
     return ExperimentResult(spec, dict(logs), dict(windows), state_time, summary, baseline,
                             performance, performance_over_time, statistics, checks,
                             traversal_times, eq9_table, learning_effect=effects, census=census)
@@ -839,21 +893,30 @@ def _memo(what: tuple, run_logs: Sequence[Any], compute: Any, *more: Sequence[An
     return value
 
 
-def _run_metrics(run_logs: Sequence[Any], window: tuple[float, float]) -> dict[str, pd.DataFrame]:
-    """The per-run frames of :func:`analyse` over the run's stable ``window`` (memoised)."""
+def _run_metrics(run_logs: Sequence[Any], window: tuple[float, float], *,
+                 lean: bool = False) -> dict[str, pd.DataFrame]:
+    """The per-run frames of :func:`analyse` over the run's stable ``window`` (memoised).
+
+    ``lean``: only the distribution, its summary and the performance.
+    """
     a, b = window
 
-    def compute() -> dict[str, pd.DataFrame]:
+    def core() -> dict[str, pd.DataFrame]:
         dist = metrics.state_time_distribution(run_logs, start_h=a, end_h=b)
         return {
-            "traversal_times": metrics.traversal_time_summary(run_logs, start_h=a, end_h=b),
-            "eq9": metrics.eq9_check(run_logs, start_h=a, end_h=b),
             "distribution": dist,
             "summary": metrics.summarize_state_time(dist),
             "performance": metrics.performance(run_logs, start_h=a, end_h=b),
         }
 
-    return _memo(("run", float(a), float(b)), run_logs, compute)
+    frames = _memo(("run", float(a), float(b)), run_logs, core)
+    if lean:
+        return frames
+    extra = _memo(("run-extra", float(a), float(b)), run_logs, lambda: {
+        "traversal_times": metrics.traversal_time_summary(run_logs, start_h=a, end_h=b),
+        "eq9": metrics.eq9_check(run_logs, start_h=a, end_h=b),
+    })
+    return {**frames, **extra}
 
 
 def _lines_with_twins(spec: ExperimentSpec) -> list[tuple[str, tuple[str, ...]]]:
@@ -890,15 +953,28 @@ def _share(dist: pd.DataFrame, state: str) -> np.ndarray:
 
 #: What a claim about the learners needs besides the paper's criterion (the report
 #: states it before the numbers): the learning run differs from its frozen twin in the
-#: claimed direction, Student's t at 90 %.
-LEARNING_CRITERION = ("and learning > frozen twin (same seeds, α = 0), Student's t, "
-                      "one-sided, 90 %")
+#: claimed direction, tested over the pairs (trial i and its twin) at 90 %.
+LEARNING_CRITERION = ("and learning > frozen twin (same seeds, α = 0), Wilcoxon signed-rank "
+                      "over the trial pairs, one-sided, 90 %")
+
+#: What "modal" means in a claim: the predicted state's share beats the runner-up's
+#: within trials, significantly (a mean that merely comes out on top is not enough).
+MODAL_CRITERION = ("predicted state above the runner-up state, Wilcoxon signed-rank over "
+                   "trials (within-trial differences), one-sided, 90 %")
 
 
 def _effect_text(effect: Mapping[str, Any], unit: str = " %") -> str:
-    p = effect["p"]
     return (f"learning {effect['learning_mean']:.4g}{unit} vs frozen "
-            f"{effect['frozen_mean']:.4g}{unit}, p = {'nan' if p is None else f'{p:.3g}'}")
+            f"{effect['frozen_mean']:.4g}{unit}, {stats.p_text(effect['p'])}, "
+            f"{effect['n_positive']} of {effect['n_nonzero']} differing pairs higher")
+
+
+def _modal_text(m: Mapping[str, Any]) -> str:
+    if m["runner_up"] is None:
+        return f"{m['state']} is the only state"
+    return (f"{m['state']} {m['mean']:.4g} % vs runner-up {m['runner_up']} "
+            f"{m['runner_up_mean']:.4g} %, "
+            + stats.p_text(m["p"], names=(m["state"], m["runner_up"])))
 
 
 def learning_effects(spec: ExperimentSpec, dists: Mapping[str, pd.DataFrame],
@@ -914,6 +990,7 @@ def learning_effects(spec: ExperimentSpec, dists: Mapping[str, pd.DataFrame],
         return {}
     twin = frozen_name(main)
     out: dict[str, dict[str, Any]] = {}
+    # (learning_effects is also what tavc experiment --json reports as learning_effect.)
     if spec.predicted is not None:
         out["predicted_share"] = {"state": spec.predicted, **stats.learning_effect(
             _share(dists[main], spec.predicted), _share(dists[twin], spec.predicted))}
@@ -1001,7 +1078,9 @@ def _claims(spec, dists, performance, baseline, logs, windows, effects):
 
     predicted = spec.predicted
     if predicted is not None and spec.name != "heterogeneous":
-        check("modal state", predicted, modal, modal == predicted, share_effect)
+        margin = stats.modal_margin(d_main, predicted)
+        check("modal state", f"{predicted}; {MODAL_CRITERION}",
+              f"largest mean {modal}; {_modal_text(margin)}", margin["holds"], share_effect)
         t = add(f"{predicted}: main > random (Student)", stats.two_sample_test(
             _share(d_main, predicted), _share(d_ctrl, predicted),
             alternative="greater", names=(main, control), state=predicted))

@@ -154,6 +154,38 @@ class TrialLog:
             *(frame(t, []) for t in _TABLES), end_state=dict(end_state or {}), meta=dict(meta or {})
         )
 
+    def truncated(self, hours: float) -> TrialLog:
+        """The first ``hours`` of this trial, as a log of a trial that long.
+
+        Everything after ``hours`` is dropped: visits, traversals and events after it,
+        Q snapshots after it, robots added after it; a robot removed after it is still
+        present. A trial's first hours do not depend on how long it runs (the queueing
+        engine draws its random numbers as events happen: tested), so this is the log a
+        run of ``hours`` would have written, except that it has no ``end_state`` to
+        continue from (``meta["truncated_from_hours"]`` says so).
+
+        Examples
+        --------
+        >>> log = TrialLog.empty(meta={"hours": 10.0})
+        >>> log.truncated(2.5).meta
+        {'hours': 2.5, 'truncated_from_hours': 10.0}
+        """
+        end = float(hours) * 3600.0
+        if not (np.isfinite(end) and end >= 0.0):
+            raise ModelError(f"expected a non-negative number of hours, got {hours!r}", key="hours")
+        robots = self.robots[self.robots["added_s"] <= end].copy()
+        robots.loc[robots["removed_s"] > end, "removed_s"] = np.nan
+        meta = {**self.meta, "hours": float(hours),
+                "truncated_from_hours": self.meta.get("truncated_from_hours",
+                                                      self.meta.get("hours"))}
+        return TrialLog(
+            robots=robots.reset_index(drop=True),
+            visits=self.visits[self.visits["time_s"] <= end].reset_index(drop=True),
+            traversals=self.traversals[self.traversals["end_s"] <= end].reset_index(drop=True),
+            q_snapshots=self.q_snapshots[self.q_snapshots["time_s"] <= end].reset_index(drop=True),
+            events=self.events[self.events["time_s"] <= end].reset_index(drop=True),
+            end_state={}, meta=meta)
+
     def save(self, directory: str | os.PathLike[str]) -> None:
         """Write the log to ``directory`` atomically (replacing an existing log there)."""
         target = Path(directory)

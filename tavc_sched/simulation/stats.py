@@ -3,6 +3,11 @@
 The paper tests "with respect to a 90 % confidence level" with Student's t; we default
 to ``alpha = 0.10`` and also offer Welch's t (unequal variances), which is the safer
 choice when, as in Table 1, the TAVC and random s.d. differ by a factor of two or more.
+Independent samples (learning against random robots, which have other seeds) get
+Student's t as in the paper; paired samples (a learning trial and its frozen twin, two
+states within a trial) get the exact Wilcoxon signed-rank test (:data:`PAIRED_TEST`,
+:func:`signed_rank_test`). Many tests at once (a sweep, a parameter selection) are
+corrected with :func:`holm` or :func:`benjamini_hochberg`, as each use states.
 
 Every test returns a tidy frame with one row per comparison and the columns
 ``test, a, b, state, mean_a, mean_b, statistic, df, p, alpha, alternative, significant,
@@ -25,13 +30,19 @@ from tavc_sched._errors import ModelError
 
 __all__ = [
     "ALPHA",
+    "PAIRED_TEST",
     "two_sample_test",
     "one_sample_test",
     "paired_test",
+    "signed_rank_test",
     "compare_states",
     "compare_to_baseline",
     "modal_state_test",
+    "modal_margin",
     "learning_effect",
+    "holm",
+    "benjamini_hochberg",
+    "p_text",
 ]
 
 #: The paper's significance level (90 % confidence).
@@ -244,28 +255,103 @@ def modal_state_test(
     """Is the modal state's share significantly above every other state's? (paired)
 
     The modal state is the one with the largest mean share; each other state is compared
-    with it by a one-sided paired t test over trials (the shares of one trial are not
-    independent, so pairing is the right test). ``significant`` is per comparison; the
-    claim holds when every row is significant.
+    with it by a one-sided Wilcoxon signed-rank test of the per-trial differences
+    (:data:`PAIRED_TEST`: the shares of one trial are not independent, so pairing is
+    the right test). ``df`` holds the number of non-zero differences. ``significant`` is
+    per comparison; the claim holds when every row is significant.
 
     Examples
     --------
     >>> import pandas as pd
-    >>> d = pd.DataFrame({"trial": [0, 0, 1, 1, 2, 2], "state": ["0:1", "1:0"] * 3,
-    ...                   "share_pct": [30.0, 70.0, 35.0, 65.0, 20.0, 80.0]})
-    >>> r = modal_state_test(d)
-    >>> r["a"].iloc[0], r["state"].tolist(), bool(r["significant"].all())
-    ('1:0', ['0:1'], True)
+    >>> d = pd.DataFrame({"trial": [0, 0, 1, 1, 2, 2, 3, 3], "state": ["0:1", "1:0"] * 4,
+    ...                   "share_pct": [30.0, 70.0, 35.0, 65.0, 20.0, 80.0, 45.0, 55.0]})
+    >>> r = modal_state_test(d)   # 1:0 above in 4 of 4 trials: p = 1/16
+    >>> r["a"].iloc[0], r["state"].tolist(), float(r["p"].iloc[0])
+    ('1:0', ['0:1'], 0.0625)
     """
     wide = _wide(distribution).fillna(0.0)
     modal = str(wide.mean().idxmax())
-    frames = [
-        paired_test(wide[modal], wide[s], alternative="greater", alpha=alpha,
-                    names=(modal, str(s)), state=str(s))
-        for s in wide.columns if s != modal
-    ]
-    out = pd.concat(frames, ignore_index=True)
-    out["test"] = f"modal-paired ({name})"
+    rows = []
+    for s in wide.columns:
+        if s == modal:
+            continue
+        x, y = wide[modal].to_numpy(float), wide[s].to_numpy(float)
+        w = signed_rank_test(x - y, alternative="greater")
+        rows.append(_row(f"modal-signed-rank ({name})", modal, str(s), str(s), float(x.mean()),
+                         float(y.mean()), w["statistic"], float(w["n_nonzero"]), w["p"], alpha,
+                         "greater"))
+    return pd.DataFrame(rows, columns=_COLUMNS)
+
+
+#: The paired test of every within-pair comparison (a learning trial and its frozen twin;
+#: two states of the same trial), named in every result that uses it.
+PAIRED_TEST = "Wilcoxon signed-rank, paired, exact (zero differences dropped)"
+
+
+def signed_rank_test(differences: Sequence[float], *,
+                     alternative: Alternative = "greater") -> dict[str, Any]:
+    """Wilcoxon's signed-rank test of paired differences, exact, zero differences dropped.
+
+    Why this test for the frozen-twin design: a learning trial and its twin share seeds
+    and initial tables, so they are pairs, and where learning never changed a choice the
+    two are identical (a zero difference: no evidence either way, so it is dropped, as
+    Wilcoxon proposed). The non-zero differences are far from normal (a trial either
+    diverged or did not), which rules out the paired t; the sign test would ignore how
+    large each difference is. Under "learning has no systematic effect" a difference is
+    as likely positive as negative with the same size, which is the signed-rank null.
+
+    The p-value is exact: the permutation distribution of ``W+`` (the sum of the ranks
+    of the positive differences, mid-ranks for ties) over all ``2^n`` sign patterns,
+    counted by dynamic programming; beyond 500 non-zero differences the normal
+    approximation with the tie correction.
+
+    Returns a dict with ``statistic`` (``W+``), ``p`` (in the direction of
+    ``alternative``: ``"greater"`` means the differences tend to be positive),
+    ``n_pairs``, ``n_nonzero`` and ``n_positive``. ``p`` is 1 when every difference is 0.
+
+    Examples
+    --------
+    Three positive differences out of three: the most extreme of 2^3 sign patterns, so
+    p = 1/8, whatever how many zero pairs come with them.
+
+    >>> r = signed_rank_test([0.0] * 17 + [5.0, 6.0, 7.0])
+    >>> r["p"], r["n_nonzero"], r["n_positive"]
+    (0.125, 3, 3)
+    """
+    d = np.asarray(differences, dtype=float)
+    if d.ndim != 1 or len(d) < 1:
+        raise ModelError(f"need per-pair differences, got {d.size} values", key="differences")
+    if not np.isfinite(d).all():
+        raise ModelError("paired differences must be finite", key="differences")
+    if alternative not in ("two-sided", "greater", "less"):
+        raise ModelError(f"unknown alternative {alternative!r}", key="alternative")
+    nz = d[d != 0.0]
+    n = len(nz)
+    out = {"statistic": 0.0, "p": 1.0, "n_pairs": int(len(d)), "n_nonzero": int(n),
+           "n_positive": int((nz > 0).sum())}
+    if n == 0:
+        return out
+    ranks = sps.rankdata(np.abs(nz))            # mid-ranks for ties
+    w_plus = float(ranks[nz > 0].sum())
+    out["statistic"] = w_plus
+    if n <= 500:
+        doubled = np.rint(2.0 * ranks).astype(np.int64)   # integers, even with mid-ranks
+        counts = np.zeros(int(doubled.sum()) + 1)
+        counts[0] = 1.0
+        for r in doubled:                        # each rank in or out of W+, p = 1/2 each
+            counts[r:] = counts[r:] + counts[: len(counts) - r].copy()
+        probs = counts / counts.sum()
+        w2 = int(round(2.0 * w_plus))
+        upper = float(probs[w2:].sum())           # P(W+ >= observed)
+        lower = float(probs[: w2 + 1].sum())      # P(W+ <= observed)
+    else:
+        mean = n * (n + 1) / 4.0
+        _, tie_counts = np.unique(ranks, return_counts=True)
+        var = n * (n + 1) * (2 * n + 1) / 24.0 - float((tie_counts**3 - tie_counts).sum()) / 48.0
+        z_hi, z_lo = (w_plus - 0.5 - mean) / np.sqrt(var), (w_plus + 0.5 - mean) / np.sqrt(var)
+        upper, lower = float(sps.norm.sf(z_hi)), float(sps.norm.cdf(z_lo))
+    p = {"greater": upper, "less": lower, "two-sided": min(1.0, 2.0 * min(upper, lower))}
+    out["p"] = min(1.0, p[alternative])
     return out
 
 
@@ -278,27 +364,151 @@ def learning_effect(
 ) -> dict[str, Any]:
     """The learning effect: a learning run against its frozen twin (DESIGN.md, "Controls").
 
-    Student's t over trials, as the paper tests (90 %), one-sided in the claimed
-    direction ``alternative`` (``p``), with the two-sided p beside it. ``significant``
-    is whether the learning run differs from the frozen one in that direction.
+    Trial ``i`` and its twin are a pair (same seeds, same initial tables), so the test
+    is :func:`signed_rank_test` of the per-trial differences learning − frozen, one-sided
+    in the claimed direction ``alternative`` (``p``), at the paper's 90 %. The two-sided
+    p is kept beside it (``p_two_sided``) for scripts that read it; reports quote ``p``,
+    with the alternative named (:func:`p_text`).
+
+    Returns ``test`` (:data:`PAIRED_TEST`), ``learning_mean``, ``frozen_mean``,
+    ``difference`` (mean of the differences), ``p``, ``p_two_sided``, ``alternative``,
+    ``alpha``, ``significant``, ``n_pairs``, ``n_nonzero`` (pairs that differ) and
+    ``n_positive`` (pairs where learning is higher).
 
     Examples
     --------
+    Three pairs, all higher with learning: p = 1/8 one-sided (not below 0.10), 1/4
+    two-sided; a fourth positive pair gives 1/16.
+
     >>> e = learning_effect([40.0, 42.0, 44.0], [30.0, 31.0, 35.0])
-    >>> e["difference"], e["significant"], e["p"] < e["p_two_sided"]
-    (10.0, True, True)
+    >>> e["difference"], e["p"], e["p_two_sided"], e["significant"]
+    (10.0, 0.125, 0.25, False)
+    >>> learning_effect([40.0, 42.0, 44.0, 41.0], [30.0, 31.0, 35.0, 32.0])["p"]
+    0.0625
     """
-    one = two_sample_test(learning, frozen, alternative=alternative, alpha=alpha,
-                          names=("learning", "frozen")).iloc[0]
-    two = two_sample_test(learning, frozen, alpha=alpha, names=("learning", "frozen")).iloc[0]
-    p = float(one["p"])
+    _check(alpha, alternative)
+    x, y = _values(learning, "learning"), _values(frozen, "frozen")
+    if len(x) != len(y):
+        raise ModelError(f"a learning run and its frozen twin are pairs: got {len(x)} and "
+                         f"{len(y)} trials", key="frozen")
+    one = signed_rank_test(x - y, alternative=alternative)
+    two = signed_rank_test(x - y, alternative="two-sided")
     return {
-        "learning_mean": float(one["mean_a"]),
-        "frozen_mean": float(one["mean_b"]),
-        "difference": float(one["mean_a"] - one["mean_b"]),
-        "p": p if np.isfinite(p) else None,
-        "p_two_sided": float(two["p"]) if np.isfinite(two["p"]) else None,
+        "test": PAIRED_TEST,
+        "learning_mean": float(x.mean()),
+        "frozen_mean": float(y.mean()),
+        "difference": float((x - y).mean()),
+        "p": one["p"],
+        "p_two_sided": two["p"],
         "alternative": alternative,
         "alpha": alpha,
-        "significant": bool(one["significant"]),
+        "significant": bool(one["p"] < alpha),
+        "n_pairs": one["n_pairs"],
+        "n_nonzero": one["n_nonzero"],
+        "n_positive": one["n_positive"],
     }
+
+
+def modal_margin(distribution: pd.DataFrame, state: str, *, alpha: float = ALPHA) -> dict[str, Any]:
+    """Is ``state`` modal: its share above the runner-up's, significantly, within trials?
+
+    The runner-up is the other state with the largest mean share. "Modal" means more
+    than the largest mean: under random choice 2:3 and 3:2 tie at 31.25 %, so a mean can
+    come out on top by chance. The test is :func:`signed_rank_test` of the per-trial
+    differences ``share(state) − share(runner-up)``, one-sided (``state`` above), at
+    ``alpha``. ``holds`` is ``largest and significant``.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> d = pd.DataFrame({"trial": [0, 0, 1, 1, 2, 2, 3, 3], "state": ["3:2", "2:3"] * 4,
+    ...                   "share_pct": [60.0, 40.0, 55.0, 45.0, 70.0, 30.0, 52.0, 48.0]})
+    >>> m = modal_margin(d, "3:2")
+    >>> m["runner_up"], m["margin"], m["p"], m["holds"]   # 59.25 - 40.75; 4 of 4 above: 1/16
+    ('2:3', 18.5, 0.0625, True)
+    """
+    _check(alpha, "greater")
+    wide = _wide(distribution).fillna(0.0)
+    if state not in wide.columns:
+        wide[state] = 0.0
+    means = wide.mean()
+    others = means.drop(state)
+    out: dict[str, Any] = {"test": PAIRED_TEST, "state": state, "mean": float(means[state]),
+                           "runner_up": None, "runner_up_mean": None, "margin": None,
+                           "p": None, "alternative": "greater", "alpha": alpha,
+                           "largest": True, "significant": False, "holds": False}
+    if others.empty:
+        out.update(significant=True, holds=True, p=0.0)
+        return out
+    runner = str(others.idxmax())
+    r = signed_rank_test((wide[state] - wide[runner]).to_numpy(float), alternative="greater")
+    largest = bool(means[state] > others.max())
+    out.update(runner_up=runner, runner_up_mean=float(means[runner]),
+               margin=float(means[state] - means[runner]), p=r["p"], largest=largest,
+               significant=bool(r["p"] < alpha), n_nonzero=r["n_nonzero"],
+               n_positive=r["n_positive"])
+    out["holds"] = bool(largest and out["significant"])
+    return out
+
+
+def holm(p: Sequence[float | None]) -> np.ndarray:
+    """Holm's step-down adjusted p-values (family-wise error control); NaN stays NaN.
+
+    Examples
+    --------
+    Sorted 0.01, 0.02, 0.04 get 3 × 0.01, 2 × 0.02 and 1 × 0.04, each at least the one
+    before it:
+
+    >>> holm([0.04, 0.01, 0.02]).round(4).tolist()
+    [0.04, 0.03, 0.04]
+    """
+    arr = np.array([np.nan if v is None else float(v) for v in p], dtype=float)
+    out = np.full(arr.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(arr))
+    if len(ok) == 0:
+        return out
+    order = ok[np.argsort(arr[ok], kind="stable")]
+    m = len(order)
+    adjusted = np.maximum.accumulate((m - np.arange(m)) * arr[order])
+    out[order] = np.minimum(adjusted, 1.0)
+    return out
+
+
+def benjamini_hochberg(p: Sequence[float | None]) -> np.ndarray:
+    """Benjamini-Hochberg adjusted p-values (false-discovery-rate control); NaN stays NaN.
+
+    Examples
+    --------
+    Sorted 0.01, 0.02, 0.03, 0.5 of four: 4/1 × 0.01, 4/2 × 0.02, 4/3 × 0.03, then the
+    running minimum from the top: 0.04, 0.04, 0.04, 0.5.
+
+    >>> benjamini_hochberg([0.01, 0.02, 0.03, 0.5]).round(4).tolist()
+    [0.04, 0.04, 0.04, 0.5]
+    """
+    arr = np.array([np.nan if v is None else float(v) for v in p], dtype=float)
+    out = np.full(arr.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(arr))
+    if len(ok) == 0:
+        return out
+    order = ok[np.argsort(arr[ok], kind="stable")]
+    m = len(order)
+    scaled = arr[order] * m / np.arange(1, m + 1)
+    out[order] = np.minimum(np.minimum.accumulate(scaled[::-1])[::-1], 1.0)
+    return out
+
+
+def p_text(p: float | None, alternative: str = "greater", *,
+           names: tuple[str, str] = ("learning", "frozen")) -> str:
+    """The one way reports quote a p-value: one-sided, with the alternative named.
+
+    Examples
+    --------
+    >>> p_text(0.0123)
+    'p = 0.0123 (one-sided, learning > frozen)'
+    >>> p_text(None, "less", names=("a", "b"))
+    'p = n/a (one-sided, a < b)'
+    """
+    sign = {"greater": ">", "less": "<", "two-sided": "≠"}[alternative]
+    side = "two-sided" if alternative == "two-sided" else "one-sided"
+    value = "n/a" if p is None or not np.isfinite(p) else f"{p:.3g}"
+    return f"p = {value} ({side}, {names[0]} {sign} {names[1]})"

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
+from tavc_sched._errors import ModelError
 from tavc_sched.simulation import experiments as ex
 from tavc_sched.simulation.engine import simulate
 from tavc_sched.simulation.learners import QLearner
@@ -117,15 +118,30 @@ def test_census_counts_and_unchanged_against_the_initial_tables():
 # --------------------------------------------------------------------------- learning effect
 
 
-def test_learning_effect_is_students_one_sided_test():
+def test_learning_effect_is_a_paired_signed_rank_test():
     rng = np.random.default_rng(5)
-    a, b = rng.normal(35, 5, 20), rng.normal(31, 5, 20)
+    b = rng.normal(31, 5, 20)
+    a = b + rng.normal(2.0, 3.0, 20)          # pairs: a trial and its twin
     e = learning_effect(a, b)
-    t = sps.ttest_ind(a, b, equal_var=True, alternative="greater")
-    assert math.isclose(e["p"], t.pvalue) and math.isclose(e["difference"], a.mean() - b.mean())
-    assert math.isclose(e["p_two_sided"], 2 * t.pvalue)
-    assert e["significant"] == (t.pvalue < 0.10)
+    ref = sps.wilcoxon(a - b, alternative="greater", method="exact").pvalue
+    assert e["test"].startswith("Wilcoxon signed-rank")
+    assert math.isclose(e["p"], ref) and math.isclose(e["difference"], (a - b).mean())
+    assert e["significant"] == (ref < 0.10) and e["n_pairs"] == 20
     assert not learning_effect(b, a)["significant"]  # the claimed direction matters
+    # Unpaired, the same numbers are far less clear: the pairing is what the test uses.
+    assert sps.ttest_ind(a, b, alternative="greater").pvalue > e["p"]
+
+
+def test_identical_twins_carry_no_evidence():
+    # 17 of 20 trials never changed a choice (zero difference); three rose.
+    frozen = np.linspace(28, 34, 20)
+    learning = frozen.copy()
+    learning[:3] += [4.0, 5.0, 6.0]
+    e = learning_effect(learning, frozen)
+    assert (e["n_nonzero"], e["n_positive"]) == (3, 3)
+    assert e["p"] == 0.125 and not e["significant"]   # 1 of 2^3 sign patterns
+    with pytest.raises(ModelError):
+        learning_effect(learning, frozen[:-1])       # not pairs
 
 
 # --------------------------------------------------------------------------- exploration

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats as sps
@@ -82,15 +83,84 @@ def dist(rows):
 def test_modal_state_test_pairs_over_trials():
     d = dist({0: {"2:4": 30.0, "3:3": 45.0, "4:2": 25.0},
               1: {"2:4": 25.0, "3:3": 40.0, "4:2": 35.0},
-              2: {"2:4": 20.0, "3:3": 50.0, "4:2": 30.0}})
+              2: {"2:4": 20.0, "3:3": 50.0, "4:2": 30.0},
+              3: {"2:4": 20.0, "3:3": 38.0, "4:2": 42.0}})
     r = stats.modal_state_test(d)
     assert set(r["a"]) == {"3:3"} and r["state"].tolist() == ["2:4", "4:2"]
-    # 3:3 - 2:4 = 15, 15, 30: mean 20, s = 8.660 -> t = 20 / (8.660/sqrt 3) = 4.0
-    assert r.iloc[0]["statistic"] == pytest.approx(4.0)
-    assert r.iloc[0]["p"] == pytest.approx(sps.t.sf(4.0, 2))
-    # 3:3 - 4:2 = 20, 5, 20: mean 15, s = 8.660 -> t = 3.0, one-sided p = 0.0477
-    assert r.iloc[1]["statistic"] == pytest.approx(3.0)
-    assert r["significant"].all()
+    # 3:3 - 2:4 = 15, 15, 30, 18: all four positive, W+ = 1 + 2 + 3 + 4 = 10, the largest
+    # of the 2^4 sign patterns: p = 1/16.
+    assert r.iloc[0]["statistic"] == 10.0 and r.iloc[0]["p"] == pytest.approx(1 / 16)
+    # 3:3 - 4:2 = 20, 5, 20, -4: ranks of |d| are 3.5, 2, 3.5, 1 (mid-ranks for the tie);
+    # W+ = 9 of 10. Sign patterns with W+ >= 9: all four positive (10), or only the rank-1
+    # difference negative (9): 2 of 16, p = 0.125, not significant at 90 %.
+    assert r.iloc[1]["statistic"] == 9.0 and r.iloc[1]["p"] == pytest.approx(2 / 16)
+    assert r["significant"].tolist() == [True, False]
+
+
+def _brute_signed_rank_p(d):
+    """P(W+ >= observed) over every sign pattern of the non-zero |d| (the definition)."""
+    import itertools
+
+    nz = np.asarray([x for x in d if x != 0.0])
+    ranks = sps.rankdata(np.abs(nz))
+    observed = ranks[nz > 0].sum()
+    hits = sum(ranks[np.array(signs, bool)].sum() >= observed - 1e-9
+               for signs in itertools.product([0, 1], repeat=len(nz)))
+    return hits / 2 ** len(nz)
+
+
+@pytest.mark.parametrize("d", [
+    [3.0, -1.0, 2.0, 5.0, 4.0, -0.5, 6.0],                  # no ties, no zeros
+    [0.0, 0.0, 2.0, 2.0, -2.0, 1.0, 0.0, 3.0, 3.0, -1.0],   # ties and zeros
+    [0.0] * 12 + [0.4, 0.4, 0.4],                            # a frozen twin mostly identical
+])
+def test_signed_rank_is_exact(d):
+    # Oracle 1: enumeration of all sign patterns (the permutation distribution).
+    assert stats.signed_rank_test(d)["p"] == pytest.approx(_brute_signed_rank_p(d))
+    # Oracle 2: scipy's exact Wilcoxon, where it is exact (no zeros, no ties).
+    nz = [x for x in d if x != 0.0]
+    if len(set(map(abs, nz))) == len(nz):
+        ref = sps.wilcoxon(nz, alternative="greater", method="exact").pvalue
+        assert stats.signed_rank_test(d)["p"] == pytest.approx(ref)
+
+
+def test_signed_rank_directions_and_degenerate_cases():
+    d = [1.0, 2.0, 3.0, -0.5, 4.0]
+    g, le, two = (stats.signed_rank_test(d, alternative=a)["p"] for a in ("greater", "less", "two-sided"))
+    assert two == pytest.approx(2 * min(g, le))
+    # P(W+ >= 13.5 ...) and P(W+ <= ...) overlap at the observed value: they sum to 1 + P(W+ = w).
+    assert g + le > 1.0
+    # No differences at all: no evidence, p = 1.
+    assert stats.signed_rank_test([0.0, 0.0])["p"] == 1.0
+    with pytest.raises(ModelError):
+        stats.signed_rank_test([1.0, float("nan")])
+
+
+def test_large_sample_uses_the_normal_approximation():
+    rng = np.random.default_rng(3)
+    d = rng.normal(0.1, 1.0, 800)
+    ref = sps.wilcoxon(d, alternative="greater", method="approx", correction=True).pvalue
+    assert stats.signed_rank_test(d)["p"] == pytest.approx(ref, rel=1e-6)
+
+
+def test_modal_margin_uses_the_runner_up():
+    # 3:2 has the largest mean, 2:3 is second; 4:1 is ignored even though 3:2 beats it too.
+    d = dist({t: {"3:2": 40.0 + t, "2:3": 38.0, "4:1": 22.0 - t} for t in range(5)})
+    m = stats.modal_margin(d, "3:2")
+    # differences 2, 3, 4, 5, 6: all positive, p = 1/32.
+    assert m["runner_up"] == "2:3" and m["p"] == pytest.approx(1 / 32) and m["holds"]
+    m = stats.modal_margin(d, "2:3")   # not the largest: the runner-up is 3:2, and it fails
+    assert m["runner_up"] == "3:2" and not m["largest"] and not m["holds"]
+
+
+def test_holm_and_benjamini_hochberg():
+    p = [0.01, 0.04, 0.03, 0.005, None]
+    # Holm, sorted 0.005, 0.01, 0.03, 0.04 (m = 4): 0.02, 0.03, 0.06, 0.06 (running max).
+    assert np.allclose(stats.holm(p)[:4], [0.03, 0.06, 0.06, 0.02])
+    assert np.isnan(stats.holm(p)[4])
+    # BH against scipy's implementation (an independent oracle).
+    ref = sps.false_discovery_control([0.01, 0.04, 0.03, 0.005])
+    assert np.allclose(stats.benjamini_hochberg(p)[:4], ref)
 
 
 def test_compare_states_fills_missing_states_with_zero():
