@@ -161,6 +161,13 @@ def _modal_of_mean(texts: Sequence[str]) -> str:
     return max(means, key=means.get)
 
 
+def _distribution(texts: Sequence[str]) -> pd.DataFrame:
+    """Per-trial ``trial, state, share_pct`` from the trials' JSON distributions."""
+    rows = [(i, s, float(v)) for i, t in enumerate(texts) if isinstance(t, str) and t
+            for s, v in json.loads(t).items()]
+    return pd.DataFrame(rows, columns=["trial", "state", "share_pct"])
+
+
 def chain_table(results: pd.DataFrame, parameters: Sequence[str], *,
                 alpha: float = 0.10) -> pd.DataFrame:
     """One row per sweep point of an experiment sweep (the trials' rows aggregated).
@@ -168,24 +175,32 @@ def chain_table(results: pd.DataFrame, parameters: Sequence[str], *,
     For each learning run ``r`` of the chain: ``r_predicted_pct`` and
     ``r_frozen_predicted_pct`` (mean shares of the predicted state), ``r_left_pct``
     (the state the breakdown left), ``r_modal`` (modal state of the mean distribution),
-    ``r_predicted_modal`` (whether that is the predicted state), ``r_effect_p`` and
-    ``r_effect`` (learning above frozen at ``alpha``), ``r_dedicated_pct`` (robots with
-    a dedicated greedy policy at 10 h). ``all_hold`` is true where every run's predicted
-    state is modal and every learning effect holds.
+    ``r_runner_up`` and ``r_modal_p`` (the predicted state against its runner-up, paired
+    within trials: :func:`stats.modal_margin`), ``r_effect_p`` (the paired learning
+    effect: :func:`stats.learning_effect`), ``r_dedicated_pct`` (robots with a dedicated
+    greedy policy at 10 h).
+
+    The many tests of a sweep are corrected: each family of p-values (one per run and
+    claim, over the points) is adjusted by Benjamini-Hochberg (``r_modal_q``,
+    ``r_effect_q``). ``r_predicted_modal`` is whether the predicted state has the largest
+    mean and ``r_modal_q < alpha``; ``r_effect`` is ``r_effect_q < alpha``; ``all_hold``
+    is true where both hold for every run.
 
     Examples
     --------
-    >>> rows = [{"learner.gamma": g, "base__modal": "3:3", "base__predicted_pct": p,
-    ...          "base__left_pct": p, "base__dedicated_pct": 50.0,
-    ...          "base__state_time_json": '{"3:3": %f, "2:4": %f}' % (p, 100 - p),
+    Two points, five trials each; at gamma 0 learning lifts 3:3 in every pair (p = 1/32,
+    2/32 after the correction over two points), at 0.9 it does not.
+
+    >>> rows = [{"learner.gamma": g, "base__modal": "3:3", "base__predicted_pct": p + i,
+    ...          "base__left_pct": p + i, "base__dedicated_pct": 50.0,
+    ...          "base__state_time_json": '{"3:3": %f, "2:4": %f}' % (p + i, 100 - p - i),
     ...          "base-frozen__predicted_pct": 30.0 + i % 2, "base-frozen__modal": "3:3"}
-    ...         for g, p in ((0.0, 60.0), (0.0, 62.0), (0.0, 61.0), (0.9, 31.0), (0.9, 29.0), (0.9, 30.5))
-    ...         for i in range(1)]
+    ...         for g, p in ((0.0, 60.0), (0.9, 30.0)) for i in range(5)]
     >>> t = chain_table(pd.DataFrame(rows), ["learner.gamma"])
     >>> t[["learner.gamma", "base_effect", "all_hold"]].values.tolist()
     [[0.0, True, True], [0.9, False, False]]
     """
-    from tavc_sched.simulation.stats import learning_effect
+    from tavc_sched.simulation.stats import benjamini_hochberg, learning_effect, modal_margin
 
     runs = _runs_in(results)
     out = []
@@ -193,7 +208,6 @@ def chain_table(results: pd.DataFrame, parameters: Sequence[str], *,
         key = key if isinstance(key, tuple) else (key,)
         row: dict[str, Any] = dict(zip(parameters, key, strict=True))
         row["n_trials"] = len(sub)
-        holds = True
         for r in runs:
             learn = sub[f"{r}__predicted_pct"].to_numpy(float)
             frozen = sub[f"{r}-frozen__predicted_pct"].to_numpy(float)
@@ -202,30 +216,50 @@ def chain_table(results: pd.DataFrame, parameters: Sequence[str], *,
             row[f"{r}_left_pct"] = float(np.mean(sub[f"{r}__left_pct"]))
             if f"{r}-frozen__left_pct" in sub:
                 row[f"{r}_frozen_left_pct"] = float(np.mean(sub[f"{r}-frozen__left_pct"]))
+            predicted = _predicted(r)
+            largest, modal_p, runner = False, math.nan, None
             if f"{r}__state_time_json" in sub:
-                row[f"{r}_modal"] = _modal_of_mean(sub[f"{r}__state_time_json"].tolist())
+                texts = sub[f"{r}__state_time_json"].tolist()
+                row[f"{r}_modal"] = _modal_of_mean(texts)
+                dist = _distribution(texts)
+                if predicted is not None and len(dist) and len(sub) >= 2:
+                    m = modal_margin(dist, predicted, alpha=alpha)
+                    largest, modal_p, runner = m["largest"], float(m["p"]), m["runner_up"]
             else:
                 row[f"{r}_modal"] = str(sub[f"{r}__modal"].mode().iloc[0])
-            predicted = _predicted(r)
-            row[f"{r}_predicted_modal"] = bool(row[f"{r}_modal"] == predicted)
+                largest = row[f"{r}_modal"] == predicted
+            row[f"{r}_largest"] = bool(largest)
+            row[f"{r}_runner_up"] = runner
+            row[f"{r}_modal_p"] = modal_p
             eff = (learning_effect(learn, frozen, alpha=alpha) if len(sub) >= 2
-                   else {"p": math.nan, "significant": False})
+                   else {"p": math.nan})
             row[f"{r}_effect_p"] = math.nan if eff["p"] is None else float(eff["p"])
-            row[f"{r}_effect"] = bool(eff["significant"])
             row[f"{r}_dedicated_pct"] = float(np.mean(sub[f"{r}__dedicated_pct"]))
-            holds = holds and row[f"{r}_predicted_modal"] and row[f"{r}_effect"]
-        row["all_hold"] = bool(holds)
         out.append(row)
-    return pd.DataFrame(out)
+    table = pd.DataFrame(out)
+    holds = np.ones(len(table), dtype=bool)
+    for r in runs:
+        for claim in ("modal", "effect"):
+            q = benjamini_hochberg(table[f"{r}_{claim}_p"].tolist())
+            table[f"{r}_{claim}_q"] = q
+        table[f"{r}_predicted_modal"] = table[f"{r}_largest"] & (
+            np.nan_to_num(table[f"{r}_modal_q"], nan=1.0) < alpha)
+        table[f"{r}_effect"] = np.nan_to_num(table[f"{r}_effect_q"], nan=1.0) < alpha
+        holds &= table[f"{r}_predicted_modal"].to_numpy(bool) & table[f"{r}_effect"].to_numpy(bool)
+    table["all_hold"] = holds
+    return table
 
 
 #: How :func:`select_working_set` chooses (stated in the parameter file and the report).
 WORKING_SET_RULE = (
-    "Among the points where every run's predicted state is modal and every learning effect "
-    "holds (all_hold): (1) fewest parameters changed from the paper's; (2) then the smallest "
-    "sum, over the changed parameters, of grid steps from the paper's value (a value not on "
-    "the grid counts as one step); (3) then the smallest largest p-value of the chain's "
-    "learning effects (the most clear-cut).")
+    "Among the points where every run's predicted state has the largest mean share and "
+    "beats its runner-up within trials, and every learning effect holds (both paired "
+    "Wilcoxon signed-rank tests, one-sided, each family of tests corrected over the "
+    "sweep's points by Benjamini-Hochberg at a false-discovery rate of 10 %: all_hold): "
+    "(1) fewest parameters changed from the paper's (the training horizon counts as one); "
+    "(2) then the smallest sum, over the changed parameters, of grid steps from the "
+    "paper's value (a value not on the grid counts as one step); (3) then the smallest "
+    "largest adjusted p of the chain's tests (the most clear-cut).")
 
 
 def select_working_set(table: pd.DataFrame, paper: Mapping[str, Any],
@@ -244,7 +278,8 @@ def select_working_set(table: pd.DataFrame, paper: Mapping[str, Any],
     ok = table[table["all_hold"]]
     if ok.empty:
         return None
-    p_cols = [c for c in table.columns if c.endswith("_effect_p")]
+    p_cols = [c for c in table.columns if c.endswith(("_effect_q", "_modal_q"))] or [
+        c for c in table.columns if c.endswith("_effect_p")]
 
     def steps(name: str, value: Any) -> int:
         values = list(axes.get(name, []))
@@ -372,7 +407,8 @@ def working_set(sweep_file: str | Path, store: str | Path) -> dict[str, Any]:
                          file=str(sweep_file))
     changed = {p: _plain_value(row[p]) for p in spec.parameters if row[p] != paper[p]}
     measured = {c: _plain_value(row[c]) for c in table.columns
-                if c.endswith(("_predicted_pct", "_left_pct", "_effect_p", "_dedicated_pct", "_modal"))
+                if c.endswith(("_predicted_pct", "_left_pct", "_effect_p", "_effect_q", "_modal_p",
+                               "_modal_q", "_runner_up", "_dedicated_pct", "_modal"))
                 or c == "n_trials"}
     record = {
         "name": "working",
