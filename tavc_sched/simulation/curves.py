@@ -63,9 +63,11 @@ class LearningCurve:
     Attributes
     ----------
     points
-        ``horizon_h, run, role, quantity, mean, sd, n, lo, hi``: per horizon and run
-        (learning, frozen twin, random control), the predicted state's share (%) and the
-        performance (value per hour), with the 90 % band of the mean.
+        ``horizon_h, run, role, quantity, mean, sd, n, lo, hi, state``: per horizon and
+        run (learning, frozen twin, random control), the predicted state's share (%) and
+        the performance (value per hour), with the 90 % band of the mean; role
+        ``runner-up`` is the learning run's share of the state its predicted state is
+        tested against (``state``; 2:3 after a high-circuit breakdown).
     effects
         ``horizon_h, quantity, learning_mean, frozen_mean, difference, p, n_nonzero,
         n_positive, significant, test``: the paired learning effects.
@@ -228,8 +230,13 @@ def _breakdown_rules(logs: Sequence[Any]) -> dict[str, int]:
 
 def _control_logs(spec: Any, *, horizons: Sequence[float], trials: int, backend: str,
                   seed: int | None, jobs: int | None, out: Path | None, progress: Any,
-                  executor: Any, scenario_dir: Path) -> dict[str, list[Any]]:
-    """The controls (random, hand-coded) run once at the longest horizon (module docstring)."""
+                  executor: Any, scenario_dir: Path,
+                  cache: dict[tuple, list[Any]]) -> dict[str, list[Any]]:
+    """The controls (random, hand-coded) run once at the longest horizon (module docstring).
+
+    ``cache`` shares them between the curves of one process (the vacancy and no-vacancy
+    curves have base-random in common).
+    """
     from tavc_sched.simulation.experiments import RUNS, _load, run_seed
     from tavc_sched.simulation.runner import run_trials
 
@@ -238,6 +245,10 @@ def _control_logs(spec: Any, *, horizons: Sequence[float], trials: int, backend:
     done: dict[str, list[Any]] = {}      # each control at the longest horizon
     ends: dict[str, list[Any]] = {}      # dependencies at the shortest horizon
     for run in controls:
+        key = ("curve-control", run, short, long_h, trials, backend, seed, str(scenario_dir))
+        if key in cache:
+            done[run] = cache[key]
+            continue
         scenario = _load(run, scenario_dir, {})
         dep = RUNS[run].depends_on
         starts = None
@@ -255,6 +266,7 @@ def _control_logs(spec: Any, *, horizons: Sequence[float], trials: int, backend:
             hours=long_h, starts=starts, jobs=jobs, progress=progress,
             label=f"{run} ({long_h:g} h)", executor=executor, depends_on=dep,
             out=None if out is None else out / f"long-h{long_h:g}" / run)
+        cache[key] = done[run]
     return done
 
 
@@ -324,7 +336,7 @@ def learning_curve(
     cache = {} if cache is None else cache
     controls = _control_logs(spec, horizons=hs, trials=n_trials, backend=backend, seed=seed,
                              jobs=jobs, out=out_path, progress=progress, executor=executor,
-                             scenario_dir=sdir)
+                             scenario_dir=sdir, cache=cache)
     twin = frozen_name(spec.main)
     points, effects, modal, claims, structure, conv = [], [], [], [], [], []
     results: dict[float, Any] = {}
@@ -346,7 +358,8 @@ def learning_curve(
             for quantity, values in quantities.items():
                 mean, sd, lo, hi = _band(values)
                 points.append({"horizon_h": h, "run": run, "role": role, "quantity": quantity,
-                               "mean": mean, "sd": sd, "n": len(values), "lo": lo, "hi": hi})
+                               "mean": mean, "sd": sd, "n": len(values), "lo": lo, "hi": hi,
+                               "state": spec.predicted if quantity == "predicted_share" else None})
         for quantity, eff in result.learning_effect.items():
             effects.append({"horizon_h": h, "quantity": quantity,
                             **{k: eff.get(k) for k in ("learning_mean", "frozen_mean",
@@ -356,6 +369,11 @@ def learning_curve(
             m = modal_margin(dists[spec.main], spec.predicted)
             modal.append({"horizon_h": h, **{k: m.get(k) for k in (
                 "state", "mean", "runner_up", "runner_up_mean", "margin", "p", "holds")}})
+            if m["runner_up"] is not None:
+                mean, sd, lo, hi = _band(_share(dists[spec.main], m["runner_up"]))
+                points.append({"horizon_h": h, "run": spec.main, "role": "runner-up",
+                               "quantity": "predicted_share", "mean": mean, "sd": sd,
+                               "n": n_trials, "lo": lo, "hi": hi, "state": m["runner_up"]})
         claims.append(result.checks.assign(horizon_h=h))
         dep = RUNS[spec.main].depends_on
         if dep is not None:
@@ -423,6 +441,7 @@ def curve_figure(curve: LearningCurve, *, paper: Mapping[str, float] | None = No
     fig, axes = plt.subplots(1, len(quantities), figsize=(5.2 * len(quantities), 3.8),
                              squeeze=False)
     styles = {"tavc": ("-", "k", "learning"), "frozen": ("--", "tab:blue", "frozen twin (α = 0)"),
+              "runner-up": ("-", "tab:grey", "learning: runner-up state"),
               "random": (":", "tab:orange", "random"), "hand-coded": ("-.", "tab:green", "hand-coded")}
     for ax, quantity in zip(axes[0], quantities, strict=True):
         sub = curve.points[curve.points["quantity"] == quantity]

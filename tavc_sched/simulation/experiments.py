@@ -40,7 +40,7 @@ import pandas as pd
 from tavc_sched._errors import ModelError
 from tavc_sched._io import save_figure, write_text, write_with
 from tavc_sched.simulation import metrics, policies, stats
-from tavc_sched.simulation.runner import run_trials, shared_executor
+from tavc_sched.simulation.runner import run_trials, scenario_hash, shared_executor
 
 __all__ = [
     "RunSpec",
@@ -699,9 +699,10 @@ def run_experiment(
                                  f"{n_trials}", key="premade")
             runtimes[run] = 0.0
             continue
-        # Parameter sets change only the learners, so controls are shared between them.
-        key = (run, backend, n_trials, hours, str(sdir), seed,
-               parameters if role in ("tavc", "frozen") else "paper")
+        # Keyed by what the run is (its scenario after the set's overrides), not by the
+        # set's name: controls are shared between parameter sets, and so are learning
+        # runs that two sets define alike (paper-horizon at H is the paper's run at H).
+        key = (run, backend, n_trials, hours, scenario_hash(scenario), seed)
         if key in cache:
             logs[run] = cache[key]
             runtimes[run] = 0.0

@@ -62,7 +62,8 @@ def test_truncated_refuses_bad_hours():
 def test_the_curve_at_a_horizon_is_the_experiment_at_that_horizon():
     curve = learning_curve("vacancy", horizons=(1.0, 2.0), trials=3, jobs=1, progress=False)
     alone = run_experiment("vacancy", trials=3, hours=2.0, jobs=1, progress=False)
-    pts = curve.points[(curve.points["horizon_h"] == 2.0)].set_index(["run", "quantity"])
+    own = curve.points[curve.points["role"] != "runner-up"]
+    pts = own[own["horizon_h"] == 2.0].set_index(["run", "quantity"])
     # The learning run and its twin are the same runs; the random control was cut from a
     # longer run whose base-random ran for the shortest horizon (1 h), so compare it with
     # the experiment at 1 h, where the chains coincide.
@@ -71,7 +72,7 @@ def test_the_curve_at_a_horizon_is_the_experiment_at_that_horizon():
         want = metrics.summarize_state_time(share).set_index("state")["mean"].get("3:2", 0.0)
         assert pts.loc[(run, "predicted_share"), "mean"] == pytest.approx(want)
     first = run_experiment("vacancy", trials=3, hours=1.0, jobs=1, progress=False)
-    pts1 = curve.points[curve.points["horizon_h"] == 1.0].set_index(["run", "quantity"])
+    pts1 = own[own["horizon_h"] == 1.0].set_index(["run", "quantity"])
     for run in ("vacancy", "vacancy-frozen", "vacancy-random"):
         perf = first.performance.loc[first.performance["run"] == run, "value_per_hour"]
         assert pts1.loc[(run, "performance"), "mean"] == pytest.approx(perf.mean())
@@ -79,6 +80,11 @@ def test_the_curve_at_a_horizon_is_the_experiment_at_that_horizon():
     eff = curve.effects.set_index(["horizon_h", "quantity"])
     assert eff.loc[(2.0, "predicted_share"), "p"] == pytest.approx(
         alone.learning_effect["predicted_share"]["p"])
+    # The runner-up line is the learning run's share of the state 3:2 is tested against.
+    runner = curve.points[curve.points["role"] == "runner-up"].set_index("horizon_h")
+    modal = curve.modal.set_index("horizon_h")
+    assert (runner["state"] == modal["runner_up"]).all()
+    assert runner["mean"].to_numpy() == pytest.approx(modal["runner_up_mean"].to_numpy())
     assert set(curve.structure.columns) >= {"trials_with", "rule_dedicated"}
     assert (curve.structure["trials"] == 3).all()
 
