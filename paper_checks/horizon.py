@@ -9,18 +9,27 @@ controls) is H hours long, as ``tavc experiment NAME --hours H`` runs it.
 Rule (:data:`RULE`), applied on the calibration seed set only (the scenarios' own seeds
 and the further validation sets are never used here): for each candidate horizon, run
 the experiments of Tables 1-3 (``base``, ``vacancy``, ``no-vacancy``) as a learning curve
-(:func:`tavc_sched.simulation.curves.learning_curve`); H is the shortest candidate from
-which every *learner claim* of Tables 1-3 holds at that candidate and at every longer one
-(its onset, :func:`~tavc_sched.simulation.curves.onsets`). A learner claim is a claim about
-the allocation or performance the learners reach that the report judges together with a
-paired learning effect: the predicted state modal (above its runner-up, paired), above
-every other state, above random, and performance above random. The vacancy experiment's
-"performance above hand-coded" also carries a learning effect but is left out of the rule:
-it compares the learners with a different controller (a fixed allocation that never
-explores), not learning with its absence, and it fails at every horizon we ran; the
-report shows it at H beside the others. Claims without a learning effect (the random
-control against the binomial, the breakdown bookkeeping, "no-vacancy not different from
-vacancy") are reported at H and do not choose it.
+(:func:`tavc_sched.simulation.curves.learning_curve`). At each candidate, the *learner
+claims* of the three experiments must all hold once their tests are corrected together
+(:func:`holds_corrected`: Holm, family-wise 10 %, over every criterion and every learning
+effect behind them: 18 tests). H is the shortest candidate from which that is true at
+every longer candidate. A learner claim is a claim about the allocation or performance
+the learners reach that the report judges together with a paired learning effect: the
+predicted state modal (above its runner-up, paired), above every other state, above
+random, and performance above random. The vacancy experiment's "performance above
+hand-coded" also carries a learning effect but is left out of the rule: it compares the
+learners with a different controller (a fixed allocation that never explores), not
+learning with its absence, and it fails at every horizon we ran; the report shows it at
+H beside the others. Claims without a learning effect (the random control against the
+binomial, the breakdown bookkeeping, "no-vacancy not different from vacancy") are
+reported at H and do not choose it.
+
+History, kept because it is evidence: the first version of this rule judged each claim
+on its own at 90 %, with no correction for the 18 tests behind "every claim holds". It
+chose 50 h, and 50 h did not validate: on two of four fresh seed sets (the scenarios'
+own and ``--seed 1``) 3:2 did not beat 2:3 after the breakdown. The correction is what
+the project requires of every selection over many tests; the corrected rule was then
+validated on seed sets that neither version had seen (``docs/learning.md``).
 
 The same rule on Table 4's heterogeneous experiment (softmax) gives its horizon, if any
 candidate passes; otherwise the set leaves Table 4 at the paper's length and says so.
@@ -52,12 +61,13 @@ CALIBRATION_SEED = 20261216
 EPSILON_EXPERIMENTS = ("base", "vacancy", "no-vacancy")
 #: Learner claims left out of the rule (see the module docstring).
 EXCLUDED = ("performance above hand-coded (90 %)",)
-RULE = ("The shortest candidate horizon from which every learner claim of Tables 1-3 "
-        "(base, vacancy, no-vacancy: predicted state modal over its runner-up, above every "
-        "other state, above random, performance above random; each with its paired "
-        "learning effect) holds at that candidate and at every longer one, on the "
-        "calibration seed set; 'performance above hand-coded' is reported, not used "
-        "(another controller, not learning against its absence).")
+RULE = ("The shortest candidate horizon from which, at that candidate and at every longer "
+        "one, every learner claim of Tables 1-3 (base, vacancy, no-vacancy: predicted state "
+        "modal over its runner-up, above every other state, above random, performance above "
+        "random; each with its paired learning effect) holds with all 18 tests behind them "
+        "corrected together (Holm, family-wise 10 %), on the calibration seed set; "
+        "'performance above hand-coded' is reported, not used (another controller, not "
+        "learning against its absence).")
 
 
 def learner_claims(claims: pd.DataFrame) -> pd.DataFrame:
@@ -75,30 +85,82 @@ def learner_claims(claims: pd.DataFrame) -> pd.DataFrame:
     return claims[has_effect & ~claims["claim"].isin(EXCLUDED)]
 
 
+def holds_corrected(claims: pd.DataFrame, alpha: float = 0.10) -> bool:
+    """Whether every learner claim holds once the many tests behind them are corrected.
+
+    The family is every distinct test behind the learner claims of one horizon: each
+    claim's criterion (``p``) and each learning effect (``effect_p``, once per effect and
+    experiment). Holm's correction at ``alpha`` (family-wise) must pass them all; a
+    modal claim whose predicted state is not even the largest mean enters with p = 1.
+
+    Examples
+    --------
+    Two criteria and one effect, p = 0.01, 0.02, 0.04: Holm multiplies by 3, 2 and 1,
+    giving 0.03, 0.04, 0.04; all below 0.10. With a fourth test at 0.09 the smallest is
+    multiplied by 4 and the 0.09 stays 0.09: still all below.
+
+    >>> c = pd.DataFrame({"experiment": "base", "claim": ["a", "b"], "p": [0.01, 0.02],
+    ...                   "effect": ["predicted_share"] * 2, "effect_p": [0.04, 0.04]})
+    >>> holds_corrected(c)
+    True
+    >>> holds_corrected(c.assign(p=[0.01, 0.2]))
+    False
+    """
+    from tavc_sched.simulation.stats import holm
+
+    tests: dict[tuple, float] = {}
+    for row in claims.itertuples(index=False):
+        tests[(row.experiment, "criterion", row.claim)] = 1.0 if pd.isna(row.p) else float(row.p)
+        tests[(row.experiment, "effect", row.effect)] = (
+            1.0 if pd.isna(row.effect_p) else float(row.effect_p))
+    if not tests:
+        return False
+    return bool((holm(list(tests.values())) < alpha).all())
+
+
 def horizon_from(curves: Sequence[Any]) -> tuple[float | None, pd.DataFrame]:
-    """The rule applied to learning curves; returns H (or None) and the per-claim onsets.
+    """The rule applied to learning curves; returns H (or None) and a per-horizon table.
+
+    The table has, per candidate horizon, ``learner_claims`` (how many), ``held``
+    (holding one by one at 90 %) and ``holds_corrected`` (:func:`holds_corrected` over
+    every experiment's learner claims at that horizon). H is the shortest horizon from
+    which ``holds_corrected`` is true at every longer candidate.
 
     Examples
     --------
     >>> from types import SimpleNamespace
-    >>> claims = pd.DataFrame({"horizon_h": [10.0, 50.0, 10.0, 50.0],
-    ...                        "claim": ["modal state"] * 2 + ["3:3 share above random (90 %)"] * 2,
-    ...                        "learning_effect": [False, True, True, True],
-    ...                        "holds": [False, True, True, True]})
-    >>> h, table = horizon_from([SimpleNamespace(experiment="base", claims=claims)])
-    >>> h, table["onset_h"].tolist()
-    (50.0, [50.0, 10.0])
+    >>> def claims(p):
+    ...     return pd.DataFrame({"horizon_h": [10.0, 50.0], "claim": "modal state",
+    ...                          "learning_effect": [True, True], "holds": [p[0] < 0.1, True],
+    ...                          "p": p, "effect": "predicted_share", "effect_p": [0.01, 0.01]})
+    >>> h, table = horizon_from([SimpleNamespace(experiment="base", claims=claims([0.5, 0.01]))])
+    >>> h, table["holds_corrected"].tolist()
+    (50.0, [False, True])
     """
     from tavc_sched.simulation.curves import onsets
 
+    frames = [learner_claims(curve.claims).assign(experiment=curve.experiment)
+              for curve in curves]
+    every = pd.concat(frames, ignore_index=True)
     rows = []
-    for curve in curves:
-        table = onsets(learner_claims(curve.claims))
-        rows.append(table.assign(experiment=curve.experiment))
-    table = pd.concat(rows, ignore_index=True)[["experiment", "claim", "onset_h", "holds_at_h"]]
-    if table.empty or table["onset_h"].isna().any():
+    for h, sub in every.groupby("horizon_h", sort=True):
+        rows.append({"horizon_h": float(h), "learner_claims": len(sub),
+                     "held": int(sub["holds"].astype(bool).sum()),
+                     "holds_corrected": holds_corrected(sub)})
+    table = pd.DataFrame(rows, columns=["horizon_h", "learner_claims", "held",
+                                        "holds_corrected"])
+    if table.empty:
         return None, table
-    return float(table["onset_h"].max()), table
+    onset = onsets(table.assign(claim="all", holds=table["holds_corrected"]))["onset_h"].iloc[0]
+    return (None if pd.isna(onset) else float(onset)), table
+
+
+def claim_onsets(curves: Sequence[Any]) -> pd.DataFrame:
+    """Per experiment and learner claim, its onset (one test at a time, for the report)."""
+    from tavc_sched.simulation.curves import onsets
+
+    rows = [onsets(learner_claims(c.claims)).assign(experiment=c.experiment) for c in curves]
+    return pd.concat(rows, ignore_index=True)[["experiment", "claim", "onset_h", "holds_at_h"]]
 
 
 def choose(*, out: str | Path | None = None, jobs: int | None = None, progress: bool = True,
@@ -116,9 +178,12 @@ def choose(*, out: str | Path | None = None, jobs: int | None = None, progress: 
                           out=None if base is None else base / "heterogeneous")
     h_eps, table_eps = horizon_from(eps)
     h_soft, table_soft = horizon_from([soft])
-    return {"epsilon": h_eps, "softmax": h_soft, "onsets": pd.concat(
-        [table_eps.assign(rule="epsilon"), table_soft.assign(rule="softmax")],
-        ignore_index=True), "curves": [*eps, soft]}
+    return {"epsilon": h_eps, "softmax": h_soft,
+            "horizons": pd.concat([table_eps.assign(rule="epsilon"),
+                                   table_soft.assign(rule="softmax")], ignore_index=True),
+            "onsets": pd.concat([claim_onsets(eps).assign(rule="epsilon"),
+                                 claim_onsets([soft]).assign(rule="softmax")], ignore_index=True),
+            "curves": [*eps, soft]}
 
 
 def _plain(v: Any) -> Any:
@@ -144,6 +209,8 @@ def write(choice: dict[str, Any], path: str | Path) -> Path:
         horizon["softmax"] = choice["softmax"]
     onsets = [{k: _plain(v) for k, v in row.items()}
               for row in choice["onsets"].to_dict(orient="records")]
+    horizons = [{k: _plain(v) for k, v in row.items()}
+                for row in choice["horizons"].to_dict(orient="records")]
     data = {
         "parameters": {
             "name": "paper-horizon",
@@ -157,6 +224,7 @@ def write(choice: dict[str, Any], path: str | Path) -> Path:
             "softmax": ("chosen by the same rule on Table 4" if choice["softmax"] is not None
                         else "no candidate passes the rule on Table 4: its experiment keeps "
                              "the paper's length"),
+            "horizons": horizons,
             "onsets": onsets,
         },
         "horizon": horizon,
@@ -178,6 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     choice = choose(out=args.out, jobs=args.jobs)
     with pd.option_context("display.width", 200, "display.max_colwidth", 70):
         print(choice["onsets"].to_string(index=False))
+        print(choice["horizons"].to_string(index=False))
     print(f"H (Tables 1-3, epsilon-greedy): {choice['epsilon']}; "
           f"H (Table 4, softmax): {choice['softmax']}")
     if args.out:

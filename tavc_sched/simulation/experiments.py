@@ -1043,15 +1043,22 @@ def _claims(spec, dists, performance, baseline, logs, windows, effects):
         return frame
 
     def check(claim: str, expected: str, observed: str, holds: bool,
-              effect: Mapping[str, Any] | None = None, unit: str = " %") -> None:
+              effect: Mapping[str, Any] | None = None, unit: str = " %",
+              p: float | None = None) -> None:
         # A claim about the learners needs its learning effect too (LEARNING_CRITERION).
+        # ``p`` is the criterion's one-sided p where it is a test, ``effect_p`` the
+        # learning effect's: a selection over many claims corrects them (Holm).
         row = {"claim": claim, "expected": expected, "observed": observed,
-               "paper_criterion": bool(holds), "learning_effect": None, "holds": bool(holds)}
+               "paper_criterion": bool(holds), "learning_effect": None, "holds": bool(holds),
+               "p": None if p is None or not np.isfinite(p) else float(p), "effect_p": None,
+               "effect": None}
         if effect is not None:
             row["expected"] = f"{expected}; {LEARNING_CRITERION}"
             row["observed"] = f"{observed}; {_effect_text(effect, unit)}"
             row["learning_effect"] = bool(effect["significant"])
             row["holds"] = bool(holds) and bool(effect["significant"])
+            row["effect_p"] = effect["p"]
+            row["effect"] = next((k for k, v in effects.items() if v is effect), None)
         checks.append(row)
 
     d_main, d_ctrl = dists[main], dists[control]
@@ -1081,20 +1088,25 @@ def _claims(spec, dists, performance, baseline, logs, windows, effects):
     if predicted is not None and spec.name != "heterogeneous":
         margin = stats.modal_margin(d_main, predicted)
         check("modal state", f"{predicted}; {MODAL_CRITERION}",
-              f"largest mean {modal}; {_modal_text(margin)}", margin["holds"], share_effect)
+              f"largest mean {modal}; {_modal_text(margin)}", margin["holds"], share_effect,
+              p=margin["p"] if margin["largest"] else 1.0)
         t = add(f"{predicted}: main > random (Student)", stats.two_sample_test(
             _share(d_main, predicted), _share(d_ctrl, predicted),
             alternative="greater", names=(main, control), state=predicted))
         check(f"{predicted} share above random (90 %)", "p < 0.10",
-              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]), share_effect)
+              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]), share_effect,
+              p=float(t["p"].iloc[0]))
     if spec.name != "hand-coded":
         n_sig = int(modal_rows["significant"].sum())
+        # Every comparison must hold, so the claim's p is the largest of them.
         check("modal state significantly above every other state", f"all {len(modal_rows)}",
-              f"{n_sig} of {len(modal_rows)}", n_sig == len(modal_rows), share_effect)
+              f"{n_sig} of {len(modal_rows)}", n_sig == len(modal_rows), share_effect,
+              p=float(modal_rows["p"].max()) if len(modal_rows) else None)
     check("performance above random (90 %)", "p < 0.10",
           f"{perf_student['mean_a'].iloc[0]:.0f} vs {perf_student['mean_b'].iloc[0]:.0f} "
           f"value/h, p = {perf_student['p'].iloc[0]:.3g}",
-          bool(perf_student["significant"].iloc[0]), perf_effect, unit=" value/h")
+          bool(perf_student["significant"].iloc[0]), perf_effect, unit=" value/h",
+          p=float(perf_student["p"].iloc[0]))
 
     ctrl_mean = metrics.summarize_state_time(d_ctrl).set_index("state")["mean"]
     tv = metrics.total_variation(ctrl_mean.to_dict(),
@@ -1119,7 +1131,7 @@ def _claims(spec, dists, performance, baseline, logs, windows, effects):
         check("performance above hand-coded (90 %)", "p < 0.10",
               f"{t['mean_a'].iloc[0]:.0f} vs {t['mean_b'].iloc[0]:.0f} value/h, "
               f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]), perf_effect,
-              unit=" value/h")
+              unit=" value/h", p=float(t["p"].iloc[0]))
         drop = _period_perf(logs["vacancy"], 0.0, windows["vacancy"][0])
         t = add("performance drop: vacancy convergence < base stable (Student)",
                 stats.two_sample_test(drop, _perf(performance, "base"), alternative="less",
@@ -1147,7 +1159,7 @@ def _claims(spec, dists, performance, baseline, logs, windows, effects):
             _share(d_main, predicted), _share(d_ctrl, predicted), alternative="greater",
             names=(main, control), state=predicted))
         check(f"{predicted} share above random (90 %)", "p < 0.10", f"p = {t['p'].iloc[0]:.3g}",
-              bool(t["significant"].iloc[0]), share_effect)
+              bool(t["significant"].iloc[0]), share_effect, p=float(t["p"].iloc[0]))
         q = metrics.q_summary(logs[main], states="circuits")
         if len(q):
             gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
