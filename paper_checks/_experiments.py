@@ -22,6 +22,11 @@ from tavc_sched.simulation.metrics import total_variation
 QUICK_TRIALS = 5
 QUICK_HOURS = {"base": 4.0, "vacancy": 4.0, "no-vacancy": 4.0, "hand-coded": 4.0, "heterogeneous": 8.0}
 
+#: Further validation seed sets (``--seed N``) of the paper-horizon and working parameter
+#: sets, fixed before either selection ran and never used by one: the report judges each
+#: set on the scenarios' own seeds and on these.
+FRESH_SEEDS = (4, 5)
+
 
 def trials_dir(ctx: Context, backend: str, *, cross: bool = False) -> Path:
     """Where the trials of ``backend`` are stored: ``DIR/trials/<backend>/<kind>-<fp>``.
@@ -63,32 +68,136 @@ def experiment(ctx: Context, name: str, parameters: str = "paper", seed: int | N
                    "cache": cache, "out": trials_dir(ctx, ctx.backend),
                    "parameters": parameters, "seed": seed}
         if ctx.quick:
-            options.update(trials=QUICK_TRIALS, hours=QUICK_HOURS[name])
+            # A set's training horizon keeps its ratio to the paper's length.
+            scale = 1.0 if isinstance(parameters, dict) else _horizon_ratio(parameters, name)
+            options.update(trials=QUICK_TRIALS, hours=QUICK_HOURS[name] * scale)
         return run_experiment(name, **options)
 
     return ctx.shared(f"experiment:{name}:{parameters}:{seed}", make)
 
 
-def parameter_sets(ctx: Context, extra_seeds: Sequence[int] = ()) -> list[tuple[str, str, int | None]]:
+def _horizon_ratio(parameters: str, name: str) -> float:
+    """H / the paper's trial length for set ``parameters`` on experiment ``name`` (1: none).
+
+    Examples
+    --------
+    >>> _horizon_ratio("paper", "base")
+    1.0
+    """
+    from tavc_sched.simulation.experiments import (
+        EXPERIMENTS,
+        RUNS,
+        SCENARIO_DIR,
+        _load,
+        parameter_overrides,
+    )
+
+    spec = EXPERIMENTS[name]
+    if not RUNS[spec.main].learns:
+        return 1.0
+    scenario = _load(spec.main, SCENARIO_DIR, {})
+    h = parameter_overrides(parameters)["horizon"].get(scenario.learner.selection)
+    return 1.0 if h is None else float(h) / float(scenario.hours)
+
+
+def parameter_sets(ctx: Context, extra_seeds: Sequence[int] = (),
+                   sets: Sequence[str] = ("paper-horizon", "working"),
+                   ) -> list[tuple[str, str, int | None]]:
     """The (label, parameter set, seed) triples a table check reports.
 
-    Always the paper's parameters on the run's seeds; when ``models/parameters/working.toml``
-    exists, also the working set on the same (validation) seeds, which its selection never
-    saw, on the calibration seeds it was selected on, and on each of ``extra_seeds``
-    (further validation sets).
+    Always the paper's parameters on the run's seeds; for each of ``sets`` whose file
+    exists in ``models/parameters/``, also that set on the same (validation) seeds, which
+    its selection never saw, on the calibration seeds it was selected on (the working
+    set: its numbers there are what chose it), and on each of ``extra_seeds`` (further
+    validation sets).
     """
     from tavc_sched.simulation.experiments import PARAMETERS_DIR
+    from tavc_sched.simulation.scenario import read_toml
 
-    sets = [("paper", "paper", None)]
-    path = PARAMETERS_DIR / "working.toml"
-    if path.is_file():
-        from tavc_sched.simulation.scenario import read_toml
+    out = [("paper", "paper", None)]
+    for name in sets:
+        path = PARAMETERS_DIR / f"{name}.toml"
+        if not path.is_file():
+            continue
+        out.append((f"{name}, validation seeds", name, None))
+        if name == "working":
+            cal = int(read_toml(path)["parameters"]["calibration_seed"])
+            out.append((f"{name}, calibration seeds", name, cal))
+        out += [(f"{name}, validation seeds {s}", name, s) for s in extra_seeds]
+    return out
 
-        cal = int(read_toml(path)["parameters"]["calibration_seed"])
-        sets += [("working, validation seeds", "working", None),
-                 ("working, calibration seeds", "working", cal)]
-        sets += [(f"working, validation seeds {s}", "working", s) for s in extra_seeds]
-    return sets
+
+def curve_horizons(ctx: Context, name: str) -> tuple[float, ...]:
+    """The horizons of a table's learning curve in this reproduce run.
+
+    The curve's defaults (10-100 h) plus the paper-horizon set's H for these learners;
+    with ``--quick``, the quick run's hours, doubled and quadrupled.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> curve_horizons(Context(out=Path("D"), quick=True), "base")
+    (4.0, 8.0, 16.0)
+    """
+    if ctx.quick:
+        h = QUICK_HOURS[name]
+        return (h, 2 * h, 4 * h)
+    from tavc_sched.simulation.curves import DEFAULT_HORIZONS
+    from tavc_sched.simulation.experiments import (
+        EXPERIMENTS,
+        SCENARIO_DIR,
+        _load,
+        parameter_overrides,
+    )
+
+    spec = EXPERIMENTS[name]
+    scenario = _load(spec.main, SCENARIO_DIR, {})
+    extra = {float(scenario.hours)}
+    try:
+        horizon = parameter_overrides("paper-horizon")["horizon"]
+    except Exception:  # no paper-horizon file: the defaults only
+        horizon = {}
+    if scenario.learner.selection in horizon:
+        extra.add(float(horizon[scenario.learner.selection]))
+    return tuple(sorted({*DEFAULT_HORIZONS, *extra}))
+
+
+def curve(ctx: Context, name: str):
+    """The learning curve of experiment ``name``: the paper's parameters, the run's seeds.
+
+    Shared through the context (the curves of Tables 2 and 3 have runs in common) and
+    stored under ``DIR/trials/<backend>/<mode>/curves/<name>`` (resumable).
+    """
+    from tavc_sched.simulation.curves import learning_curve
+
+    cache = ctx.shared("experiment-cache", dict)
+
+    def make():
+        options = {"backend": ctx.backend, "jobs": ctx.jobs, "progress": not ctx.quiet,
+                   "cache": cache, "seed": ctx.run_seed,
+                   "out": trials_dir(ctx, ctx.backend) / "curves" / name,
+                   "horizons": curve_horizons(ctx, name)}
+        if ctx.quick:
+            options["trials"] = QUICK_TRIALS
+        return learning_curve(name, **options)
+
+    return ctx.shared(f"curve:{name}", make)
+
+
+def curve_claims(source: str, c) -> list[Claim]:
+    """The curve's findings as report rows: each learner claim's onset (info)."""
+    rows = []
+    learner = c.claims[c.claims["learning_effect"].map(lambda v: v is not None and not pd.isna(v))]
+    table = c.onset[c.onset["claim"].isin(set(learner["claim"]))]
+    for row in table.itertuples(index=False):
+        onset = ("does not hold at the longest horizon" if pd.isna(row.onset_h)
+                 else f"holds from {row.onset_h:g} h on")
+        held = ", ".join(f"{h:g}" for h in row.holds_at_h) or "none"
+        rows.append(Claim(f"{source} [learning curve]", f"{row.claim}: onset over training time",
+                          "the paper trains 10 h", f"{onset} (holds at: {held} h)",
+                          "reported, no criterion (onset: holds at H and every longer horizon)",
+                          "info", must_hold=False))
+    return rows
 
 
 def learning_note() -> str:
@@ -190,13 +299,39 @@ def quick_note(ctx: Context) -> list[str]:
             "significance tests have less power than with the paper's counts."]
 
 
+def save_curve(ctx: Context, c, name: str, paper: Mapping[str, list]) -> dict[str, str]:
+    """The learning curve's figure, with the paper's 10-h figure of the predicted state."""
+    share = dict(zip(paper["states"], paper["tavc_mu"], strict=True)).get(c.predicted)
+    fig = c.figure(paper=None if share is None else {"predicted_share": share, "horizon_h": 10.0})
+    path = ctx.figure_path(f"{name}_curve")
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    caption = (f"{name}: learning curve of the predicted state {c.predicted} and performance over "
+               "the training horizon, learning against its frozen twin and random, 90 % bands; "
+               "red cross: the paper's figure at 10 h")
+    return {caption: str(path.relative_to(ctx.out))}
+
+
 def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, source: str,
                 paper: Mapping[str, list], rows: tuple[tuple[str, str], ...],
-                captions: Mapping[str, str], extra_seeds: Sequence[int] = ()) -> CheckResult:
-    """One check of Tables 1-4: paper beside ours, the measured claims, TV distances."""
+                captions: Mapping[str, str], extra_seeds: Sequence[int] = FRESH_SEEDS,
+                sets: Sequence[str] = ("paper-horizon", "working")) -> CheckResult:
+    """One check of Tables 1-4: paper beside ours, the measured claims, TV distances, the
+    learning curve, and the other parameter sets on their seed sets."""
     tables, claims, figures = {}, [], {}
     notes = [learning_note(), *quick_note(ctx)]
-    for label, parameters, seed in parameter_sets(ctx, extra_seeds):
+    c = curve(ctx, experiment_name)
+    figures.update(save_curve(ctx, c, name, paper))
+    tables["learning_curve"] = c.points
+    tables["learning_curve_effects"] = c.effects
+    if len(c.modal):
+        tables["learning_curve_modal"] = c.modal
+    tables["learning_curve_onset"] = c.onset
+    if len(c.structure):
+        tables["base_end_structure"] = c.structure
+    tables["convergence_fixed_vs_measured"] = c.convergence
+    claims += curve_claims(source, c)
+    for label, parameters, seed in parameter_sets(ctx, extra_seeds, sets):
         result = experiment(ctx, experiment_name, parameters, seed)
         tag = "" if parameters == "paper" else f" [{label}]"
         suffix = "" if parameters == "paper" else "__" + label.replace(", ", "_").replace(" ", "_")

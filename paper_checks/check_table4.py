@@ -12,6 +12,10 @@ TITLE = "Table 4 / Fig. 9: heterogeneous robots with softmax (f:s states)"
 
 #: A third seed set for Table 4 (besides the scenarios' own and the calibration seeds).
 EXTRA_SEED = 1
+#: The parameter sets Table 4 reports besides the paper's: the working set's softmax
+#: scale. (paper-horizon gives softmax no horizon: no candidate passed its rule on
+#: Table 4, so it would repeat the paper's runs.)
+SETS = ("working",)
 
 
 @timed
@@ -26,9 +30,9 @@ def run(ctx: Context) -> CheckResult:
         captions={"state_time": "State-time distributions, heterogeneous robots",
                   "performance": "Performance, heterogeneous robots",
                   "difference": "Fig. 9: difference to random allocation (absolute and relative)"},
-        extra_seeds=(EXTRA_SEED,),
+        extra_seeds=(EXTRA_SEED,), sets=SETS,
     )
-    for label, parameters, seed in parameter_sets(ctx, extra_seeds=(EXTRA_SEED,)):
+    for label, parameters, seed in parameter_sets(ctx, extra_seeds=(EXTRA_SEED,), sets=SETS):
         r = experiment(ctx, "heterogeneous", parameters, seed)
         state, value = largest_relative_increase(r.run_table("heterogeneous"),
                                                  r.run_table("heterogeneous-random"))

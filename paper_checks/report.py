@@ -262,29 +262,48 @@ SUMMARY_SENTENCES = {
 
 
 def _table_sentences(results: Sequence[CheckResult]) -> list[str]:
+    """Per table: what holds at the paper's 10 h, at paper-horizon's H, under the working
+    set (each on its seed sets), and the learning curve's onsets."""
     lines = []
     claims = [c for r in results for c in r.claims]
     for table, label in SUMMARY_SENTENCES.items():
-        paper = [c for c in claims if c.source == table and c.verdict in ("pass", "fail")]
-        working = [c for c in claims if c.source == f"{table} [working, validation seeds]"
-                   and c.verdict in ("pass", "fail")]
+        paper = _judged(c for c in claims if c.source == table)
         if not paper:
             continue
         held = sum(c.verdict == "pass" for c in paper)
-        text = (f"- **{label}**: with the paper's parameters {held} of {len(paper)} claims hold"
-                f"{_which_fail(paper)}")
-        if working:
-            w_held = sum(c.verdict == "pass" for c in working)
-            only = [c.statement for c in working if c.verdict == "pass"
-                    and any(p.statement == c.statement and p.verdict == "fail" for p in paper)]
-            text += (f"; with the working set on fresh seeds {w_held} of {len(working)}"
-                     f"{_which_fail(working)}")
-            text += (f"; only the working set gives: {'; '.join(only)}." if only
-                     else "; the working set adds none.")
-        else:
-            text += "."
+        text = (f"- **{label}**: at the paper's 10 h with its parameters {held} of {len(paper)} "
+                f"claims hold{_which_fail(paper)}.")
+        for name, what in (("paper-horizon", _horizon_text()), ("working", "the working set")):
+            by_seeds = {}
+            for c in claims:
+                prefix = f"{table} [{name}, "
+                if c.source.startswith(prefix) and c.verdict in ("pass", "fail"):
+                    by_seeds.setdefault(c.source[len(prefix):-1], []).append(c)
+            if by_seeds:
+                parts = [f"{sum(c.verdict == 'pass' for c in cs)} of {len(cs)} on the {seeds}"
+                         f"{_which_fail(cs)}" for seeds, cs in by_seeds.items()]
+                text += f" With {what}: " + "; ".join(parts) + "."
+        onsets = [c for c in claims if c.source == f"{table} [learning curve]"]
+        if onsets:
+            text += " Learning curve (paper's parameters): " + "; ".join(
+                f"{c.statement.split(':')[0]} {c.ours.split(' (')[0]}" for c in onsets) + "."
         lines.append(text)
     return lines
+
+
+def _judged(claims: Any) -> list[Claim]:
+    return [c for c in claims if c.verdict in ("pass", "fail")]
+
+
+def _horizon_text() -> str:
+    """``paper-horizon (H = 50 h)``, read from the parameter file."""
+    try:
+        from tavc_sched.simulation.experiments import parameter_overrides
+
+        h = parameter_overrides("paper-horizon")["horizon"].get("epsilon")
+    except Exception:  # no file: the set is not reported anyway
+        h = None
+    return "paper-horizon" + (f" (the paper's learners trained H = {h:g} h)" if h else "")
 
 
 def _which_fail(claims: Sequence[Claim]) -> str:
