@@ -366,10 +366,13 @@ def _count_matrix(log: Any, space: StateSpace) -> tuple[np.ndarray, np.ndarray, 
     def column(code: np.ndarray, mask: np.ndarray) -> np.ndarray:
         return g[mask] * (k + 1) + np.where(code[mask] == _UNDEFINED, k, code[mask])
 
+    # Each row has at most one old and one new location, so within each statement the
+    # (row, column) pairs are distinct and plain fancy indexing adds exactly (np.add.at,
+    # which also handles repeats, is several times slower).
     has_old = old != _ABSENT
-    np.add.at(delta, (idx[has_old], column(old, has_old)), -1)
+    delta[idx[has_old], column(old, has_old)] -= 1
     has_new = codes != _ABSENT
-    np.add.at(delta, (idx[has_new], column(codes, has_new)), 1)
+    delta[idx[has_new], column(codes, has_new)] += 1
     counts = np.cumsum(delta, axis=0).reshape(len(who), n_groups, k + 1)
     return times, counts[:, :, :k], counts[:, :, k].sum(axis=1)
 
@@ -458,6 +461,68 @@ def state_intervals(
     return frame.reset_index(drop=True)
 
 
+def _digits(keys: np.ndarray, base: int, width: int) -> list[str]:
+    """``"a:b:..."`` labels of integer keys written in ``base`` with ``width`` digits.
+
+    Examples
+    --------
+    >>> _digits(np.array([4, 6]), 3, 2)
+    ['1:1', '2:0']
+    """
+    out = []
+    for key in keys.tolist():
+        digits = []
+        for _ in range(width):
+            key, d = divmod(int(key), base)
+            digits.append(d)
+        out.append(":".join(map(str, reversed(digits))))
+    return out
+
+
+def _state_durations(log: Any, space: StateSpace, start_h: float, end_h: float | None
+                     ) -> tuple[pd.Series, float, list[str]]:
+    """Seconds per state label in the window, undefined seconds, and the present labels.
+
+    The durations :func:`state_intervals` gives, summed per state with the same pandas
+    sum, from one compiled pass (:func:`_state_kernel.state_keys`) that keys every
+    change by an integer instead of building a label per interval; only the distinct
+    keys get a label.
+    """
+    from tavc_sched.simulation._state_kernel import state_keys
+
+    a, b = _window(log, start_h, end_h)
+    times, who, codes = _location_arrays(log)
+    if len(times) == 0:
+        return pd.Series(dtype=float), 0.0, []
+    k = space.n_circuits
+    if codes.max(initial=0) >= k:
+        raise ModelError(f"a visit names circuit {codes.max()} but there are {k} circuits")
+    ids, index = np.unique(who, return_inverse=True)
+    groups = _robot_groups(_table(log, "robots"), space)
+    group = np.array([groups.get(int(r), 0) for r in ids], dtype=np.int64)[index]
+    n_groups = max(1, len(space.groups)) if space.by == "group" else 1
+    keys, undefined, present = state_keys(
+        index.astype(np.int64), codes.astype(np.int64), group, len(ids), n_groups, k,
+        space.by == "circuit", space.circuit, _ABSENT, _UNDEFINED)
+    last = np.r_[times[1:] != times[:-1], True]
+    times, keys, undefined, present = times[last], keys[last], undefined[last], present[last]
+    ends = np.r_[times[1:], max(b, times[-1])]
+    lo, hi = np.maximum(times, a), np.minimum(ends, b)
+    keep = hi > lo
+    duration = (hi - lo)[keep]
+    keys, undefined, present = keys[keep], undefined[keep], present[keep]
+    defined = undefined == 0
+    undefined_s = float(pd.Series(duration[~defined]).sum())
+    base = len(ids) + 1
+    per_key = pd.Series(duration[defined]).groupby(keys[defined]).sum()
+    width = k if space.by == "circuit" else n_groups
+    by_label = pd.Series(per_key.to_numpy(), index=_digits(per_key.index.to_numpy(), base, width),
+                         dtype=float)
+    present_width = 1 if space.by == "circuit" else n_groups
+    present_labels = _digits(np.unique(present[defined]), base, present_width)
+    return by_label, undefined_s, present_labels
+
+
 def _present_dict(present: str, space: StateSpace) -> dict[str | None, int]:
     counts = [int(x) for x in present.split(":")]
     if space.by == "circuit":
@@ -533,15 +598,13 @@ def state_time(
     [0.0, 75.0, 25.0]
     """
     space = state_space(log, by, circuit)
-    iv = state_intervals(log, start_h=start_h, end_h=end_h, by=space.by, circuit=space.circuit)
-    defined = iv[iv["state"].notna()]
-    times = defined.groupby("state")["duration_s"].sum()
-    labels = possible_states(defined["present"], space, observed=times.index)
+    times, undefined_s, presents = _state_durations(log, space, start_h, end_h)
+    labels = possible_states(presents, space, observed=times.index)
     time_s = np.array([float(times.get(label, 0.0)) for label in labels])
     total = time_s.sum()
     share = 100.0 * time_s / total if total > 0 else np.full(len(labels), np.nan)
     out = pd.DataFrame({"state": labels, "time_s": time_s, "share_pct": share})
-    out.attrs["undefined_s"] = float(iv.loc[iv["state"].isna(), "duration_s"].sum())
+    out.attrs["undefined_s"] = undefined_s
     out.attrs["by"] = space.by
     return out
 
