@@ -77,7 +77,7 @@ def figure(frame: pd.DataFrame, predicted: str = "3:2"):
     ax.minorticks_off()
     ax.set_xlabel("training horizon H (h)")
     ax.set_ylabel(f"{predicted} share after the breakdown (%)")
-    ax.set_title("Vacancy: the learning curve shifts with the reward unit\n"
+    ax.set_title("Vacancy: the learning curve at three reward units\n"
                  "(Q-init ±0.1; paper's α, γ, ε; the scenarios' seeds)", fontsize=10)
     ax.legend(fontsize=7)
     fig.tight_layout()
