@@ -1,43 +1,104 @@
-"""``tavc experiment`` and ``tavc reproduce`` on Ctrl-C: one line, exit 130, and a rerun resumes."""
+"""``tavc experiment`` and ``tavc reproduce`` on Ctrl-C: one line, exit 130, and a rerun resumes.
+
+Ctrl-C is what a terminal sends: SIGINT to the whole process group, the worker processes
+included (``group_interrupt``), at start-up (workers starting), mid-run and during the
+shutdown (a second Ctrl-C right after the first).
+"""
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
+import random
 import time
 from pathlib import Path
 
 import pytest
+from group_interrupt import Command, assert_one_line_exit_130
+
+#: Trials long enough (10 h, about 0.1 s each) that two workers are still busy when
+#: the test interrupts, short enough that a rerun finishes in seconds.
+RUN = ("experiment", "base", "--hours", "10", "--jobs", "2", "--quiet")
 
 
-def _finished(store: Path) -> set[str]:
-    return {p.parent.name + "/" + p.name for p in store.rglob("trial_[0-9][0-9][0-9][0-9]")}
+def _trials(out: Path) -> dict[Path, bytes]:
+    return {p: p.read_bytes() for p in out.rglob("trial_[0-9][0-9][0-9][0-9]/*") if p.is_file()}
+
+
+def _finished(out: Path) -> int:
+    return sum(1 for _ in out.rglob("trial_[0-9][0-9][0-9][0-9]"))
+
+
+def _kept(out: Path) -> str:
+    return (f"tavc experiment: interrupted; finished trials are kept in {out}, run the same "
+            "command again to resume")
+
+
+@pytest.mark.parametrize("moment", ["start-up", "mid-run", "shutdown"])
+def test_ctrl_c_to_the_process_group_is_one_line_and_exit_130(tmp_path, moment):
+    out = tmp_path / "out"
+    cmd = Command(*RUN, "--trials", "30", "--out", str(out))
+    if moment == "start-up":  # workers are starting (importing), no trial has finished
+        cmd.wait_for(cmd.workers)
+        assert _finished(out) == 0
+    else:
+        cmd.wait_for(lambda: _finished(out) >= 2)
+    cmd.interrupt(again_after=0.1 if moment == "shutdown" else None)
+    assert_one_line_exit_130(cmd, _kept(out))
+    if moment == "mid-run":
+        # The same command resumes: finished trials are loaded, none is run again.
+        before = _trials(out)
+        rerun = Command(*RUN, "--trials", "30", "--out", str(out))
+        assert rerun.finish(timeout=300) == 0, rerun.stderr
+        assert all(p.read_bytes() == data for p, data in before.items())
+        assert _finished(out) == 3 * 30  # base, base-random, base-frozen
+
+
+def test_without_out_ctrl_c_says_nothing_was_kept_and_how_to_keep_it(tmp_path):
+    cmd = Command(*RUN[:-1], "--trials", "30")  # progress lines show how far it got
+    cmd.wait_for(lambda: any(line.startswith("base ") and not line.startswith("base 0/")
+                             for line in cmd.lines))
+    cmd.interrupt()
+    assert_one_line_exit_130(
+        cmd, "tavc experiment: interrupted; nothing was kept (trials are stored only with "
+             "--out DIR, and rerunning with the same --out resumes)")
+
+
+def test_without_out_a_finished_experiment_says_nothing_was_stored(tmp_path):
+    cmd = Command("experiment", "base", "--trials", "2", "--hours", "0.2", "--jobs", "1",
+                  "--quiet")
+    assert cmd.finish(timeout=300) == 0, cmd.stderr
+    assert cmd.messages() == [
+        "tavc experiment: results not stored: add --out DIR to keep them and to resume"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command", [
-    ["experiment", "base", "--trials", "40", "--hours", "2"],
-    ["reproduce", "--only", "table1", "--quick"],
-])
-def test_ctrl_c_keeps_finished_trials_and_the_rerun_resumes(tmp_path, command):
+def test_repeated_ctrl_c_at_random_moments_never_hangs_or_prints_a_traceback(tmp_path):
     out = tmp_path / "out"
-    argv = [sys.executable, "-m", "tavc_sched.cli", *command, "--out", str(out), "--jobs", "1"]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(_finished(out)) < 2 and proc.poll() is None:
-        time.sleep(0.05)
-    assert proc.poll() is None, "it ended before it could be interrupted"
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130
-    last = err.strip().splitlines()[-1]
-    assert "interrupted" in last and "Traceback" not in err
-    assert _finished(out)  # finished trials stay on disk, each written atomically
-    before = {p: p.stat().st_mtime_ns for p in out.rglob("trial_*/*") if p.is_file()}
-    again = subprocess.run(argv, capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stderr
-    after = {p: p.stat().st_mtime_ns for p in before}
-    assert after == before  # the rerun loaded the finished trials instead of redoing them
+    rng = random.Random(20040501)
+    for _ in range(6):
+        cmd = Command(*RUN, "--trials", "200", "--out", str(out))
+        cmd.wait_for(cmd.workers)
+        time.sleep(rng.uniform(0.0, 6.0))  # from the workers' start-up to well into the run
+        cmd.interrupt(again_after=rng.choice([None, 0.0, 0.05, 0.3]))
+        assert_one_line_exit_130(cmd, _kept(out))
+    before = _trials(out)
+    assert before
+    rerun = Command(*RUN, "--trials", "200", "--out", str(out))
+    assert rerun.finish(timeout=600) == 0, rerun.stderr
+    assert all(p.read_bytes() == data for p, data in before.items())
+
+
+@pytest.mark.slow
+def test_reproduce_ctrl_c_keeps_finished_trials_and_the_rerun_resumes(tmp_path):
+    out = tmp_path / "out"
+    argv = ("reproduce", "--only", "table1", "--quick", "--out", str(out), "--jobs", "2",
+            "--quiet")
+    cmd = Command(*argv)
+    cmd.wait_for(lambda: _finished(out) >= 2)
+    cmd.interrupt(again_after=0.1)
+    assert_one_line_exit_130(
+        cmd, f"tavc reproduce: interrupted; finished checks and trials are kept in {out}, run "
+             "the same command again to resume")
+    before = _trials(out)
+    rerun = Command(*argv)
+    assert rerun.finish(timeout=600) == 0, rerun.stderr
+    assert all(p.read_bytes() == data for p, data in before.items())

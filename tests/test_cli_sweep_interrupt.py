@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import os
 import re
-import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from group_interrupt import REPO, Command, assert_one_line_exit_130
 
 from tavc_sched.model import model_path
 
@@ -34,7 +33,7 @@ window_hours = 0.1
 
 
 def _tavc(*argv: str, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "tavc_sched.cli", *argv],
+    return subprocess.Popen([sys.executable, "-m", "tavc_sched", *argv], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
@@ -42,24 +41,25 @@ def _trials(store: Path) -> dict[Path, bytes]:
     return {p: p.read_bytes() for p in store.rglob("trial-*.parquet")}
 
 
-def test_ctrl_c_prints_one_line_exits_130_and_the_rerun_resumes(tmp_path):
+@pytest.mark.parametrize("moment", ["start-up", "mid-run", "shutdown"])
+def test_ctrl_c_prints_one_line_exits_130_and_the_rerun_resumes(tmp_path, moment):
     sweep = tmp_path / "sweep.toml"
     sweep.write_text(SWEEP.format(base=model_path("scenarios/paper_base.toml")))
     store = tmp_path / "store"
-    # A session of its own, so the test can do what Ctrl-C in a terminal does: send
-    # SIGINT to the whole process group, Dask's worker processes included.
-    proc = _tavc("sweep", str(sweep), "--local", "1", "--out", str(store), "--quiet",
-                 start_new_session=True)
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline and len(_trials(store)) < 2 and proc.poll() is None:
-        time.sleep(0.1)
-    assert proc.poll() is None, "the sweep ended before it could be interrupted"
-    os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130
-    assert err.strip().splitlines() == [
-        f"tavc sweep: interrupted; finished trials are kept in {store}, run the same command "
-        "again to resume"]
+    # SIGINT to the whole process group, Dask's worker processes included, as Ctrl-C
+    # in a terminal does (group_interrupt).
+    cmd = Command("sweep", str(sweep), "--local", "1", "--out", str(store), "--quiet")
+    if moment == "start-up":  # the local cluster's worker is starting, no trial stored
+        cmd.wait_for(cmd.workers)
+        assert not _trials(store)
+    else:
+        cmd.wait_for(lambda: len(_trials(store)) >= 2)
+    cmd.interrupt(again_after=0.1 if moment == "shutdown" else None)
+    assert_one_line_exit_130(
+        cmd, f"tavc sweep: interrupted; finished trials are kept in {store}, run the same "
+             "command again to resume")
+    if moment != "mid-run":
+        return
     before = _trials(store)
     assert len(before) >= 2
 

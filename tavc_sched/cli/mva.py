@@ -16,6 +16,7 @@ from typing import Any
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.cli import _args
+from tavc_sched.simulation._interrupt import NOTHING_WRITTEN, interruptible
 
 #: ``--method`` choices (``tavc_sched.simulation.mva.METHODS``, spelled out so that the
 #: parser does not import pandas; tests/test_cli_startup.py checks they agree).
@@ -61,6 +62,7 @@ def _check_size(net: Any, pop: Any, method: str) -> None:
             f"vectors (limit {MAX_STATES:,}, about a second); use --method schweitzer")
 
 
+@interruptible(lambda args: NOTHING_WRITTEN)
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``tavc mva``."""
     from tavc_sched.model.kinds import kind_of_mapping, read_toml

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from tavc_sched.cli import _args
+from tavc_sched.simulation._interrupt import interruptible
 
 #: The report's names of the checks (``--only`` takes these); kept here so that the parser
 #: does not import the checks.
@@ -51,6 +52,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_reproduce)
 
 
+def _out(args: argparse.Namespace) -> Path:
+    return Path(args.out or ("reproduce-quick" if args.quick else "reproduce-out"))
+
+
+@interruptible(lambda args: f"finished checks and trials are kept in {_out(args)}, run the same "
+                            "command again to resume")
 def _reproduce(args: argparse.Namespace) -> int:
     import matplotlib
 
@@ -58,7 +65,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from paper_checks._framework import Context
     from paper_checks.report import reproduce, summary_frame, tally
 
-    out = Path(args.out or ("reproduce-quick" if args.quick else "reproduce-out"))
+    out = _out(args)
     ctx = Context(out=out, quick=args.quick, backend=args.backend, jobs=args.jobs,
                   seed=DEFAULT_SEED if args.seed is None else args.seed, run_seed=args.seed,
                   quiet=args.quiet)

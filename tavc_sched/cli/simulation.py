@@ -16,6 +16,11 @@ from pathlib import Path
 from typing import Any
 
 from tavc_sched.cli import _args
+from tavc_sched.simulation._interrupt import interruptible, kept_message
+
+
+def _kept(args: argparse.Namespace) -> str:
+    return kept_message(args.out)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -25,7 +30,8 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hours", type=_args.positive_float, help="length of each trial in hours")
     p.add_argument("--jobs", type=_args.jobs, help=_args.JOBS_HELP)
     p.add_argument("--out", type=_args.out_dir(),
-                   help="directory for resumable trial logs and results (rerun to resume)")
+                   help="directory for resumable trial logs and results (rerun to resume); "
+                        "without it nothing is stored, and Ctrl-C (exit 130) keeps nothing")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
@@ -61,6 +67,7 @@ def _progress(args: argparse.Namespace) -> bool:
     return not args.quiet
 
 
+@interruptible(_kept)
 def _simulate(args: argparse.Namespace) -> int:
     from tavc_sched.simulation.experiments import run_summary, stable_window
     from tavc_sched.simulation.runner import run_trials
@@ -104,6 +111,7 @@ def _footer(summary: dict[str, Any]) -> str:
             f"traversals per trial: {summary['traversals']:.0f}")
 
 
+@interruptible(_kept)
 def _experiment(args: argparse.Namespace) -> int:
     from tavc_sched.simulation.experiments import EXPERIMENTS, run_experiment
 
@@ -123,6 +131,9 @@ def _experiment(args: argparse.Namespace) -> int:
                             seed=args.seed)
     if args.out is not None:
         result.save(Path(args.out) / args.name)
+    else:
+        print("tavc experiment: results not stored: add --out DIR to keep them and to resume",
+              file=sys.stderr)
     data = result.to_json()
     if args.json:
         print(_args.dumps(data, indent=1))

@@ -21,6 +21,11 @@ from pathlib import Path
 
 from tavc_sched._errors import ModelError
 from tavc_sched.cli import _args
+from tavc_sched.simulation._interrupt import NOTHING_WRITTEN, interruptible
+
+
+def _nothing(args: argparse.Namespace) -> str:
+    return NOTHING_WRITTEN
 
 
 def register(subparsers) -> None:
@@ -76,6 +81,7 @@ def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+@interruptible(_nothing)
 def _calibrate(args: argparse.Namespace) -> int:
     import tomli_w
 
@@ -143,6 +149,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+@interruptible(_nothing)
 def _render(args: argparse.Namespace) -> int:
     from tavc_sched.simulation.scenario import load_scenario
     from tavc_sched.simulation.spatial.render import render_gif, render_png

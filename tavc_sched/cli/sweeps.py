@@ -7,6 +7,7 @@ import sys
 from typing import Any
 
 from tavc_sched.cli import _args
+from tavc_sched.simulation._interrupt import NOTHING_WRITTEN, interruptible
 
 #: Seconds to wait for a Dask scheduler given by --scheduler before saying it is not there.
 CONNECT_TIMEOUT_S = 5
@@ -82,24 +83,6 @@ def _connect(address: str) -> Any:
                          key="--scheduler") from None
 
 
-def _local(n_workers: int | None) -> Any:
-    """A local cluster whose worker processes ignore Ctrl-C.
-
-    Ctrl-C in a terminal interrupts the whole process group; workers that took it would
-    each print a traceback. They inherit an ignored SIGINT (Python and asyncio leave an
-    ignored SIGINT alone), and this process, which writes the store, handles Ctrl-C.
-    """
-    import signal
-
-    from tavc_sched.sweeps.run import local_client
-
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        return local_client(n_workers)
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
 def _all_done(spec: Any, out: Any) -> bool:
     from tavc_sched.sweeps.store import ResultStore
 
@@ -108,32 +91,39 @@ def _all_done(spec: Any, out: Any) -> bool:
                for p in spec.points)
 
 
+def _store_kept(args: argparse.Namespace) -> str:
+    out = getattr(args, "store", None)
+    if out is None:
+        return NOTHING_WRITTEN
+    # Finished trials are in the store already; say how to go on.
+    return f"finished trials are kept in {out}, run the same command again to resume"
+
+
+@interruptible(_store_kept)
 def _sweep(args: argparse.Namespace) -> int:
-    from tavc_sched.sweeps.run import default_out, run_sweep
+    from tavc_sched.simulation._interrupt import sigint_ignored
+    from tavc_sched.sweeps.run import default_out, local_client, run_sweep
     from tavc_sched.sweeps.spec import load_sweep
 
     spec = load_sweep(args.file)
     if args.trials is not None:
         spec = spec.with_trials(args.trials)
-    out = args.out or default_out(spec)
-    client = cluster = None
+    out = args.store = args.out or default_out(spec)
+    client = None
     try:
         if args.scheduler:
             client = _connect(args.scheduler)
         elif not _all_done(spec, out):  # a finished store needs no cluster
-            client = _local(args.local)
-            cluster = client.cluster
+            # Its workers never take a Ctrl-C; this process does (local_client).
+            client = local_client(args.local)
         run = run_sweep(spec, out, client=client, progress=not args.quiet)
-    except KeyboardInterrupt:
-        # Finished trials are in the store already; say how to go on, not a traceback.
-        print(f"tavc sweep: interrupted; finished trials are kept in {out}, run the same "
-              "command again to resume", file=sys.stderr)
-        return 130
     finally:
         if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+            with sigint_ignored():  # a second Ctrl-C must not leave the cluster running
+                cluster = getattr(client, "cluster", None) if not args.scheduler else None
+                client.close()
+                if cluster is not None:
+                    cluster.close()
     rate = f", {run.throughput:.2f} trials/s on {run.workers} workers" if run.ran else ""
     print(f"{spec.name}: {run.ran} trials run, {run.skipped} already done, "
           f"{run.total} in all ({len(spec.points)} points x {spec.trials}) in "
@@ -142,6 +132,7 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+@interruptible(lambda args: NOTHING_WRITTEN)
 def _results(args: argparse.Namespace) -> int:
     from pathlib import Path
 

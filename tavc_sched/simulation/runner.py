@@ -39,6 +39,12 @@ import tavc_sched
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_json
 from tavc_sched._rng import as_seed_sequence, child_seeds, seed_record
+from tavc_sched.simulation._interrupt import (
+    ignore_sigint,
+    sigint_blocked,
+    sigint_ignored,
+    stop_pool,
+)
 
 __all__ = [
     "run_trials",
@@ -221,11 +227,34 @@ def _run_task(task: _Task) -> tuple[int, Any]:
     return task.index, log
 
 
+class _Pool(ProcessPoolExecutor):
+    """A process pool whose workers never take the Ctrl-C meant for this process.
+
+    Workers are started with ``spawn``, so they hold no state inherited from the parent
+    (threads, open files, random state) and behave the same on every platform. They are
+    started inside :meth:`submit` (one per submission until the pool is full), which
+    therefore holds SIGINT back while it runs (:func:`._interrupt.sigint_blocked`): a
+    worker inherits the blocked signal, so a Ctrl-C sent to the whole process group
+    (what a terminal does) during its start-up does not reach it; once started it
+    ignores SIGINT (:func:`._interrupt.ignore_sigint`). Only this process decides, and
+    it stops the workers (:func:`._interrupt.stop_pool`).
+    """
+
+    def __init__(self, workers: int) -> None:
+        super().__init__(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                         initializer=ignore_sigint)
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
+        with sigint_blocked():
+            return super().submit(fn, *args, **kwargs)
+
+
 def make_executor(jobs: int | None = None) -> Executor | None:
     """A process pool of ``jobs`` workers (default: all cores); ``None`` for ``jobs=1``.
 
-    Workers are started with ``spawn``, so they hold no state inherited from the parent
-    (threads, open files, random state) and behave the same on every platform.
+    Workers are started with ``spawn`` and never take a Ctrl-C (see :class:`_Pool`);
+    stop the pool with :func:`~tavc_sched.simulation._interrupt.stop_pool` to end
+    running work at once.
 
     Examples
     --------
@@ -235,7 +264,7 @@ def make_executor(jobs: int | None = None) -> Executor | None:
     jobs = _jobs(jobs)
     if jobs == 1:
         return None
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+    return _Pool(jobs)
 
 
 _SHARED: dict[int, ProcessPoolExecutor] = {}
@@ -260,8 +289,7 @@ def shared_executor(jobs: int | None = None) -> Executor | None:
         return None
     pool = _SHARED.get(n)
     if pool is None or getattr(pool, "_broken", False) or getattr(pool, "_shutdown_thread", False):
-        pool = _SHARED[n] = ProcessPoolExecutor(
-            max_workers=n, mp_context=multiprocessing.get_context("spawn"))
+        pool = _SHARED[n] = _Pool(n)
     return pool
 
 
@@ -291,11 +319,21 @@ def _in_process(jobs: int | None, backend: str, scenario: Any, hours: float | No
     return pending * trial_hours <= IN_PROCESS_TRIAL_HOURS
 
 
-def _drop_shared(pool: Executor) -> None:
+def _abandon(pool: Executor, futures: set[Future]) -> None:
+    """Stop the work of an interrupted or failed run.
+
+    Trials still in flight would run on for nobody: a shared pool is stopped (its
+    workers terminated and joined, :func:`~._interrupt.stop_pool`) and the next run
+    starts a fresh one; in a pool of the caller's only this run's pending trials are
+    cancelled (the pool is the caller's).
+    """
     for n, p in list(_SHARED.items()):
         if p is pool:
             del _SHARED[n]
-            p.shutdown(wait=False, cancel_futures=True)
+            stop_pool(p)
+            return
+    for fut in futures:
+        fut.cancel()
 
 
 def _jobs(jobs: int | None) -> int:
@@ -510,18 +548,16 @@ def run_trials(
             for task in pending:
                 finished(*_run_task(task))
         else:
-            futures: set[Future] = {pool.submit(_run_task, task) for task in pending}
+            futures: set[Future] = set()
             try:
+                futures = {pool.submit(_run_task, task) for task in pending}
                 while futures:
                     done, futures = wait(futures, return_when=FIRST_COMPLETED)
                     for fut in sorted(done, key=lambda f: f.result()[0]):
                         finished(*fut.result())
             except BaseException:
-                for fut in futures:
-                    fut.cancel()
-                # Trials still in flight would run on for nobody: a shared pool starts
-                # afresh next time (a pool of the caller's is the caller's).
-                _drop_shared(pool)
+                with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
+                    _abandon(pool, futures)
                 raise
     finally:
         if bar is not None:

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation._interrupt import sigint_blocked, sigint_ignored
 from tavc_sched.simulation.runner import Progress
 from tavc_sched.sweeps.outcomes import Prediction, predict, trial_outcomes
 from tavc_sched.sweeps.spec import ConvergenceSpec, SweepSpec, canonical_json, trial_seed
@@ -208,10 +209,27 @@ def local_client(n_workers: int | None = None):  # -> distributed.Client
     n = (os.cpu_count() or 1) if n_workers is None else int(n_workers)
     if n < 1:
         raise ModelError(f"expected at least one worker, got {n}", key="--local")
-    # One thread per process: trials are pure-Python CPU work, threads would share a GIL.
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
-    return Client(cluster)
+    cluster = client = None
+    try:
+        # Ctrl-C in a terminal interrupts the whole process group. The cluster's event
+        # loop thread, and the worker processes it starts (also those it restarts
+        # later), inherit SIGINT blocked, so only this process takes it; a Ctrl-C during
+        # the start-up is delivered when the block ends.
+        with sigint_blocked():
+            # One thread per process: trials are pure-Python CPU work sharing a GIL.
+            # Workers log only critical errors: a trial's error reaches this process
+            # anyway, and a worker whose scheduler closed first (Ctrl-C) is no error.
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.CRITICAL)
+            client = Client(cluster)
+        return client
+    except BaseException:
+        with sigint_ignored():
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+        raise
 
 
 def run_sweep(
@@ -303,10 +321,11 @@ def run_sweep(
             "scheduler": address, "complete": ran + skipped == spec.n_trials,
         })
         if own is not None:
-            cluster = getattr(own, "cluster", None)
-            own.close()
-            if cluster is not None and scheduler is None:
-                cluster.close()
+            with sigint_ignored():  # a second Ctrl-C must not leave the cluster running
+                cluster = getattr(own, "cluster", None)
+                own.close()
+                if cluster is not None and scheduler is None:
+                    cluster.close()
     return run
 
 

@@ -152,3 +152,27 @@ def test_interrupted_run_resumes_without_losing_finished_trials(tmp_path, scenar
     seeds = runner.trial_seeds(sc.seed, trials)
     fresh = get_backend("queueing").run_trials(sc, [seeds[0], seeds[-1]])
     same_logs([logs[0], logs[-1]], fresh)
+
+
+def test_an_interrupted_pool_run_stops_its_workers_within_seconds(scenario):
+    # Trials of 3000 h take seconds each. When the first is done, on_trial raises
+    # KeyboardInterrupt (as a Ctrl-C there would) while the other worker is mid-trial.
+    pool = runner.shared_executor(2)
+    seen: dict[str, object] = {}
+
+    def interrupt(index, log):
+        seen["workers"] = list(pool._processes.values())
+        seen["manager"] = pool._executor_manager_thread
+        seen["at"] = time.monotonic()
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_trials(scenario, trials=4, hours=3000.0, jobs=2, progress=False,
+                          on_trial=interrupt)
+    # Stopped at once, not after the trials in flight: no worker runs on for nobody,
+    # and the interpreter's exit has no manager thread to wait for.
+    assert time.monotonic() - seen["at"] < 5.0
+    assert len(seen["workers"]) == 2
+    assert all(not w.is_alive() for w in seen["workers"])
+    assert not seen["manager"].is_alive()
+    assert runner.shared_executor(2) is not pool  # the next run gets a fresh pool
