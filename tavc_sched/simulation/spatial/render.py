@@ -10,6 +10,8 @@ recent trails. :func:`record` runs a trial and samples poses; :func:`render_png`
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -184,6 +186,14 @@ def render_gif(scenario: Scenario, out: str | Path, *, seconds: float = 60.0,
                          frames=len(rec.times), interval=1000 / fps)
     from tavc_sched._io import write_with
 
-    out = write_with(out, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi))
+    def write(tmp: Path) -> None:
+        # Pillow takes the format from the file name, and the atomic writer's temporary
+        # name ends in .tmp: draw into a .gif of a scratch folder, then copy it there.
+        with tempfile.TemporaryDirectory() as scratch:
+            gif = Path(scratch) / "animation.gif"
+            anim.save(gif, writer=PillowWriter(fps=fps), dpi=dpi)
+            shutil.copyfile(gif, tmp)
+
+    out = write_with(out, write)
     plt.close(fig)
     return out
