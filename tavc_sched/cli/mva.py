@@ -102,7 +102,14 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
         raise ModelError("no population: pass --population or set network.population",
                          file=str(args.file), key="network.population")
     from_file = not args.population
-    _check_size(net, pop, args.method)
+    # The population is the one input not checked when the file was read: say where it
+    # came from (the file's network.population, or --population).
+    where = {"file": str(args.file), "key": "network.population"} if from_file else {
+        "key": "--population"}
+    try:
+        _check_size(net, pop, args.method)
+    except TooLargeError as exc:
+        raise TooLargeError(": ".join([*where.values(), str(exc)])) from None
     if from_file and (isinstance(pop, bool) or not isinstance(pop, int | list) or any(
             isinstance(n, bool) or not isinstance(n, int) for n in (pop if isinstance(pop, list) else [pop]))):
         raise ModelError(f"expected a whole number per class, got {pop!r}", file=str(args.file),
@@ -112,10 +119,9 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
     except ModelError as exc:
         if exc.file is not None or exc.key is not None:
             raise
-        # The population is the one input not checked when the file was read.
-        where = {"file": str(args.file), "key": "network.population"} if from_file else {
-            "key": "--population"}
         raise ModelError(exc.reason, **where) from None
+    except TooLargeError as exc:
+        raise TooLargeError(": ".join([*where.values(), str(exc)])) from None
     if args.json:
         out = res.to_dict()
         out["population"] = [int(n) for n in res.population]

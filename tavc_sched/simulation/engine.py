@@ -39,6 +39,7 @@ import pandas as pd
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, child_seeds, seed_record
+from tavc_sched.simulation._validate import check_seeds
 from tavc_sched.simulation.learners import (
     FixedLearner,
     QLearner,
@@ -46,6 +47,7 @@ from tavc_sched.simulation.learners import (
     dedicated_circuit,
     make_learner,
 )
+from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import COLUMNS, TrialLog
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 
@@ -167,9 +169,7 @@ def simulate(
     """
     params = scenario.queueing_params
     spec = learner if learner is not None else scenario.learner
-    horizon = float(scenario.hours if hours is None else hours) * 3600.0
-    if not (math.isfinite(horizon) and horizon > 0):
-        raise ModelError(f"expected a positive trial length, got {hours!r} h", key="hours")
+    horizon = trial_horizon_s(scenario, hours, start)
     timing_ss, learner_ss = trial_streams(seed)
     rng = np.random.Generator(np.random.PCG64(timing_ss))
     names = scenario.circuit_names
@@ -723,7 +723,7 @@ def run_trials(
     >>> [len(log.robots) for log in logs]
     [2, 2]
     """
-    seeds = list(seeds)
+    seeds = check_seeds(seeds)
     check_starts(seeds, starts)
     return [
         simulate(scenario, s, hours=hours, start=None if starts is None else starts[i], learner=learner)

@@ -308,7 +308,16 @@ class MVAResult:
 # ---------------------------------------------------------------------------------------
 # Public entry points
 # ---------------------------------------------------------------------------------------
+#: Largest population of a class: Schweitzer's fixed point is cheap at any size, but
+#: beyond this counts lose their integer precision in float arithmetic long before.
+MAX_POPULATION = 10**9
+
+
 def _population(network: ClosedNetwork, population: int | Sequence[int]) -> np.ndarray:
+    for n in np.atleast_1d(np.asarray(population, dtype=object)).ravel():
+        if isinstance(n, int | np.integer | float) and not isinstance(n, bool) and n > MAX_POPULATION:
+            raise ModelError(f"expected at most {MAX_POPULATION:,} customers per class, got "
+                             f"{n:,}")
     pop = np.atleast_1d(np.asarray(population))
     if pop.ndim != 1 or pop.size != network.n_classes:
         raise ModelError(f"population needs {network.n_classes} entries (one per class), "

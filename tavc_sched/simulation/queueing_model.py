@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation.limits import MAX_ARENA_M, MAX_SECONDS, SPEED_RANGE
 from tavc_sched.simulation.mva import ClosedNetwork, MVAResult, Station, mva, mva_sweep
 
 #: Distributions of base leg and service times; every one is parametrised by its mean
@@ -54,15 +55,24 @@ _PARAM_KEYS = (
 
 
 def _number(value: Any, *, file: str | None, key: str, minimum: float = 0.0,
-            strict: bool = False) -> float:
-    """Return ``value`` as a float ``>= minimum`` (``> minimum`` if strict) or raise."""
+            strict: bool = False, maximum: float = math.inf) -> float:
+    """Return ``value`` as a float ``>= minimum`` (``> minimum`` if strict) and
+    ``<= maximum``, or raise."""
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise ModelError(f"expected a finite number, got {value!r}", file=file, key=key)
     if value < minimum or (strict and value == minimum):
         relation = ">" if strict else ">="
         raise ModelError(f"expected a number {relation} {minimum:g}, got {value!r}",
                          file=file, key=key)
+    if value > maximum:
+        raise ModelError(f"expected a number <= {maximum:g}, got {value!r}", file=file, key=key)
     return float(value)
+
+
+#: Upper bounds of the ``[queueing]`` numbers (``docs/scenario-format.md``, "Limits"):
+#: beyond them a draw or a slowdown overflows, or a target is farther than any arena.
+_MAXIMA = {"cv": 100.0, "reach": MAX_ARENA_M, "congestion": 1000.0,
+           "reference_speed": SPEED_RANGE[1]}
 
 
 @dataclass(frozen=True)
@@ -116,10 +126,9 @@ class QueueingParams:
         if self.distribution not in DISTRIBUTIONS:
             raise ModelError(f"distribution must be one of {', '.join(DISTRIBUTIONS)}, "
                              f"got {self.distribution!r}", key="queueing.distribution")
-        _number(self.cv, file=None, key="queueing.cv")
-        _number(self.reach, file=None, key="queueing.reach")
-        _number(self.congestion, file=None, key="queueing.congestion")
-        _number(self.reference_speed, file=None, key="queueing.reference_speed", strict=True)
+        for name in ("cv", "reach", "congestion", "reference_speed"):
+            _number(getattr(self, name), file=None, key=f"queueing.{name}",
+                    strict=name == "reference_speed", maximum=_MAXIMA[name])
         frozen: dict[str, dict[str, float]] = {}
         for name, targets in self.service.items():
             if not isinstance(targets, Mapping):
@@ -129,7 +138,8 @@ class QueueingParams:
                 if target not in TARGETS:
                     raise ModelError(f"unknown target {target!r} (expected source or sink)",
                                      key=f"queueing.service.{name}.{target}")
-                _number(value, file=None, key=f"queueing.service.{name}.{target}")
+                _number(value, file=None, key=f"queueing.service.{name}.{target}",
+                        maximum=MAX_SECONDS)
             frozen[str(name)] = {t: float(v) for t, v in targets.items()}
         object.__setattr__(self, "service", frozen)
         object.__setattr__(self, "calibration", dict(self.calibration))
@@ -167,7 +177,7 @@ class QueueingParams:
         for name in ("cv", "reach", "congestion", "reference_speed"):
             if name in data:
                 kwargs[name] = _number(data[name], file=file, key=f"{key}.{name}",
-                                       strict=name == "reference_speed")
+                                       strict=name == "reference_speed", maximum=_MAXIMA[name])
         service = data.get("service", {})
         if not isinstance(service, Mapping):
             raise ModelError("expected a table of circuit tables", file=file,
@@ -186,7 +196,8 @@ class QueueingParams:
                 if target not in TARGETS:
                     raise ModelError("expected source or sink", file=file,
                                      key=f"{where}.{target}")
-                checked[name][target] = _number(value, file=file, key=f"{where}.{target}")
+                checked[name][target] = _number(value, file=file, key=f"{where}.{target}",
+                                                maximum=MAX_SECONDS)
         kwargs["service"] = checked
         provenance = data.get("provenance", "")
         if not isinstance(provenance, str):

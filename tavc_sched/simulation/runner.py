@@ -45,6 +45,8 @@ from tavc_sched.simulation._interrupt import (
     sigint_ignored,
     stop_pool,
 )
+from tavc_sched.simulation._validate import check_count, check_seed
+from tavc_sched.simulation.limits import trial_horizon_s, trial_hours
 
 __all__ = [
     "run_trials",
@@ -422,8 +424,8 @@ def load_run(out: str | os.PathLike[str], trials: int | None = None) -> list[Any
 
 def run_trials(
     scenario: Any,
-    *,
     trials: int,
+    *,
     seed: int | np.random.SeedSequence | None = None,
     backend: str = "queueing",
     hours: float | None = None,
@@ -482,8 +484,20 @@ def run_trials(
     >>> [len(log.robots) for log in logs]
     [2, 2]
     """
-    if trials < 0:
-        raise ModelError(f"trials must be non-negative, got {trials}", key="trials")
+    trials = check_count(trials, "trials")
+    seed = check_seed(seed)
+    if hours is not None:
+        hours = trial_hours(hours)
+    if hasattr(scenario, "robots") and hasattr(scenario, "events"):
+        trial_horizon_s(scenario, hours)  # too large a trial is refused before any starts
+    if jobs is not None:
+        check_count(jobs, "jobs")
+    if not (isinstance(progress, bool) or callable(getattr(progress, "write", None))):
+        raise TypeError(f"progress: expected True, False or a text stream, got "
+                        f"{type(progress).__name__} {progress!r}")
+    if on_trial is not None and not callable(on_trial):
+        raise TypeError(f"on_trial: expected a function on_trial(index, log), got "
+                        f"{type(on_trial).__name__}")
     if starts is not None and len(starts) < trials:
         raise ModelError(f"need a start state for each of {trials} trials, got {len(starts)}",
                          key="starts")

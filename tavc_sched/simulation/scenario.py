@@ -22,6 +22,15 @@ from pathlib import Path
 from typing import Any
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation.limits import (
+    MAX_ARENA_M,
+    MAX_HOURS,
+    MAX_ROBOTS,
+    MAX_SNAPSHOTS,
+    MAX_VALUE,
+    SPEED_RANGE,
+    check_trial_size,
+)
 
 __all__ = [
     "Arena",
@@ -88,6 +97,10 @@ def _integer(value: Any, *, file: str | None, key: str, minimum: int = 0) -> int
     return int(value)
 
 
+def _speed(value: Any, *, file: str | None, key: str) -> float:
+    return _number(value, file=file, key=key, minimum=SPEED_RANGE[0], maximum=SPEED_RANGE[1])
+
+
 def _string(value: Any, *, file: str | None, key: str) -> str:
     if not isinstance(value, str) or not value.strip():
         raise ModelError(f"expected a non-empty string, got {value!r}", file=file, key=key)
@@ -129,7 +142,8 @@ class Arena:
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
-            _number(getattr(self, name), file=None, key=f"arena.{name}", minimum=0.0, strict=True)
+            _number(getattr(self, name), file=None, key=f"arena.{name}", minimum=0.0, strict=True,
+                    maximum=MAX_ARENA_M)
 
 
 @dataclass(frozen=True)
@@ -143,7 +157,8 @@ class Circuit:
 
     def __post_init__(self) -> None:
         _string(self.name, file=None, key="circuits.name")
-        _number(self.value, file=None, key=f"circuits.{self.name}.value", minimum=0.0)
+        _number(self.value, file=None, key=f"circuits.{self.name}.value", minimum=0.0,
+                maximum=MAX_VALUE)
 
 
 @dataclass(frozen=True)
@@ -161,7 +176,7 @@ class RobotSpec:
 
     def __post_init__(self) -> None:
         _string(self.name, file=None, key="robots.name")
-        _number(self.speed, file=None, key=f"robots.{self.name}.speed", minimum=0.0, strict=True)
+        _speed(self.speed, file=None, key=f"robots.{self.name}.speed")
 
 
 @dataclass(frozen=True)
@@ -255,7 +270,7 @@ class Event:
     group: str | None = None
 
     def __post_init__(self) -> None:
-        _number(self.at_hours, file=None, key="events.at_hours", minimum=0.0)
+        _number(self.at_hours, file=None, key="events.at_hours", minimum=0.0, maximum=MAX_HOURS)
         if self.kind not in EVENT_KINDS:
             raise ModelError(
                 f"expected one of {', '.join(EVENT_KINDS)}, got {self.kind!r}", key="events.kind"
@@ -434,6 +449,9 @@ class Scenario:
         >>> len(sc.with_overrides({"robots.count": 4, "learner.epsilon": 0.2}).robots)
         4
         """
+        from tavc_sched.simulation._validate import check_mapping
+
+        check_mapping(overrides, "overrides", "{'learner.epsilon': 0.2}")
         data = copy.deepcopy(dict(self.source) if self.source else self.to_mapping())
         for path, value in overrides.items():
             _set_path(data, path, copy.deepcopy(value), file=self.file)
@@ -574,7 +592,8 @@ def _build(data: dict[str, Any], *, file: str | None) -> Scenario:
     description = head.get("description", "")
     if not isinstance(description, str):
         raise ModelError("expected a string", file=file, key="scenario.description")
-    hours = _number(head.get("hours", 10.0), file=file, key="scenario.hours", minimum=0.0, strict=True)
+    hours = _number(head.get("hours", 10.0), file=file, key="scenario.hours", minimum=0.0,
+                    strict=True, maximum=MAX_HOURS)
     conv = _number(
         head.get("convergence_hours", 0.0), file=file, key="scenario.convergence_hours", minimum=0.0
     )
@@ -590,6 +609,11 @@ def _build(data: dict[str, Any], *, file: str | None) -> Scenario:
     snap = _number(
         head.get("snapshot_minutes", 30.0), file=file, key="scenario.snapshot_minutes", minimum=0.0
     )
+    if snap > 0 and hours * 60.0 / snap > MAX_SNAPSHOTS:
+        raise ModelError(
+            f"a Q-table snapshot every {snap:g} min of a {hours:g} h trial is "
+            f"{hours * 60.0 / snap:.3g} snapshots, expected at most {MAX_SNAPSHOTS:,}",
+            file=file, key="scenario.snapshot_minutes")
 
     arena = _build_arena(data.get("arena", {}), file=file)
     circuits = _build_circuits(data.get("circuits"), file=file, arena=arena)
@@ -597,6 +621,11 @@ def _build(data: dict[str, Any], *, file: str | None) -> Scenario:
     robots = _build_robots(data.get("robots"), file=file, circuits=names)
     learner = _build_learner(data.get("learner", {}), file=file, circuits=names)
     events = _build_events(data.get("events", []), file=file, circuits=names, robots=robots)
+    # The robots alone were checked as they were read: here the ones events add, and
+    # the trial length.
+    total = len(robots) + sum(e.kind == "add_robot" for e in events)
+    check_trial_size(total, hours, file=file,
+                     key="events" if total > MAX_ROBOTS else "scenario.hours")
 
     queueing = dict(_table(data.get("queueing", {}), file=file, key="queueing"))
     spatial = dict(_table(data.get("spatial", {}), file=file, key="spatial"))
@@ -628,8 +657,10 @@ def _build(data: dict[str, Any], *, file: str | None) -> Scenario:
 def _build_arena(raw: Any, *, file: str | None) -> Arena:
     raw = _table(raw, file=file, key="arena")
     _check_keys(raw, ("width", "height"), file=file, key="arena")
-    width = _number(raw.get("width", 12.0), file=file, key="arena.width", minimum=0.0, strict=True)
-    height = _number(raw.get("height", 8.0), file=file, key="arena.height", minimum=0.0, strict=True)
+    width = _number(raw.get("width", 12.0), file=file, key="arena.width", minimum=0.0, strict=True,
+                    maximum=MAX_ARENA_M)
+    height = _number(raw.get("height", 8.0), file=file, key="arena.height", minimum=0.0,
+                     strict=True, maximum=MAX_ARENA_M)
     return Arena(width, height)
 
 
@@ -652,7 +683,8 @@ def _build_circuits(raw: Any, *, file: str | None, arena: Arena) -> tuple[Circui
         out.append(
             Circuit(
                 name=name,
-                value=_number(entry["value"], file=file, key=f"{key}.value", minimum=0.0),
+                value=_number(entry["value"], file=file, key=f"{key}.value", minimum=0.0,
+                              maximum=MAX_VALUE),
                 source=_point(entry["source"], file=file, key=f"{key}.source", arena=arena),
                 sink=_point(entry["sink"], file=file, key=f"{key}.sink", arena=arena),
             )
@@ -687,7 +719,8 @@ def _build_robots(raw: Any, *, file: str | None, circuits: Sequence[str]) -> tup
         if count < 1:
             raise ModelError(f"expected at least one robot, got {count}", file=file,
                              key="robots.count")
-        speed = _number(raw["speed"], file=file, key="robots.speed", minimum=0.0, strict=True)
+        check_trial_size(count, 0.0, file=file, key="robots.count")  # before building them
+        speed = _speed(raw["speed"], file=file, key="robots.speed")
         group = _optional_group(raw.get("group"), file=file, key="robots.group")
         start = _optional_circuit(raw.get("start"), file=file, key="robots.start", circuits=circuits)
         # Without an explicit start the robots are dealt round-robin over the circuits'
@@ -698,6 +731,7 @@ def _build_robots(raw: Any, *, file: str | None, circuits: Sequence[str]) -> tup
         )
     if not isinstance(raw, list):
         raise ModelError("expected an array of tables or a table", file=file, key="robots")
+    check_trial_size(len(raw), 0.0, file=file, key="robots")
     out: list[RobotSpec] = []
     for i, entry in enumerate(raw):
         key = f"robots[{i}]"
@@ -712,7 +746,7 @@ def _build_robots(raw: Any, *, file: str | None, circuits: Sequence[str]) -> tup
         out.append(
             RobotSpec(
                 name=name,
-                speed=_number(entry["speed"], file=file, key=f"{key}.speed", minimum=0.0, strict=True),
+                speed=_speed(entry["speed"], file=file, key=f"{key}.speed"),
                 group=_optional_group(entry.get("group"), file=file, key=f"{key}.group"),
                 start=start or circuits[i % len(circuits)],
             )
@@ -839,7 +873,8 @@ def _build_events(
         _check_keys(entry, _EVENT_KEYS[kind], file=file, key=key)
         if "at_hours" not in entry:
             raise ModelError("missing required key", file=file, key=f"{key}.at_hours")
-        at = _number(entry["at_hours"], file=file, key=f"{key}.at_hours", minimum=0.0)
+        at = _number(entry["at_hours"], file=file, key=f"{key}.at_hours", minimum=0.0,
+                     maximum=MAX_HOURS)
         circuit = _optional_circuit(
             entry.get("circuit"), file=file, key=f"{key}.circuit", circuits=circuits
         )
@@ -860,9 +895,7 @@ def _build_events(
         elif kind == "add_robot":
             if "speed" not in entry:
                 raise ModelError("missing required key", file=file, key=f"{key}.speed")
-            fields["speed"] = _number(
-                entry["speed"], file=file, key=f"{key}.speed", minimum=0.0, strict=True
-            )
+            fields["speed"] = _speed(entry["speed"], file=file, key=f"{key}.speed")
             fields["group"] = _optional_group(entry.get("group"), file=file, key=f"{key}.group")
             if "name" in entry:
                 new = _string(entry["name"], file=file, key=f"{key}.name")
@@ -873,7 +906,8 @@ def _build_events(
         else:  # set_value
             if circuit is None or "value" not in entry:
                 raise ModelError("set_value needs 'circuit' and 'value'", file=file, key=key)
-            fields["value"] = _number(entry["value"], file=file, key=f"{key}.value", minimum=0.0)
+            fields["value"] = _number(entry["value"], file=file, key=f"{key}.value", minimum=0.0,
+                                      maximum=MAX_VALUE)
         out.append(Event(**fields))
     # Stable by time, so simultaneous events keep file order.
     return tuple(sorted(out, key=lambda e: e.at_hours))

@@ -384,3 +384,27 @@ def test_interactive_system_textbook_exercise():
     assert float(np.ravel(res.response_time[1])[0]) == pytest.approx(0.9, rel=1e-12)
     # Little's law at the server: Q = X R = 30/19 * 0.9.
     assert float(np.ravel(res.queue_length[1])[0]) == pytest.approx(27 / 19, rel=1e-12)
+
+
+def test_too_large_a_population_names_the_file_and_key(tmp_path):
+    text = (NETWORKS / "interactive.toml").read_text()
+    net = tmp_path / "net.toml"
+    net.write_text(text.replace("population = 20", "population = 100000000"))
+    with pytest.raises(TooLargeError) as info:
+        _cli(["mva", str(net)])
+    # 1e8 customers, one class: the exact recursion visits 1e8 + 1 population vectors
+    assert str(info.value).startswith(f"{net}: network.population: population [100000000]: "
+                                      "exact MVA would visit 100,000,001 population vectors")
+    with pytest.raises(TooLargeError, match=r"^--population: "):
+        _cli(["mva", str(NETWORKS / "interactive.toml"), "--population", "100000000"])
+
+
+def test_a_population_beyond_the_limit_is_an_input_error_not_a_crash():
+    # 10**21 does not fit an int64: it was an OverflowError (exit 3) before
+    with pytest.raises(ModelError, match=r"--population: expected at most 1,000,000,000 "
+                                         r"customers per class, got 1,000,000,000,000,000,000,000"):
+        _cli(["mva", str(NETWORKS / "interactive.toml"), "--method", "schweitzer",
+              "--population", str(10**21)])
+    net = load_network(NETWORKS / "interactive.toml")
+    with pytest.raises(ModelError, match="at most 1,000,000,000 customers"):
+        mva(net, 10**9 + 1, method="schweitzer")

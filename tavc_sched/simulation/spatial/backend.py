@@ -26,8 +26,10 @@ import numpy as np
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, seed_record
+from tavc_sched.simulation._validate import check_seeds
 from tavc_sched.simulation.engine import breakdown_candidates, check_starts, trial_streams
 from tavc_sched.simulation.learners import Learner, dedicated_circuit, make_learner
+from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import TrialLog, frame
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 from tavc_sched.simulation.spatial import kernel as K
@@ -84,9 +86,7 @@ class SpatialTrial:
         self.world = World.from_scenario(scenario, self.params)
         self.spec = learner if learner is not None else scenario.learner
         self._decide_hook = decide
-        horizon = float(scenario.hours if hours is None else hours) * 3600.0
-        if not (math.isfinite(horizon) and horizon > 0):
-            raise ModelError(f"expected a positive trial length, got {hours!r} h", key="hours")
+        horizon = trial_horizon_s(scenario, hours, start)
         self.dt = self.params.dt
         self.horizon_step = int(round(horizon / self.dt))
         timing_ss, learner_ss = trial_streams(seed)
@@ -416,7 +416,7 @@ def run_trials(scenario: Scenario, seeds: Sequence[RngLike], *, hours: float | N
     >>> [len(log.robots) for log in logs]
     [2, 2]
     """
-    seeds = list(seeds)
+    seeds = check_seeds(seeds)
     check_starts(seeds, starts)
 
     def one(i: int) -> TrialLog:
