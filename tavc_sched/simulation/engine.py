@@ -46,6 +46,7 @@ from tavc_sched.simulation.learners import (
     RandomLearner,
     dedicated_circuit,
     make_learner,
+    observe_in,
 )
 from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import COLUMNS, TrialLog
@@ -488,7 +489,7 @@ def simulate(
     else:
         initial, next_id = _restore(start, scenario, new_robot, r_state, restored, resume)
     lrn = make_learner(spec, n_circ, [], np.random.Generator(np.random.PCG64(learner_ss)))
-    observe, choose = lrn.observe, lrn.choose
+    observe, choose = observe_in(lrn, scenario.file), lrn.choose
     for rid in initial:
         state = restored.get(rid)
         lrn.add_robot(rid, state if state is not None and state.get("kind") == spec.kind else None)

@@ -47,7 +47,12 @@ from numba import njit
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.engine import _BLOCK, _build_log, breakdown_candidates
-from tavc_sched.simulation.learners import FixedLearner, RandomLearner, dedicated_circuit
+from tavc_sched.simulation.learners import (
+    FixedLearner,
+    RandomLearner,
+    dedicated_circuit,
+    non_finite_q,
+)
 from tavc_sched.simulation.log import TrialLog
 
 __all__ = ["TrialSetup", "run_compiled"]
@@ -74,7 +79,8 @@ I_NCIRC, I_KIND, I_FREE, I_NTARGETS = range(4)
 # Learner kinds of the kernel.
 K_EPSILON, K_PER_TASK, K_SOFTMAX, K_RANDOM, K_FIXED = range(5)
 # Kernel return codes and entry actions.
-DONE, EXTERNAL, PENDING_REMOVED, ZERO_TRAVERSAL, NEED_UNITS, NEED_LEARNER, NEED_SPACE = range(7)
+DONE, EXTERNAL, PENDING_REMOVED, ZERO_TRAVERSAL, NEED_UNITS, NEED_LEARNER, NEED_SPACE, NON_FINITE = \
+    range(8)
 ACT_NONE, ACT_REMOVE, ACT_DECIDE = range(3)
 
 # cache=True: the compile (tens of seconds) is paid once, then loaded from __pycache__.
@@ -308,15 +314,21 @@ def _choose(r, state, ri, q, ctl, lu):
 
 @_jit
 def _observe(r, state, action, reward, next_state, q, ctl):
-    """``QLearner.observe`` (the TD update); the other kernel learners do not learn."""
+    """``QLearner.observe`` (the TD update); the other kernel learners do not learn.
+
+    Returns whether the updated Q value is not finite (the trial must stop, as
+    ``QLearner`` stops it).
+    """
     par, ipar = ctl[2], ctl[3]
     n = ipar[I_NCIRC]
     if ipar[I_KIND] > K_SOFTMAX:
-        return
+        return False
     nxt = q[r, n if next_state < 0 else next_state]
     target = reward * par[P_SCALE] + par[P_GAMMA] * nxt[_argmax(nxt)]
     row = q[r, n if state < 0 else state]
-    row[action] += par[P_ALPHA] * (target - row[action])
+    value = row[action] + par[P_ALPHA] * (target - row[action])
+    row[action] = value
+    return value - value != 0.0  # inf or NaN: x - x is 0.0 for every finite x
 
 
 @_jit
@@ -442,7 +454,9 @@ def run_kernel(robots, heap, legs, targets, logs, ctl, ub, lu, action, actor):
                 ti[j, 0], ti[j, 1] = r, k
                 tf[j, 0], tf[j, 1], tf[j, 2], tf[j, 3], tf[j, 4] = rf[r, R_TSTART], now, duration, reward, w
                 cnt[C_TRAV] = j + 1
-                _observe(r, ri[r, R_STATE], k, reward, k, q, ctl)
+                if _observe(r, ri[r, R_STATE], k, reward, k, q, ctl):
+                    cnt[C_OUT_A] = r
+                    return NON_FINITE
                 ri[r, R_STATE] = k
                 _decide(r, now, ri, rf, q, heap, legs, ctl, ub, lu)
         elif code == _START:
@@ -712,6 +726,13 @@ class _Trial:
                 events_log.append((float(fl[F_NOW]), "remove_robot", r,
                                    f"circuit={name} (first visit after the breakdown at "
                                    f"{float(fl[F_SINCE]):g} s)"))
+            elif status == NON_FINITE:
+                r = int(cnt[C_OUT_A])
+                q, state = self.robots[2], int(self.robots[0][r, R_STATE])
+                k = int(self.logs[3][cnt[C_TRAV] - 1, 1])
+                reward = float(self.logs[2][cnt[C_TRAV] - 1, 3])
+                raise non_finite_q(r, float(q[r, self.n_circ if state < 0 else state, k]),
+                                   reward, self.s.spec.reward_scale, file=self.s.scenario.file)
             elif status == ZERO_TRAVERSAL:
                 raise ModelError(
                     f"circuit {self.s.scenario.circuit_names[int(cnt[C_OUT_B])]!r} has a zero-length "

@@ -35,6 +35,8 @@ __all__ = [
     "learner_kinds",
     "validate_params",
     "softmax_probabilities",
+    "non_finite_q",
+    "observe_in",
 ]
 
 
@@ -126,6 +128,53 @@ def _softmax_list(q: list[float], tau: float) -> list[float]:
     return [x / total for x in e]
 
 
+def non_finite_q(robot: int, value: float, reward: float, scale: float, *,
+                 file: str | None = None) -> ModelError:
+    """The error that stops a trial whose learner produced a non-finite Q value.
+
+    Every backend raises it (the Python loops through :class:`QLearner`, the compiled
+    kernel through its own check), so a trial never reports a result computed from
+    Q-tables holding NaN or inf.
+
+    Examples
+    --------
+    >>> print(non_finite_q(2, float("inf"), 30.9, 1e308))
+    learner.reward_scale: robot 2's Q value became inf (reward 30.9 per s x reward_scale 1e+308 = inf); expected reward_scale x value / traversal time to stay finite: lower reward_scale (the paper's scale is 1e-3)
+    """
+    return ModelError(
+        f"robot {robot}'s Q value became {value} (reward {reward:.3g} per s x reward_scale "
+        f"{scale:g} = {reward * scale:.3g}); expected reward_scale x value / traversal time "
+        "to stay finite: lower reward_scale (the paper's scale is 1e-3)",
+        file=file, key="learner.reward_scale")
+
+
+def observe_in(learner: Any, file: str | None) -> Callable[[int, int, int, float, int], None]:
+    """``learner.observe``, its non-finite-Q error naming the scenario ``file``.
+
+    The learner does not know its scenario's file; the backends observe through this,
+    so the error names the file and the key, as every input error does.
+
+    Examples
+    --------
+    >>> lrn = QLearner(LearnerSpec(reward_scale=1e308, q_init=(0.0, 0.0)), 1, [0], rng=0)
+    >>> observe_in(lrn, "s.toml")(0, -1, 0, 10.0, 0)
+    Traceback (most recent call last):
+    ...
+    tavc_sched._errors.ModelError: s.toml: learner.reward_scale: robot 0's Q value became inf (reward 10 per s x reward_scale 1e+308 = inf); expected reward_scale x value / traversal time to stay finite: lower reward_scale (the paper's scale is 1e-3)
+    """
+    observe = learner.observe
+
+    def checked(robot: int, state: int, action: int, reward: float, next_state: int) -> None:
+        try:
+            observe(robot, state, action, reward, next_state)
+        except ModelError as exc:
+            if exc.file is not None or exc.key != "learner.reward_scale" or file is None:
+                raise
+            raise ModelError(exc.reason, file=file, key=exc.key) from None
+
+    return checked
+
+
 def _row(state: int, n_actions: int) -> int:
     return n_actions if state < 0 else state
 
@@ -207,7 +256,10 @@ class _TableLearner:
         n = self.n_actions
         row = q[n if state < 0 else state]
         target = reward * self._scale + self._gamma * max(q[n if next_state < 0 else next_state])
-        row[action] += self._alpha * (target - row[action])
+        value = row[action] + self._alpha * (target - row[action])
+        row[action] = value
+        if value - value != 0.0:  # inf or NaN: x - x is 0.0 for every finite x
+            raise non_finite_q(robot, value, reward, self._scale)
 
 
 class QLearner(_TableLearner):

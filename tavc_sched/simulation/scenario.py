@@ -620,6 +620,14 @@ def _build(data: dict[str, Any], *, file: str | None) -> Scenario:
     names = tuple(c.name for c in circuits)
     robots = _build_robots(data.get("robots"), file=file, circuits=names)
     learner = _build_learner(data.get("learner", {}), file=file, circuits=names)
+    if learner.counts is not None and sum(learner.counts) != len(robots):
+        # A hand-coded allocation places every robot: with more or fewer the learner
+        # would quietly run another one (5 + 5 counts of 6 robots ran as 3:3).
+        raise ModelError(
+            f"counts place {sum(learner.counts)} robots ("
+            + ", ".join(f"{c} = {n}" for c, n in zip(names, learner.counts, strict=True))
+            + f"), the scenario has {len(robots)}; expected counts that sum to the robot count",
+            file=file, key="learner.counts")
     events = _build_events(data.get("events", []), file=file, circuits=names, robots=robots)
     # The robots alone were checked as they were read: here the ones events add, and
     # the trial length.

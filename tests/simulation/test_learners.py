@@ -203,3 +203,73 @@ def test_wolf_params_validated():
             Scenario.from_mapping({**base, "learner": {"kind": "wolf-phc", "params": params}})
     with pytest.raises(ModelError, match="learner.params"):
         Scenario.from_mapping({**base, "learner": {"kind": "q", "params": {"x": 1}}})
+
+
+# ---------------------------------------------------------------------------- no silent NaN
+
+BASE_TWO = {
+    "circuits": [{"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
+                 {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]}],
+    "robots": {"count": 6, "speed": 0.25},
+}
+
+
+def test_a_q_update_that_overflows_stops_naming_reward_scale():
+    # r = 2000 / 50 = 40 per s; 40 x 1e308 = inf, so Q[0][1] = 0 + 0.1 (inf - 0) = inf.
+    lrn = QLearner(LearnerSpec(q_init=(0.0, 0.0), reward_scale=1e308), 2, [7], rng=0)
+    with pytest.raises(ModelError) as info:
+        lrn.observe(7, 0, 1, 2000 / 50, 1)
+    assert info.value.key == "learner.reward_scale"
+    assert "robot 7's Q value became inf (reward 40 per s x reward_scale 1e+308 = inf)" in str(
+        info.value)
+
+
+@pytest.mark.parametrize("how", ["kernel", "python-loop", "spatial"])
+def test_no_backend_reports_a_result_from_non_finite_q_tables(how):
+    from tavc_sched.simulation.engine import simulate
+    from tavc_sched.simulation.spatial.backend import simulate as spatial
+
+    mapping = {**BASE_TWO, "learner": {"reward_scale": 1e308}}
+    sc = Scenario.from_mapping(mapping, file="s.toml")  # validates: the values are finite
+    run = {"kernel": lambda: simulate(sc, 1, hours=0.5),
+           "python-loop": lambda: simulate(sc, 1, hours=0.5, fast=False),
+           "spatial": lambda: spatial(sc, 1, hours=0.1)}[how]
+    with pytest.raises(ModelError, match=r"^s\.toml: learner\.reward_scale: robot \d+'s Q "
+                                         r"value became (inf|nan)"):
+        run()
+    # the same trial with the paper's scale runs, and its Q-tables are finite
+    ok = sc.with_overrides({"learner.reward_scale": 1e-3})
+    assert np.isfinite(simulate(ok, 1, hours=0.5).q_snapshots["q"]).all()
+
+
+def test_simulate_with_an_overflowing_reward_scale_is_exit_2_naming_the_parameter(tmp_path):
+    import subprocess
+    import sys
+
+    from tavc_sched.model import model_path
+
+    path = tmp_path / "huge.toml"
+    path.write_text(f'extends = "{model_path("scenarios/base.toml").as_posix()}"\n'
+                    "[learner]\nreward_scale = 1e308\n")
+    proc = subprocess.run([sys.executable, "-m", "tavc_sched", "simulate", str(path),
+                           "--hours", "1", "--jobs", "1", "--quiet"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stdout
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith(f"tavc simulate: error: {path}: learner.reward_scale: robot ")
+    assert "modal state" not in proc.stdout
+
+
+@pytest.mark.parametrize("counts", [{"high": 5, "low": 5}, {"high": 1, "low": 1},
+                                    {"high": 100, "low": 0}, {"high": 6}])
+def test_fixed_counts_must_place_every_robot(counts):
+    mapping = {**BASE_TWO, "learner": {"kind": "fixed", "counts": counts}}
+    total = sum(counts.values())
+    if total == 6:  # {"high": 6}: low left out gets 0, 6 + 0 = 6 robots
+        assert Scenario.from_mapping(mapping).learner.counts == (6, 0)
+        return
+    with pytest.raises(ModelError) as info:
+        Scenario.from_mapping(mapping, file="s.toml")
+    assert info.value.key == "learner.counts" and info.value.file == "s.toml"
+    assert f"counts place {total} robots" in str(info.value)
+    assert "the scenario has 6" in str(info.value)

@@ -28,7 +28,7 @@ from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, seed_record
 from tavc_sched.simulation._validate import check_seeds
 from tavc_sched.simulation.engine import breakdown_candidates, check_starts, trial_streams
-from tavc_sched.simulation.learners import Learner, dedicated_circuit, make_learner
+from tavc_sched.simulation.learners import Learner, dedicated_circuit, make_learner, observe_in
 from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import TrialLog, frame
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
@@ -114,6 +114,7 @@ class SpatialTrial:
         self.rows: list[dict[str, Any]] = []
         self.lrn: Learner = make_learner(self.spec, len(self.names), [],
                                          np.random.Generator(np.random.PCG64(learner_ss)))
+        self._observe = observe_in(self.lrn, scenario.file)  # stops on a non-finite Q
         self.state: list[int] = []
         self.tstart: list[float] = []
         self.visits: list[tuple[float, int, int, str]] = []
@@ -261,7 +262,7 @@ class SpatialTrial:
                 value = self.values[k]
                 reward = value / t if t > 0 else math.inf
                 self.traversals.append((rid, k, self.tstart[rid], now, t, reward, value))
-                self.lrn.observe(rid, self.state[rid], k, reward, k)
+                self._observe(rid, self.state[rid], k, reward, k)
                 self.state[rid] = k
                 decisions.append(rid)
         for rid in decisions:
