@@ -195,13 +195,27 @@ class TrialLog:
             path = src / f"{name}.parquet"
             if not path.is_file():
                 raise ModelError("missing table of a trial log", file=str(path))
-            df = pd.read_parquet(path)
+            try:
+                df = pd.read_parquet(path)
+            except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
+                raise _unreadable(path, src, exc) from None
             missing = [c for c in COLUMNS[name] if c not in df.columns]
             if missing:
                 raise ModelError(f"missing columns {missing}", file=str(path))
             tables[name] = _normalise(df, name)
         extra = {}
         for name in ("end_state", "meta"):
-            with open(src / f"{name}.json", encoding="utf-8") as fh:
-                extra[name] = json.load(fh)
+            path = src / f"{name}.json"
+            with open(path, encoding="utf-8") as fh:
+                try:
+                    extra[name] = json.load(fh)
+                except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+                    raise _unreadable(path, src, exc) from None
         return cls(**tables, **extra)
+
+
+def _unreadable(path: Path, trial: Path, exc: Exception) -> ModelError:
+    """A damaged file of a stored trial: say which, and how to run the trial again."""
+    reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return ModelError(f"damaged trial file ({reason}); delete {trial} and rerun to run that "
+                      "trial again", file=str(path))

@@ -361,6 +361,18 @@ def load_sweep(path: str | Path) -> SweepSpec:
         raise ModelError(f"malformed sweep: {exc}", file=str(path)) from None
 
 
+def _plain_file_name(name: str) -> bool:
+    """Whether ``name`` can be the last part of a path and nothing else.
+
+    Examples
+    --------
+    >>> [_plain_file_name(n) for n in ("vacancy-chains", "my sweep", "../../x", "a/b", "..")]
+    [True, True, False, False, False]
+    """
+    return (name not in (".", "..") and not any(c in name for c in "/\\")
+            and all(c.isprintable() for c in name) and len(name) <= 200)
+
+
 def _type_error(expected: str, value: Any, *, file: str | None, key: str) -> ModelError:
     return ModelError(f"expected {expected}, got {value!r}", file=file, key=key)
 
@@ -451,6 +463,10 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
     name = head.get("name", Path(file).stem if file else base.name)
     if not isinstance(name, str) or not name.strip():
         raise _type_error("a non-empty string", name, file=file, key="sweep.name")
+    if not _plain_file_name(name):
+        # The name makes the default store directory (sweep-<name>): never a path.
+        raise _type_error("a plain file name (no /, \\, .. or control characters)", name,
+                          file=file, key="sweep.name")
     description = head.get("description", "")
     if not isinstance(description, str):
         raise _type_error("a string", description, file=file, key="sweep.description")
@@ -458,11 +474,19 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
     seed = _integer(seed, file=file, key="sweep.seed", minimum=0)
     trials = _integer(head.get("trials", 1), file=file, key="sweep.trials", minimum=1)
     hours = _positive(head.get("hours", base.hours), file=file, key="sweep.hours")
-    conv = _number(head.get("convergence_hours", min(base.convergence_hours, hours)),
-                   file=file, key="sweep.convergence_hours")
+    if "convergence_hours" in head:
+        conv = _number(head["convergence_hours"], file=file, key="sweep.convergence_hours")
+        origin = ""
+    else:
+        # The base's convergence period keeps its share of the trial, as with
+        # `tavc experiment --hours` (experiments.stable_window).
+        conv = base.convergence_hours * hours / base.hours
+        origin = (f" (the default: the base scenario's convergence_hours = "
+                  f"{base.convergence_hours:g} of its {base.hours:g} h, scaled to hours = "
+                  f"{hours:g}; set [sweep] convergence_hours)")
     if not 0 <= conv < hours:
-        raise ModelError(f"expected 0 <= convergence_hours < hours = {hours:g}, got {conv:g}",
-                         file=file, key="sweep.convergence_hours")
+        raise ModelError(f"expected 0 <= convergence_hours < hours = {hours:g}, got {conv:g}"
+                         + origin, file=file, key="sweep.convergence_hours")
     backend = head.get("backend", "queueing")
     if backend not in BACKENDS:
         raise _type_error(f"one of {', '.join(BACKENDS)}", backend, file=file,

@@ -195,14 +195,14 @@ class ResultStore:
         if not files:
             return pd.DataFrame(columns=["point", "trial"])
         cols = None if columns is None else list(columns)
+        schemas = [_readable(f, pq.read_schema) for f in files]  # names a damaged file
         try:
-            schema = pa.unify_schemas([pq.read_schema(f) for f in files],
-                                      promote_options="permissive")
+            schema = pa.unify_schemas(schemas, promote_options="permissive")
             df = ds.dataset(files, format="parquet", schema=schema).to_table(
                 columns=cols).to_pandas()
         except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError):
-            df = pd.concat([pq.read_table(f, columns=cols).to_pandas() for f in files],
-                           ignore_index=True)
+            df = pd.concat([_readable(f, lambda f: pq.read_table(f, columns=cols)).to_pandas()
+                            for f in files], ignore_index=True)
         return df.sort_values(["point", "trial"], kind="stable").reset_index(drop=True)
 
     # ------------------------------------------------------------------ manifest
@@ -227,13 +227,20 @@ class ResultStore:
         fp_hash = _hash(fingerprint)
         if self.manifest_path.exists():
             manifest = self.manifest()
-            if manifest.get("fingerprint_hash") != fp_hash:
-                old = manifest.get("fingerprint", {})
-                differ = sorted(k for k in set(old) | set(fingerprint)
-                                if canonical_json(old.get(k)) != canonical_json(fingerprint.get(k)))
+            known = _identity(manifest)
+            old = {**manifest.get("fingerprint", {}), **known}
+            new = {**fingerprint, **{k: v for k, v in _identity(spec).items() if k in known}}
+            differ = sorted(k for k in set(old) | set(new)
+                            if canonical_json(old.get(k)) != canonical_json(new.get(k)))
+            if manifest.get("fingerprint_hash") != fp_hash and not differ:
+                differ = ["fingerprint"]
+            if differ:
+                shown = "; ".join(f"{k}: {_short(old.get(k))} here, {_short(new.get(k))} "
+                                  "requested" for k in differ if k in _IDENTITY)
                 raise ModelError(
-                    "this store holds a different sweep (differs in "
-                    f"{', '.join(differ) or 'fingerprint'}); use another --out or delete it",
+                    f"this store holds a different sweep (differs in {', '.join(differ)}"
+                    + (f"; {shown}" if shown else "")
+                    + f"); use another --out or delete {self.root}",
                     file=str(self.manifest_path), key="fingerprint")
         else:
             manifest = {
@@ -243,7 +250,8 @@ class ResultStore:
             }
         manifest["sweep_file"] = spec.file
         manifest["sweep"] = json.loads(json.dumps(spec.source, default=str))
-        manifest["parameters"] = sorted(set(manifest.get("parameters", [])) | set(spec.parameters))
+        manifest["parameters"] = sorted(spec.parameters)
+        manifest["mode"] = spec.mode
         manifest["code_version"] = code_version()
         for p in spec.points:
             entry = manifest["points"].setdefault(p.id, {})
@@ -262,6 +270,39 @@ class ResultStore:
         """Append a run record (timing, workers) to the manifest and write it."""
         manifest.setdefault("runs", []).append(dict(run))
         _write_json_atomic(self.manifest_path, manifest)
+
+
+def _readable(path: str, read: Any) -> Any:
+    """``read(path)``, a damaged trial file being a ``ModelError`` that names it."""
+    try:
+        return read(path)
+    except (OSError, pa.ArrowException) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ModelError(f"damaged trial file ({reason}); delete it and rerun the sweep to run "
+                         "that trial again", file=path) from None
+
+
+#: What names a sweep besides its fingerprint: two sweeps that differ in these would
+#: mix their rows in one store under one name (the fingerprint leaves them out so that a
+#: store keeps the same hash as before; a grid may still grow new values on its axes).
+_IDENTITY = ("name", "mode", "axes")
+
+
+def _identity(source: Any) -> dict[str, Any]:
+    """The sweep's name, ``grid``/``sample`` and varied keys, from a spec or a manifest."""
+    if isinstance(source, SweepSpec):
+        return {"name": source.name, "mode": source.mode, "axes": sorted(source.parameters)}
+    out = {"name": source.get("name")}
+    if "mode" in source:  # stores written before the mode was recorded hold none
+        out["mode"] = source["mode"]
+    if "parameters" in source:
+        out["axes"] = sorted(source["parameters"])
+    return out
+
+
+def _short(value: Any) -> str:
+    text = canonical_json(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def load_results(root: str | os.PathLike[str]) -> pd.DataFrame:

@@ -176,3 +176,16 @@ def test_an_interrupted_pool_run_stops_its_workers_within_seconds(scenario):
     assert all(not w.is_alive() for w in seen["workers"])
     assert not seen["manager"].is_alive()
     assert runner.shared_executor(2) is not pool  # the next run gets a fresh pool
+
+
+@pytest.mark.parametrize("damaged", ["traversals.parquet", "end_state.json"])
+def test_a_damaged_trial_file_is_an_input_error_naming_it(tmp_path, scenario, damaged):
+    out = tmp_path / "run"
+    runner.run_trials(scenario, trials=2, jobs=1, out=out, progress=False)
+    bad = out / "trial_0001" / damaged
+    bad.write_bytes(b"\x00 damaged \xff")
+    with pytest.raises(ModelError) as info:  # the resumed run loads the stored trials
+        runner.run_trials(scenario, trials=2, jobs=1, out=out, progress=False)
+    assert info.value.file == str(bad)
+    assert "damaged trial file" in str(info.value)
+    assert f"delete {out / 'trial_0001'} and rerun" in str(info.value)

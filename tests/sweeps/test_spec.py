@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -117,3 +119,33 @@ def test_bad_sweep_files_name_file_and_key(sweep_dir, write, extra, key):
         load_sweep(path)
     assert info.value.file == str(path)
     assert info.value.key == key
+
+
+@pytest.mark.parametrize("name", ["../../x", "a/b", "..", "back\\slash", "tab\there"])
+def test_a_sweep_name_is_a_plain_file_name_not_a_path(sweep_dir, write, name):
+    text = (sweep_dir / "sweep.toml").read_text().replace('"tiny-sweep"', json.dumps(name))
+    with pytest.raises(ModelError) as info:
+        load_sweep(write(sweep_dir / "bad.toml", text))
+    assert info.value.key == "sweep.name" and "a plain file name" in str(info.value)
+
+
+def test_the_default_convergence_keeps_its_share_of_the_trial(sweep_dir, write):
+    # base.toml: 0.25 h of 1 h converge; with hours = 0.5 and no convergence_hours the
+    # stable window starts at 0.25 x 0.5 / 1 = 0.125 h (it was min(0.25, 0.5) = 0.25).
+    text = (sweep_dir / "sweep.toml").read_text().replace("convergence_hours = 0.1\n", "")
+    spec = load_sweep(write(sweep_dir / "short.toml", text))
+    assert spec.convergence_hours == pytest.approx(0.125)
+    assert spec.points[0].scenario.convergence_hours == pytest.approx(0.125)
+
+
+def test_a_default_convergence_that_does_not_fit_says_where_it_comes_from(
+        tmp_path, two_circuit_scenario, write):
+    # The base converges for its whole trial (1 of 1 h): scaled to 0.5 h it is 0.5 h.
+    write(tmp_path / "base.toml", two_circuit_scenario(
+        "hours = 1.0\nconvergence_hours = 1.0", robots=2, queueing='distribution = "exponential"'))
+    path = write(tmp_path / "s.toml", '[sweep]\nbase = "base.toml"\nhours = 0.5\n')
+    with pytest.raises(ModelError) as info:
+        load_sweep(path)
+    assert info.value.key == "sweep.convergence_hours"
+    assert ("got 0.5 (the default: the base scenario's convergence_hours = 1 of its 1 h, "
+            "scaled to hours = 0.5; set [sweep] convergence_hours)") in str(info.value)

@@ -92,3 +92,46 @@ def test_read_unifies_columns_and_falls_back_for_clashing_types(tmp_path):
     clash.write_trial("aa", 0, {"x": 1.5})
     clash.write_trial("bb", 0, {"x": "softmax"})                # no common Arrow type
     assert clash.read()["x"].tolist() == [1.5, "softmax"]
+
+
+def test_a_second_sweep_of_another_name_or_grid_is_not_mixed_into_a_store(sweep_dir, write,
+                                                                         tmp_path):
+    store = ResultStore(tmp_path / "out")
+    store.open_for(load_sweep(sweep_dir / "sweep.toml"), {})
+    text = (sweep_dir / "sweep.toml").read_text()
+    renamed = write(sweep_dir / "renamed.toml", text.replace('"tiny-sweep"', '"other"'))
+    with pytest.raises(ModelError) as info:
+        store.open_for(load_sweep(renamed), {})
+    assert info.value.key == "fingerprint"
+    assert info.value.file == str(tmp_path / "out" / "manifest.json")
+    assert 'differs in name; name: "tiny-sweep" here, "other" requested' in str(info.value)
+    assert f"delete {tmp_path / 'out'}" in str(info.value)
+    # another varied key (the same name): its points' rows would mix with these
+    regrid = write(sweep_dir / "regrid.toml", text.replace('"circuits.high.value"',
+                                                           '"learner.alpha"').replace(
+        "[2000.0, 2600.0]", "[0.1, 0.2]"))
+    with pytest.raises(ModelError, match=r"differs in axes; axes: "
+                                         r'\["circuits.high.value","learner.epsilon"\] here'):
+        store.open_for(load_sweep(regrid), {})
+    assert load_manifest(tmp_path / "out")["name"] == "tiny-sweep"  # nothing was changed
+
+
+def test_a_damaged_trial_file_is_an_input_error_naming_it(tmp_path):
+    import subprocess
+    import sys
+
+    store = ResultStore(tmp_path)
+    store.write_trial("aa", 0, {"x": 1.0})
+    store.write_trial("aa", 1, {"x": 2.0})
+    bad = store.trial_path("aa", 1)
+    bad.write_bytes(b"PAR1 not really parquet")
+    with pytest.raises(ModelError) as info:
+        store.read()
+    assert info.value.file == str(bad) and "damaged trial file" in str(info.value)
+    # tavc results: exit 2 and one line naming the file (it was exit 3, an internal error)
+    (tmp_path / "manifest.json").write_text(json.dumps({"kind": "tavc-sweep", "format": 1}))
+    proc = subprocess.run([sys.executable, "-m", "tavc_sched", "results", str(tmp_path),
+                           "--no-plots"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith(f"tavc results: error: {bad}: damaged trial file (")
