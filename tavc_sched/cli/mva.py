@@ -16,6 +16,7 @@ from typing import Any
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.cli import _args
+from tavc_sched.simulation._interrupt import NOTHING_WRITTEN, interruptible
 
 #: ``--method`` choices (``tavc_sched.simulation.mva.METHODS``, spelled out so that the
 #: parser does not import pandas; tests/test_cli_startup.py checks they agree).
@@ -61,6 +62,7 @@ def _check_size(net: Any, pop: Any, method: str) -> None:
             f"vectors (limit {MAX_STATES:,}, about a second); use --method schweitzer")
 
 
+@interruptible(lambda args: NOTHING_WRITTEN)
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``tavc mva``."""
     from tavc_sched.model.kinds import kind_of_mapping, read_toml
@@ -100,7 +102,14 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
         raise ModelError("no population: pass --population or set network.population",
                          file=str(args.file), key="network.population")
     from_file = not args.population
-    _check_size(net, pop, args.method)
+    # The population is the one input not checked when the file was read: say where it
+    # came from (the file's network.population, or --population).
+    where = {"file": str(args.file), "key": "network.population"} if from_file else {
+        "key": "--population"}
+    try:
+        _check_size(net, pop, args.method)
+    except TooLargeError as exc:
+        raise TooLargeError(": ".join([*where.values(), str(exc)])) from None
     if from_file and (isinstance(pop, bool) or not isinstance(pop, int | list) or any(
             isinstance(n, bool) or not isinstance(n, int) for n in (pop if isinstance(pop, list) else [pop]))):
         raise ModelError(f"expected a whole number per class, got {pop!r}", file=str(args.file),
@@ -110,10 +119,9 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
     except ModelError as exc:
         if exc.file is not None or exc.key is not None:
             raise
-        # The population is the one input not checked when the file was read.
-        where = {"file": str(args.file), "key": "network.population"} if from_file else {
-            "key": "--population"}
         raise ModelError(exc.reason, **where) from None
+    except TooLargeError as exc:
+        raise TooLargeError(": ".join([*where.values(), str(exc)])) from None
     if args.json:
         out = res.to_dict()
         out["population"] = [int(n) for n in res.population]

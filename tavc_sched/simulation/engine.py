@@ -39,13 +39,16 @@ import pandas as pd
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, child_seeds, seed_record
+from tavc_sched.simulation._validate import check_seeds
 from tavc_sched.simulation.learners import (
     FixedLearner,
     QLearner,
     RandomLearner,
     dedicated_circuit,
     make_learner,
+    observe_in,
 )
+from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import COLUMNS, TrialLog
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 
@@ -167,9 +170,7 @@ def simulate(
     """
     params = scenario.queueing_params
     spec = learner if learner is not None else scenario.learner
-    horizon = float(scenario.hours if hours is None else hours) * 3600.0
-    if not (math.isfinite(horizon) and horizon > 0):
-        raise ModelError(f"expected a positive trial length, got {hours!r} h", key="hours")
+    horizon = trial_horizon_s(scenario, hours, start)
     timing_ss, learner_ss = trial_streams(seed)
     rng = np.random.Generator(np.random.PCG64(timing_ss))
     names = scenario.circuit_names
@@ -488,7 +489,7 @@ def simulate(
     else:
         initial, next_id = _restore(start, scenario, new_robot, r_state, restored, resume)
     lrn = make_learner(spec, n_circ, [], np.random.Generator(np.random.PCG64(learner_ss)))
-    observe, choose = lrn.observe, lrn.choose
+    observe, choose = observe_in(lrn, scenario.file), lrn.choose
     for rid in initial:
         state = restored.get(rid)
         lrn.add_robot(rid, state if state is not None and state.get("kind") == spec.kind else None)
@@ -723,7 +724,7 @@ def run_trials(
     >>> [len(log.robots) for log in logs]
     [2, 2]
     """
-    seeds = list(seeds)
+    seeds = check_seeds(seeds)
     check_starts(seeds, starts)
     return [
         simulate(scenario, s, hours=hours, start=None if starts is None else starts[i], learner=learner)
