@@ -106,6 +106,7 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
     from tavc_sched.simulation.backends import get_backend
     from tavc_sched.simulation.experiments import RUNS, SCENARIO_DIR, run_seed, stable_window
     from tavc_sched.simulation.scenario import load_scenario
+    from tavc_sched.sweeps.spec import HORIZON_KEY
 
     run_backend = get_backend(backend)
     row: dict[str, Any] = {}
@@ -114,8 +115,10 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
         spec = RUNS[run]
         learning = spec.twin_of or run
         scenario = load_scenario(SCENARIO_DIR / spec.scenario)
-        if overrides:
-            scenario = scenario.with_overrides(dict(overrides))
+        # The training-horizon axis is not a scenario key: it arrives as ``hours``.
+        changes = {k: v for k, v in overrides.items() if k != HORIZON_KEY}
+        if changes:
+            scenario = scenario.with_overrides(changes)
         trial_seed = child_seeds(run_seed(scenario, seed), index + 1)[index]
         learner = replace(scenario.learner, alpha=0.0) if spec.role == "frozen" else None
         start = None if spec.depends_on is None else ends[spec.depends_on]
@@ -366,7 +369,12 @@ def chain_heatmaps(table: pd.DataFrame, x: str, y: str, facets: Sequence[str], *
 
 
 def _paper_value(scenario: Any, key: str) -> Any:
-    """The base scenario's value of a dotted sweep key (learner keys from the spec)."""
+    """The base scenario's value of a dotted sweep key (learner keys from the spec; the
+    training-horizon axis ``hours``: the scenario's own length, the paper's 10 h)."""
+    from tavc_sched.sweeps.spec import HORIZON_KEY
+
+    if key == HORIZON_KEY:
+        return float(scenario.hours)
     head, _, name = key.partition(".")
     if head == "learner" and hasattr(scenario.learner, name):
         value = getattr(scenario.learner, name)
@@ -405,7 +413,10 @@ def working_set(sweep_file: str | Path, store: str | Path) -> dict[str, Any]:
     if row is None:
         raise ModelError(f"no point of {len(table)} has every claim and learning effect holding",
                          file=str(sweep_file))
+    from tavc_sched.sweeps.spec import HORIZON_KEY
+
     changed = {p: _plain_value(row[p]) for p in spec.parameters if row[p] != paper[p]}
+    horizon = changed.pop(HORIZON_KEY, None)
     measured = {c: _plain_value(row[c]) for c in table.columns
                 if c.endswith(("_predicted_pct", "_left_pct", "_effect_p", "_effect_q", "_modal_p",
                                "_modal_q", "_runner_up", "_dedicated_pct", "_modal"))
@@ -420,10 +431,13 @@ def working_set(sweep_file: str | Path, store: str | Path) -> dict[str, Any]:
         "points": len(table),
         "points_holding": int(table["all_hold"].sum()),
         "paper": {k: _plain_value(v) for k, v in paper.items()},
-        "changed": sorted(changed),
+        "changed": sorted([*changed, *([HORIZON_KEY] if horizon is not None else [])]),
         "calibration": measured,
     }
-    return {"parameters": record, "epsilon": changed}
+    out = {"parameters": record, "epsilon": changed}
+    if horizon is not None:
+        out["horizon"] = {"epsilon": float(horizon)}
+    return out
 
 
 def _plain_value(v: Any) -> Any:

@@ -34,7 +34,13 @@ from tavc_sched._errors import ModelError
 from tavc_sched.simulation._interrupt import sigint_blocked, sigint_ignored
 from tavc_sched.simulation.runner import Progress
 from tavc_sched.sweeps.outcomes import Prediction, predict, trial_outcomes
-from tavc_sched.sweeps.spec import ConvergenceSpec, SweepSpec, canonical_json, trial_seed
+from tavc_sched.sweeps.spec import (
+    ConvergenceSpec,
+    SweepSpec,
+    canonical_json,
+    point_hours,
+    trial_seed,
+)
 from tavc_sched.sweeps.store import TIMING_COLUMNS, ResultStore, _hash
 
 __all__ = ["TrialTask", "SweepRun", "run_trial", "run_sweep", "trial_tasks", "local_client",
@@ -166,8 +172,8 @@ def trial_tasks(spec: SweepSpec, preds: Mapping[str, Prediction],
     skip = skip or {}
     sweep_id = _hash(spec.fingerprint())[:12]
     return [
-        TrialTask(p.id, i, dict(p.params), p.scenario, spec.backend, spec.seed, spec.hours,
-                  spec.convergence_hours, spec.outcomes, spec.convergence, preds[p.id],
+        TrialTask(p.id, i, dict(p.params), p.scenario, spec.backend, spec.seed,
+                  *point_hours(spec, p.params), spec.outcomes, spec.convergence, preds[p.id],
                   sweep_id, spec.experiment, {**spec.fixed, **p.params})
         for i in range(spec.trials)
         for p in spec.points

@@ -95,6 +95,10 @@ _SWEEP_KEYS = (
 )
 _TOP_KEYS = ("sweep", "set", "grid", "sample", "convergence")
 
+#: The grid axis of an experiment sweep that is the training horizon (hours): every run of
+#: the chain that long, as ``tavc experiment NAME --hours H`` runs it.
+HORIZON_KEY = "hours"
+
 
 def canonical_json(obj: Any) -> str:
     """JSON with sorted keys and no spaces: the text every hash of this package is taken of.
@@ -527,6 +531,11 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
             raise ModelError("set trial length in [sweep] hours / convergence_hours",
                              file=file, key=f"{mode if key in parameters else 'set'}."
                              f"{_value_key(key)}")
+        if key == HORIZON_KEY and (experiment is None or key in fixed):
+            raise ModelError("the training horizon is an axis of experiment sweeps only "
+                             "([sweep] experiment = ..., [grid] hours = [...]); set a fixed "
+                             "length in [sweep] hours", file=file,
+                             key=f"{mode if key in parameters else 'set'}.{key}")
     clash = set(fixed) & set(parameters)
     if clash:
         raise ModelError("a key both fixed in [set] and varied", file=file,
@@ -611,9 +620,35 @@ def _sample(raw: Any, *, seed: int, file: str | None) -> list[dict[str, Any]]:
     return [{key: d.draw(rng) for key, d in dists} for _ in range(n)]
 
 
+def point_hours(spec: SweepSpec, params: Mapping[str, Any]) -> tuple[float, float]:
+    """The trial length and stable-window start of a point: the sweep's, or the point's
+    training horizon (an experiment sweep's ``hours`` axis), with the convergence period
+    keeping its share of the trial as ``tavc experiment --hours`` does.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> point_hours(SimpleNamespace(hours=10.0, convergence_hours=2.5), {"hours": 50.0})
+    (50.0, 12.5)
+    """
+    if HORIZON_KEY not in params:
+        return spec.hours, spec.convergence_hours
+    h = float(params[HORIZON_KEY])
+    return h, spec.convergence_hours * h / spec.hours
+
+
 def _point(base: Scenario, fixed: Mapping[str, Any], params: Mapping[str, Any], *, hours: float,
            conv: float, file: str | None, mode: str) -> SweepPoint:
-    overrides = {**fixed, **params, "scenario.hours": hours, "scenario.convergence_hours": conv}
+    if HORIZON_KEY in params:
+        h = params[HORIZON_KEY]
+        if isinstance(h, bool) or not isinstance(h, int | float) or not 0 < float(h) <= 1e4:
+            raise ModelError(f"expected a training horizon in hours, > 0 and at most 10000, "
+                             f"got {h!r}", file=file, key=f"{mode}.{HORIZON_KEY}")
+        params_for_scenario = {k: v for k, v in params.items() if k != HORIZON_KEY}
+        overrides = {**fixed, **params_for_scenario, "scenario.hours": hours,
+                     "scenario.convergence_hours": conv}
+    else:
+        overrides = {**fixed, **params, "scenario.hours": hours, "scenario.convergence_hours": conv}
     try:
         scenario = base.with_overrides(overrides)
     except ModelError as exc:
