@@ -36,6 +36,11 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
+#: ``tavc_sched.simulation.experiments.PARAMETER_SETS``, spelled out so that building the
+#: parser does not import the simulator (tests/test_cli_startup.py checks they agree).
+PARAMETER_SETS = ("paper", "paper-horizon", "working")
+
+
 def register(subparsers: Any) -> None:
     """Add ``simulate`` and ``experiment`` to the ``tavc`` command line."""
     p = subparsers.add_parser(
@@ -54,12 +59,21 @@ def register(subparsers: Any) -> None:
                     "NAME 'list' lists them.")
     e.add_argument("name", help="experiment name, or 'list'")
     _common(e)
-    e.add_argument("--parameters", choices=("paper", "working"), default="paper",
-                   help="the learners' parameters: the paper's as printed (default) or the "
+    e.add_argument("--parameters", choices=PARAMETER_SETS, default="paper",
+                   help="the learners' parameters: the paper's as printed (default), "
+                        "paper-horizon (the paper's, trained longer: models/parameters/"
+                        "paper-horizon.toml) or the "
                         "working set chosen by the vacancy-chain sweep (docs/learning.md)")
     e.add_argument("--seed", type=_args.seed,
                    help="a fresh seed set, a non-negative integer: every run's root seed becomes "
                         "[SEED, its scenario's seed] (default: the scenarios' own seeds)")
+    e.add_argument("--curve", action="store_true",
+                   help="a learning curve: the experiment at several training horizons "
+                        "(--horizons), learning against frozen twins and random with 90 %% "
+                        "bands, and the horizon from which each claim holds; with --out, "
+                        "writes DIR/NAME/curve/ (CSV, JSON, PNG)")
+    e.add_argument("--horizons", type=_args.positive_float, nargs="+", metavar="H",
+                   help="training horizons of --curve in hours (default 10 20 30 50 100)")
     e.set_defaults(func=_experiment)
 
 
@@ -125,6 +139,12 @@ def _experiment(args: argparse.Namespace) -> int:
         else:
             print(pd.DataFrame(rows).to_string(index=False))
         return 0
+    if args.curve:
+        return _curve(args)
+    if args.horizons:
+        from tavc_sched._errors import ModelError
+
+        raise ModelError("--horizons goes with --curve", key="--horizons")
     result = run_experiment(args.name, backend=args.backend, trials=args.trials,
                             hours=args.hours, jobs=args.jobs, out=args.out,
                             progress=_progress(args), parameters=args.parameters,
@@ -153,11 +173,15 @@ def _experiment(args: argparse.Namespace) -> int:
     print(_footer(data))
     effects = data.get("learning_effect", {})
     if effects:
-        print(f"\nlearning effect ({spec.main} against its frozen twin, same seeds, α = 0):")
+        from tavc_sched.simulation.stats import p_text
+
+        test = next(iter(effects.values()))["test"]
+        print(f"\nlearning effect ({spec.main} against its frozen twin, same seeds, α = 0; "
+              f"{test}):")
         for what, e in effects.items():
-            p = "-" if e["p"] is None else f"{e['p']:.3g}"
             print(f"  {what}: learning {e['learning_mean']:.2f}, frozen {e['frozen_mean']:.2f}, "
-                  f"difference {e['difference']:.2f}, p = {p} (one-sided)"
+                  f"difference {e['difference']:.2f}, {p_text(e['p'])}, {e['n_positive']} of "
+                  f"{e['n_nonzero']} differing pairs higher"
                   f"{'' if e['significant'] else ' -- not significant at 90 %'}")
     print("\nclaims:")
     checks = result.checks[["claim", "expected", "observed", "holds"]].copy()
@@ -166,3 +190,63 @@ def _experiment(args: argparse.Namespace) -> int:
     if args.out is not None:
         print(f"\ntables and figures in {Path(args.out) / args.name}", file=sys.stderr)
     return 0
+
+
+def _curve(args: argparse.Namespace) -> int:
+    """``tavc experiment NAME --curve``: the learning curve, printed and (with --out) written."""
+    from tavc_sched._errors import ModelError
+    from tavc_sched.simulation.curves import learning_curve
+
+    if args.hours is not None:
+        raise ModelError("--curve runs several horizons: give them with --horizons, not --hours",
+                         key="--hours")
+    curve = learning_curve(
+        args.name, horizons=args.horizons, parameters=args.parameters, seed=args.seed,
+        trials=args.trials, backend=args.backend, jobs=args.jobs,
+        out=None if args.out is None else Path(args.out) / "curve-runs" / args.name,
+        progress=_progress(args))
+    if args.out is not None:
+        written = curve.save(Path(args.out) / args.name / "curve")
+        print(f"tavc experiment: curve tables and figure in {written[0].parent}", file=sys.stderr)
+    else:
+        print("tavc experiment: curve not stored: add --out DIR to write its CSV, JSON and "
+              "figure and to resume", file=sys.stderr)
+    if args.json:
+        print(_args.dumps(curve.to_json(), indent=1))
+        return 0
+    print(_curve_text(curve))
+    return 0
+
+
+def _curve_text(curve: Any) -> str:
+    """The curve for people: one row per horizon, then each claim's onset."""
+    import pandas as pd
+
+    pts = curve.points
+    rows = []
+    for h in curve.horizons:
+        at = pts[pts["horizon_h"] == h]
+        share = at[at["quantity"] == "predicted_share"].set_index("role")["mean"]
+        perf = at[at["quantity"] == "performance"].set_index("role")["mean"]
+        eff = curve.effects[curve.effects["horizon_h"] == h].set_index("quantity")["p"]
+        modal = curve.modal[curve.modal["horizon_h"] == h] if len(curve.modal) else None
+        rows.append({
+            "H (h)": f"{h:g}",
+            f"{curve.predicted} learning %": share.get("tavc"),
+            "frozen %": share.get("frozen"),
+            "random %": share.get("random"),
+            "runner-up %": share.get("runner-up"),
+            "modal p": None if modal is None or modal.empty else modal["p"].iloc[0],
+            "effect p": eff.get("predicted_share"),
+            "perf learning": perf.get("tavc"),
+            "perf frozen": perf.get("frozen"),
+        })
+    table = pd.DataFrame(rows).to_string(index=False, na_rep="-", float_format=lambda v: (
+        f"{v:.3g}" if abs(v) < 1 else f"{v:.1f}" if abs(v) < 1000 else f"{v:,.0f}"))
+    onset = curve.onset.copy()
+    onset["onset"] = onset["onset_h"].map(lambda v: "-" if pd.isna(v) else f"{v:g} h")
+    lines = [f"learning curve of {curve.experiment} ({curve.parameters} parameters; p one-sided: "
+             f"modal = {curve.predicted} above its runner-up, effect = learning above frozen, "
+             "both paired)", table, "", "onset (the claim holds at this horizon and every longer one):",
+             onset[["claim", "onset"]].to_string(index=False)]
+    return "\n".join(lines)
