@@ -81,8 +81,9 @@ class LearningCurve:
         Breakdown experiments: per horizon, the base trials whose end holds the
         predicted structure (see :func:`end_structure`) and the rule of each breakdown.
     convergence
-        ``horizon_h, run, fixed_h, measured_h``: the fixed convergence period beside the
-        measured one (:func:`convergence.measured_convergence`).
+        ``horizon_h, run, fixed_h, measured_h, window_start_h``: the fixed convergence
+        period beside the measured one (:func:`convergence.measured_convergence`), and
+        where the stable window starts (the measured one where the experiment says so).
     """
 
     experiment: str
@@ -385,9 +386,13 @@ def learning_curve(
                                   **s, **{f"rule_{k}": v for k, v in
                                           _breakdown_rules(result.logs[spec.main]).items()}})
         for run in (spec.main, twin):
-            end = result.windows[run][1]
-            conv.append({"horizon_h": h, "run": run, "fixed_h": result.windows[run][0],
-                         "measured_h": measured_convergence(result.logs[run], end_h=end)})
+            record = result.convergence.get(run, {})
+            measured = record.get("measured_h")
+            if measured is None:  # the window is the fixed one: measure beside it
+                measured = measured_convergence(result.logs[run], end_h=result.windows[run][1])
+            conv.append({"horizon_h": h, "run": run,
+                         "fixed_h": record.get("fixed_h", result.windows[run][0]),
+                         "measured_h": measured, "window_start_h": result.windows[run][0]})
     claims_frame = pd.concat(claims, ignore_index=True)
     claims_frame = claims_frame[["horizon_h", *[c for c in claims_frame.columns
                                                  if c != "horizon_h"]]]

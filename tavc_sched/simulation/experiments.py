@@ -140,6 +140,10 @@ class ExperimentSpec:
     extra: tuple[str, ...] = ()
     paper: str = ""
     predicted: str | None = None
+    #: Whether the stable period starts where the paper's stability rule puts it
+    #: (:func:`convergence.measured_convergence` on the main run) instead of at the
+    #: scenario's fixed convergence period: where the paper says it measured it (Table 4).
+    measured_convergence: bool = False
 
     def __post_init__(self) -> None:
         if self.trials < 1:
@@ -223,7 +227,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "heterogeneous", "Heterogeneous robots: 3 fast + 3 slow, softmax", 15,
             "heterogeneous", "heterogeneous-random",
             (("TAVC", ("heterogeneous",)), ("Random", ("heterogeneous-random",))),
-            paper="Table 4, Fig. 9", predicted="3:0",
+            paper="Table 4, Fig. 9", predicted="3:0", measured_convergence=True,
         ),
     )
 }
@@ -355,6 +359,7 @@ class ExperimentResult:
     run_runtime_s: dict[str, float] = field(default_factory=dict)
     parameters: str = "paper"
     seed: int | None = None
+    convergence: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -399,6 +404,7 @@ class ExperimentResult:
         out["policy_census"] = {run: policies.census_to_dict(c) for run, c in self.census.items()}
         out["parameters"] = self.parameters
         out["seed"] = self.seed
+        out["convergence"] = self.convergence
         out["statistics"] = _records(self.statistics)
         out["checks"] = _records(self.checks)
         out["runtime_s"] = self.runtime_s
@@ -725,11 +731,36 @@ def run_experiment(
         )
         runtimes[run] = time.perf_counter() - t1
         cache[key] = logs[run]
+    convergence = {run: {"fixed_h": w[0], "measured_h": None} for run, w in windows.items()}
+    if spec.measured_convergence:
+        windows, convergence = _measured_windows(spec, logs, windows)
     result = analyse(spec, logs, windows, bin_h=bin_h, lean=lean)
+    result.convergence = convergence
     result.runtime_s = time.perf_counter() - t0
     result.run_runtime_s = runtimes
     result.parameters, result.seed = parameters, seed
     return result
+
+
+def _measured_windows(spec: ExperimentSpec, logs: Mapping[str, list[Any]],
+                      windows: Mapping[str, tuple[float, float]]
+                      ) -> tuple[dict[str, tuple[float, float]], dict[str, dict[str, Any]]]:
+    """Windows starting at the main run's measured convergence (every run as long as it).
+
+    The learning run's performance decides, as in the paper; its twin and its controls
+    get the same window, so the comparisons stay like for like.
+    """
+    from tavc_sched.simulation.convergence import CONVERGENCE_RULE, measured_convergence
+
+    end = windows[spec.main][1]
+    measured = measured_convergence(logs[spec.main], end_h=end)
+    out, record = dict(windows), {}
+    for run, (start, stop) in windows.items():
+        same = stop == end
+        out[run] = (measured, stop) if same else (start, stop)
+        record[run] = {"fixed_h": start, "measured_h": measured if same else None,
+                       "rule": CONVERGENCE_RULE}
+    return out, record
 
 
 def run_experiments(
