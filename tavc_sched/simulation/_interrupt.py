@@ -37,6 +37,7 @@ if TYPE_CHECKING:  # the command line imports this module: no multiprocessing at
 __all__ = [
     "INTERRUPTED",
     "ignore_sigint",
+    "watch_parent",
     "sigint_blocked",
     "sigint_ignored",
     "stop_pool",
@@ -58,8 +59,40 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+def _exit_with_parent(parent: int, every_s: float = 1.0) -> None:
+    """Exit this process soon after ``parent`` dies (a watchdog thread's loop).
+
+    A parent killed outright (SIGTERM, SIGKILL, a crash) cannot stop its workers; an
+    orphan is adopted by another process, so a changed parent id means the parent is gone.
+    """
+    import os
+    import time
+
+    while True:
+        time.sleep(every_s)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def watch_parent() -> None:
+    """Start a daemon thread that ends this worker once the process that started it dies.
+
+    Examples
+    --------
+    >>> watch_parent()   # in the main process: no parent process of multiprocessing's
+    """
+    import multiprocessing
+
+    parent = multiprocessing.parent_process()
+    if parent is None or parent.pid is None:
+        return
+    threading.Thread(target=_exit_with_parent, args=(parent.pid,), daemon=True,
+                     name="tavc-parent-watchdog").start()
+
+
 def ignore_sigint() -> None:
-    """Ignore SIGINT in this process (the initializer of every worker pool).
+    """Ignore SIGINT in this process, and end it when its parent dies (the initializer of
+    every worker pool: :func:`watch_parent`).
 
     Examples
     --------
@@ -70,6 +103,7 @@ def ignore_sigint() -> None:
     'True\\n'
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    watch_parent()
 
 
 @contextlib.contextmanager
