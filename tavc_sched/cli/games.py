@@ -227,6 +227,12 @@ def _cmd_slots(args: argparse.Namespace) -> int:
             k = problem.index("class", args.remove)
         except ModelError as exc:
             raise ModelError(exc.reason, key="--remove") from None
+        if rep.optimum.counts[k] == 0:
+            occupied = [n for n, x in zip(names, rep.optimum.counts, strict=True) if x]
+            raise ModelError(
+                f"the slot-optimal allocation {_state(rep.optimum.counts)} has no robot on "
+                f"{args.remove} to remove; expected one of: {', '.join(occupied)}",
+                key="--remove")
         v = predict_vacancy(c, w, rep.optimum.counts, k)
         out["removal"] = {
             "class": args.remove,

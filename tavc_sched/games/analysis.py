@@ -36,6 +36,7 @@ LIMITS = {
 
 
 def _frac(x: Fraction) -> str:
+    """A probability for people: ``"1/2"`` when the denominator is small, else the float."""
     return str(x) if x.denominator <= 10**6 else repr(float(x))
 
 
@@ -90,7 +91,10 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
     out["nash_sets"] = []
     try:
         if game.n_players == 2:
-            res = all_equilibria(game)
+            # exact=True: Fractions whatever the payoffs are (reward rates w/g are floats),
+            # so the report always carries exact probabilities; all_equilibria's default
+            # returns floats for non-integer payoffs.
+            res = all_equilibria(game, exact=True)
             out["mixed_method"] = "exact vertex enumeration of the best-response polytopes (all extreme equilibria)"
             out["degenerate"] = res.degenerate
             for e in res.extreme:

@@ -145,8 +145,11 @@ def predict_vacancy(c: np.ndarray, w: Sequence[float], counts: Sequence[int], re
     w = np.asarray(w, float)
     counts = tuple(int(x) for x in counts)
     K = s.shape[0]
-    if not 0 <= remove_class < K or counts[remove_class] == 0:
-        raise ModelError(f"no robot to remove on class {remove_class} of allocation {counts}", key="remove")
+    if not 0 <= remove_class < K:
+        raise ModelError(f"expected a class index 0..{K - 1}, got {remove_class}", key="remove_class")
+    if counts[remove_class] == 0:
+        raise ModelError(f"allocation {counts} has no robot on class {remove_class} to remove",
+                         key="remove_class")
     after = list(counts)
     after[remove_class] -= 1
     after = tuple(after)

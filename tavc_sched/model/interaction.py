@@ -349,9 +349,12 @@ class AllocationTable(Interaction):
         try:
             return float(self.entries[tuple(class_alloc)][j])
         except KeyError:
-            raise TavcError(
+            # A ModelError with the key, so commands name the file (tavc nash --idle on a
+            # table without idle entries).
+            raise ModelError(
                 f"the table defines no time for allocation {_alloc_label(problem, class_alloc)}"
-                + ("" if problem.allow_idle else "; idle machines need allow_idle = true")
+                + ("" if problem.allow_idle else "; idle machines need allow_idle = true"),
+                key="interaction.entries",
             ) from None
 
     def to_mapping(self, problem: Problem) -> dict:
