@@ -33,6 +33,9 @@ from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.games.game import Game, Profile
 from tavc_sched.model.interaction import class_counts
 
+#: Stationary masses at or below this are treated as rounding noise of the linear solve.
+MASS_FLOOR = 1e-10
+
 
 def transition_matrix(game: Game, epsilon: float) -> sp.csr_matrix:
     """Row-stochastic transition matrix of perturbed best-response dynamics.
@@ -113,7 +116,9 @@ def stochastically_stable(
     """Stochastically stable profiles: the support of ``lim_{ε->0} π_ε``.
 
     ``resistance[s]`` is the estimated exponent ``r_s`` in ``π_ε(s) ~ c ε^{r_s}`` from the
-    two smallest ``ε`` (rounded to an integer; the theory says it is one).
+    two smallest ``ε`` (rounded to an integer; the theory says it is one), or ``-1`` where
+    ``π_ε(s)`` at one of them is below :data:`MASS_FLOOR` (too small to measure; such a
+    profile is not stable).
 
     Examples
     --------
@@ -127,12 +132,18 @@ def stochastically_stable(
         raise ModelError("need at least two epsilons to estimate the limit", key="epsilons")
     dists = tuple(stationary_distribution(game, e) for e in eps)
     lo, hi = dists[-1], dists[-2]
-    floor = 1e-300
-    slope = (np.log(np.maximum(lo, floor)) - np.log(np.maximum(hi, floor))) / (
+    # The sparse solve is accurate to about 1e-16 absolute: a mass below this floor is
+    # rounding noise, and the slope between two noise values is arbitrary (it made a
+    # profile 20 mistakes away look stable). Such profiles are not stable (a stable
+    # profile keeps a positive mass as eps -> 0) and get resistance -1 (not measured).
+    measured = (lo > MASS_FLOOR) & (hi > MASS_FLOOR)
+    slope = np.zeros_like(lo)
+    slope[measured] = (np.log(lo[measured]) - np.log(hi[measured])) / (
         np.log(eps[-1]) - np.log(eps[-2])
     )
     resistance = np.rint(slope).astype(int)
-    resistance -= resistance.min()
+    resistance -= resistance[measured].min()
+    resistance[~measured] = -1
     stable_mask = resistance == 0
     stable = [tuple(int(x) for x in r) for r in np.argwhere(stable_mask)]
     mass = lo[stable_mask]

@@ -62,3 +62,25 @@ def test_class_counts_and_count_labels():
     h = Game(np.zeros((2, 2, 3)))
     assert h.class_counts((0, 2)) is None and h.n_classes is None
     assert count_label(h, (0, 2)) == "1:0:1" and count_label(TABLE5, (1, 1)) == "0:2"
+
+
+def test_dominant_strategy_is_the_only_stable_profile_far_from_the_rest():
+    # Six identical robots; class 1 pays +1/n, class 0 pays -1/n (a negative class value,
+    # which model files may declare): class 1 is strictly dominant, so as eps -> 0 the
+    # chain sits in (1,...,1) and every other profile has mass O(eps^r), r >= 1. Profiles
+    # five mistakes away have masses around eps^5 = 1e-20 at eps = 1e-4, below the linear
+    # solve's accuracy; the slope between two such noise values once made
+    # (0, 0, 0, 0, 0, 1) look "stable".
+    from tavc_sched.games.congestion import count_game
+
+    n = np.arange(7, dtype=float)
+    f = np.zeros((2, 7))
+    f[0, 1:] = -1 / n[1:]
+    f[1, 1:] = 1 / n[1:]
+    g = count_game(f)
+    ss = stochastically_stable(g)
+    assert ss.stable == [(1,) * 6]
+    assert ss.limit == {(1,) * 6: 1.0}
+    # one mistake away: measured resistance 1; unmeasurable masses are marked -1
+    assert ss.resistance[(0, 1, 1, 1, 1, 1)] == 1
+    assert ss.resistance[(0, 0, 0, 0, 0, 1)] in (-1, 5)
