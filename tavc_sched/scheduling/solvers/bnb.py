@@ -18,7 +18,9 @@ constant). Pruning:
   schedule costs at least what ``P||ΣwC`` with times ``q`` costs from time ``t``: we use the
   larger of ``Σ w_i (t + q_i)`` and the Eastman-Even-Isaacs (1964) bound
   ``t Σw + Z_1 / m + (m - 1) / (2m) Σ w_i q_i`` (``Z_1``: WSPT on one machine). Running
-  jobs add ``w (t + remaining * q_ij)`` on their machine.
+  jobs add ``w (t + remaining * q_ij)`` on their machine. A node's bound is also at least
+  its parent's (a subtree's optimum is at least its parent's), so a node keeps the larger
+  of the two: bounds never decrease down the tree.
 * dominance: two nodes with the same unfinished jobs and the same running jobs (with the
   same remaining work) have the same future, shifted in time; since ``g`` does not depend on
   the clock, the one with the smaller ``cost + t * (weight still unfinished)`` dominates.
@@ -187,9 +189,11 @@ def solve_bnb(
     Works for every interaction kind (classical ones included, for cross-checks).
     ``nodes`` counts decision epochs reached. See the module docstring for the bound,
     dominance and symmetry rules; :data:`BNB_CLASS` is the schedule class. ``progress``
-    is called after 2 s and then once a second with the incumbent and the root bound
-    (the depth-first search has no cheaper valid bound mid-run); a ``KeyboardInterrupt``
-    from it stops the search with status ``interrupted``.
+    is called after 2 s and then once a second with the incumbent and the best valid
+    bound known at that moment (the least bound of the subtrees not yet explored); a
+    ``KeyboardInterrupt`` from it stops the search with status ``interrupted``. The
+    final ``best_bound`` is the same quantity when the search stops, so it is never
+    below a bound a progress line printed.
 
     Examples
     --------
@@ -262,6 +266,9 @@ class _Search:
         self.open_bounds: list[float] = []  # bounds of subtrees left unexplored by a limit
         self.stopped = False
         self.root_bound = 0.0
+        # Per depth of the recursion: the children of that node (bound first) and the
+        # index of the one being explored, so progress can report the least open bound.
+        self.levels: list[tuple[list, list[int]]] = []
 
     # ------------------------------------------------------------ model access
     def times(self, alloc: tuple[int | None, ...]) -> tuple[float, ...] | None:
@@ -310,7 +317,12 @@ class _Search:
         return lb
 
     def bound(self) -> float:
-        """A valid lower bound on the optimum over the class, from what is known so far."""
+        """A valid lower bound on the optimum over the class, from what is known so far.
+
+        Every subtree is explored, pruned against the incumbent, or open with a bound
+        that is at least the root bound (bounds are passed down the tree), so the least of
+        the incumbent and the open bounds is valid and never below the root bound.
+        """
         found = [self.best] if self.best_path is not None else []
         candidates = [*self.open_bounds, *found]
         if candidates:
@@ -318,8 +330,22 @@ class _Search:
         return math.inf if not self.stopped else self.root_bound
 
     def progress_state(self) -> tuple[float, float]:
-        """(incumbent, bound) for progress reports: the root bound is valid throughout."""
-        return self.best, min(self.best, self.root_bound)
+        """(incumbent, bound) for progress reports while the search runs.
+
+        It is called at the deepest depth just before a child is entered. The open
+        subtrees are that child, its siblings after it, and at every shallower depth the
+        siblings after the child being explored (which the deeper depths stand for);
+        children are sorted by bound, so the first one left at each depth has the least.
+        The least of these and the incumbent is valid, and it is what :meth:`bound`
+        returns if the search stops now.
+        """
+        open_min = math.inf
+        last = len(self.levels) - 1
+        for depth, (children, pos) in enumerate(self.levels):
+            first_open = pos[0] if depth == last else pos[0] + 1
+            if first_open < len(children):
+                open_min = min(open_min, children[first_open][0])
+        return self.best, min(self.best, open_min)
 
     # ------------------------------------------------------------ search
     def run(self) -> None:
@@ -329,7 +355,7 @@ class _Search:
         all_jobs = (1 << self.n) - 1
         self.path: list[tuple[int, int, float, tuple[int, ...]]] = []
         self.root_bound = self.lower_bound(0.0, 0.0, (None,) * self.m, all_jobs)
-        self.epoch(0.0, 0.0, (None,) * self.m, all_jobs, (), float(self.w.sum()))
+        self.epoch(0.0, 0.0, (None,) * self.m, all_jobs, (), float(self.w.sum()), self.root_bound)
 
     def key(self, running: tuple, unscheduled: int) -> tuple:
         groups = self.job_group
@@ -352,8 +378,12 @@ class _Search:
         unscheduled: int,
         trigger: tuple[int, ...],
         w_left: float,
+        floor: float,
     ) -> None:
-        """Decide what the free machines do at time ``t``, then recurse on each choice."""
+        """Decide what the free machines do at time ``t``, then recurse on each choice.
+
+        ``floor`` is this node's bound; children inherit it when their own is lower.
+        """
         if not unscheduled and all(s is None for s in running):
             if cost < self.best - 1e-12 * max(1.0, abs(cost)):
                 self.best, self.best_path = cost, list(self.path)
@@ -364,9 +394,12 @@ class _Search:
         for choice in self.joint_choices(free, pending):
             child = self.advance(t, cost, running, unscheduled, choice, w_left)
             if child is not None:
-                children.append((child[0], choice, child))
+                children.append((max(child[0], floor), choice, child))
         children.sort(key=lambda c: c[0])
+        pos = [-1]
+        self.levels.append((children, pos))
         for lb, choice, (_, t2, cost2, running2, unsched2, done, w2) in children:
+            pos[0] += 1
             if self.stopped:
                 self.open_bounds.append(lb)
                 continue
@@ -389,8 +422,9 @@ class _Search:
             mark = len(self.path)
             for j, i in choice:
                 self.path.append((i, j, t, trigger))
-            self.epoch(t2, cost2, running2, unsched2, done, w2)
+            self.epoch(t2, cost2, running2, unsched2, done, w2, lb)
             del self.path[mark:]
+        self.levels.pop()
 
     def joint_choices(self, free: list[int], pending: list[int]):
         """Every assignment of free machines to distinct pending jobs or to idle, up to symmetry."""

@@ -13,8 +13,11 @@ cheapest insertion into the current partial assignment" (insertion costs only gr
 machines fill up, so the bound is valid), or, if larger, "cost of the assigned jobs +
 each unassigned job's cheapest delay caused by assigned jobs + the Eastman-Even-Isaacs
 bound on the unassigned jobs among themselves", and the last few jobs of every branch are
-enumerated at once with numpy. Identical machines (equal columns of ``p``) are
-interchangeable: a job opens at most one of several still-empty identical machines.
+enumerated at once with numpy. A child keeps its parent's bound when its own is lower
+(its assignments are a subset of the parent's), so bounds never decrease down the tree
+and the least open bound, which progress reports and a stopped search returns, never
+decreases either. Identical machines (equal columns of ``p``) are interchangeable: a job
+opens at most one of several still-empty identical machines.
 """
 
 from __future__ import annotations
@@ -226,7 +229,10 @@ def _search(p: np.ndarray, w: np.ndarray, limits: Limits) -> tuple[np.ndarray, f
 
     nodes = 0
     # Stack entries: (depth, assignment so far, insertion costs, cost so far, lower bound).
-    root = (0, np.full(n, -1, dtype=int), base.copy(), 0.0, float(base.min(axis=1).sum()))
+    # The root's bound is the same rule with nothing assigned: the larger of every job at
+    # its fastest and the Eastman-Even-Isaacs bound on all jobs.
+    root_lb = max(float(base.min(axis=1).sum()), eei_suffix[0])
+    root = (0, np.full(n, -1, dtype=int), base.copy(), 0.0, root_lb)
     stack = [root]
     while stack:
         # The least bound on the stack (or the incumbent) is valid at any time.
@@ -270,6 +276,7 @@ def _search(p: np.ndarray, w: np.ndarray, limits: Limits) -> tuple[np.ndarray, f
                     float(rest_ins.min(axis=1).sum()),
                     float((rest_ins - base[rest]).min(axis=1).sum()) + eei_suffix[d + 1],
                 )
+            c_lb = max(c_lb, lb)
             if c_lb < best - 1e-9 * max(1.0, best):
                 c_assign = assign.copy()
                 c_assign[i] = j

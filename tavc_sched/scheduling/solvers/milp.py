@@ -93,14 +93,18 @@ def solve_milp(
     if node_limit is not None:
         h.setOptionValue("mip_max_nodes", int(node_limit))
     greedy_cost = schedule_from_assignment(p, w, greedy)[1]
+    # The best dual bound HiGHS reported so far (costs are non-negative: 0 is valid before
+    # it has one); the final bound is never below what a progress line printed.
+    best_dual = [0.0]
 
     def callback(event: Any) -> None:
         out = event.data_out
         nodes = int(out.mip_node_count)
         incumbent = min(float(out.mip_primal_bound), greedy_cost)
         bound = float(out.mip_dual_bound)
-        # Costs are non-negative: 0 is a valid bound before HiGHS has one.
-        limits.report(nodes, lambda: (incumbent, max(bound, 0.0) if math.isfinite(bound) else 0.0))
+        if math.isfinite(bound):
+            best_dual[0] = max(best_dual[0], bound)
+        limits.report(nodes, lambda: (incumbent, best_dual[0]))
         if limits.hit is not None or limits.exceeded(0):
             event.data_in.user_interrupt = True
 
@@ -133,7 +137,7 @@ def solve_milp(
             status = "interrupted"
         else:
             status = "time_limit"
-        bound = dual if math.isfinite(dual) else 0.0
+        bound = max(best_dual[0], dual) if math.isfinite(dual) else best_dual[0]
     else:
         raise SolverError(f"HiGHS ended with status {model_status!r} on a feasible MILP")
     return Result(

@@ -292,16 +292,19 @@ class _BranchPrice:
         root = float((self.w * self.p.min(axis=1)).sum())
         heapq.heappush(self.open, (root, 0, seq, allowed))
         while self.open:
+            if self.prunable(self.open[0][0]):
+                heapq.heappop(self.open)  # closed by the incumbent: no limit needed for it
+                continue
             if self.limits.exceeded(self.nodes):
                 return
-            lb, neg_depth, _, allowed = heapq.heappop(self.open)
-            if self.prunable(lb):
-                continue
+            lb, neg_depth, node_seq, allowed = heapq.heappop(self.open)
             self.current = lb
             self.nodes += 1
             outcome = self.solve_node(allowed, lb)
             if outcome is None:  # stopped by a limit: the node stays open
-                heapq.heappush(self.open, (self.current, neg_depth, seq, allowed))
+                # Its own sequence number: ``seq`` may be a queued child's, and a tie on
+                # (bound, depth, seq) would compare the arrays.
+                heapq.heappush(self.open, (self.current, neg_depth, node_seq, allowed))
                 self.current = -math.inf
                 return
             lb, x = outcome
@@ -337,7 +340,9 @@ class _BranchPrice:
         center_value = -math.inf
         while True:
             limits.report(self.nodes, lambda: (self.best, self.bound()))
-            if limits.exceeded(self.nodes):
+            # The node limit counts nodes solved: this one is not yet (node_limit=1 solves
+            # the root); time, interrupts and the limit on earlier nodes stop it here.
+            if limits.exceeded(self.nodes - 1):
                 return None
             obj, pi, sigma, lam = master.solve()
             tol = 1e-7 * max(1.0, abs(obj))
