@@ -62,11 +62,13 @@ def _fmt(x: float) -> str:
 
     Examples
     --------
-    >>> _fmt(94581.28080000004), _fmt(44.0), _fmt(float("inf")), _fmt(-0.001)
-    ('94581.28', '44', 'inf', '0')
+    >>> _fmt(94581.28080000004), _fmt(44.0), _fmt(float("inf")), _fmt(-0.001), _fmt(1e24)
+    ('94581.28', '44', 'inf', '0', '1e+24')
     """
     if not math.isfinite(x):
         return str(x)
+    if abs(x) >= 1e15:  # beyond float's 15-16 digits a fixed format prints noise digits
+        return f"{x:.15g}"
     text = f"{x:.2f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
 

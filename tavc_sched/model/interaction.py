@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from tavc_sched._errors import ModelError, TavcError
+from tavc_sched.model._limits import check_magnitude
 
 if TYPE_CHECKING:  # pragma: no cover
     from tavc_sched.model.problem import Problem
@@ -89,7 +90,7 @@ def _check_time(value: float, key: str, *, allow_zero: bool = False) -> float:
         raise ModelError(f"expected a finite time, got {v}", key=key)
     if v < 0 or (v == 0 and not allow_zero):
         raise ModelError(f"expected a positive time, got {v}", key=key)
-    return v
+    return check_magnitude(v, key, "time")
 
 
 def _time_array(values: Sequence, key: str, length: int) -> np.ndarray:

@@ -13,6 +13,7 @@ import numpy as np
 import tomli_w
 
 from tavc_sched._errors import ModelError
+from tavc_sched.model._limits import check_magnitude
 from tavc_sched.model.interaction import (
     AllocationTable,
     Composition,
@@ -165,10 +166,15 @@ def _times_from(source: str, raw: Any, key: str, m: int) -> list[float]:
         raise ModelError(f"expected {m} entries (n = 1..{m}), got {len(values)}", key=key)
     if source == "times":
         return values
+    times = []
     for n, c in enumerate(values, start=1):
         if not np.isfinite(c) or c <= 0:
             raise ModelError(f"expected a positive frequency, got {c}", key=f"{key}[{n - 1}]")
-    return [n / c for n, c in enumerate(values, start=1)]
+        check_magnitude(c, f"{key}[{n - 1}]", "frequency")
+        # The time n / c is what the model uses: name the frequency it came from.
+        check_magnitude(n / c, f"{key}[{n - 1}]", f"frequency whose time {n}/c")
+        times.append(n / c)
+    return times
 
 
 def _count_source(spec: Mapping, key: str) -> str:
@@ -224,7 +230,13 @@ def _interaction(spec: Mapping, machines, classes, jobs) -> Interaction:
         if field_name == "speeds":
             if np.any(table <= 0) or not np.all(np.isfinite(table)):
                 raise ModelError("expected positive finite speeds", key="interaction.speeds")
-            table = np.array([[jobs[i].work for _ in range(m)] for i in range(len(jobs))]) / table
+            work = np.array([[jobs[i].work for _ in range(m)] for i in range(len(jobs))])
+            for (i, j), v in np.ndenumerate(table):
+                key = f"interaction.speeds.{jobs[i].name}[{j}]"
+                check_magnitude(float(v), key, "speed")
+                # p_ij = work / s_ij is what the model uses: name the speed it came from.
+                check_magnitude(float(work[i, j] / v), key, "speed whose time work/speed")
+            table = work / table
         return Unrelated(table)
     if kind == "count":
         source = _count_source(spec, "interaction")

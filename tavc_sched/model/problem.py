@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tavc_sched._errors import ModelError, TavcError
+from tavc_sched.model._limits import check_magnitude
 from tavc_sched.model.interaction import (
     Allocation,
     CountBased,
@@ -26,24 +27,28 @@ from tavc_sched.model.interaction import (
 )
 
 
-def _positive(value: float, key: str) -> float:
+def _number(value: object, key: str) -> float:
+    # bool is an int, and a string of digits converts: neither is a number here.
+    if isinstance(value, bool | str | bytes):
+        raise ModelError(f"expected a number, got {value!r}", key=key)
     try:
-        v = float(value)
-    except (TypeError, ValueError):
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
         raise ModelError(f"expected a number, got {value!r}", key=key) from None
+
+
+def _positive(value: object, key: str) -> float:
+    v = _number(value, key)
     if not math.isfinite(v) or v <= 0:
         raise ModelError(f"expected a positive finite number, got {value!r}", key=key)
-    return v
+    return check_magnitude(v, key, key)  # the key is what it is: "weight", "work", "speed"
 
 
-def _finite(value: float, key: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ModelError(f"expected a number, got {value!r}", key=key) from None
+def _finite(value: object, key: str) -> float:
+    v = _number(value, key)
     if not math.isfinite(v):
         raise ModelError(f"expected a finite number, got {value!r}", key=key)
-    return v
+    return check_magnitude(v, key, key)
 
 
 def _name(value: object, key: str) -> str:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tavc_sched._errors import ModelError
+from tavc_sched.model._limits import check_magnitude
 
 __all__ = ["Step", "Schedule", "validate_schedule"]
 
@@ -52,12 +53,14 @@ class Step:
     def __post_init__(self) -> None:
         if isinstance(self.job, bool) or not isinstance(self.job, int) or self.job < 0:
             raise ModelError(f"expected a job index >= 0, got {self.job!r}", key="job")
+        if isinstance(self.not_before, bool | str | bytes):
+            raise ModelError(f"expected a time >= 0, got {self.not_before!r}", key="not_before")
         nb = float(self.not_before)
         if not math.isfinite(nb) or nb < 0:
             raise ModelError(
                 f"expected a finite time >= 0, got {self.not_before!r}", key="not_before"
             )
-        object.__setattr__(self, "not_before", nb)
+        object.__setattr__(self, "not_before", check_magnitude(nb, "not_before", "time"))
         after = tuple(self.after)
         for a in after:
             if isinstance(a, bool) or not isinstance(a, int) or a < 0:

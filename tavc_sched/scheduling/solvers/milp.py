@@ -87,7 +87,12 @@ def solve_milp(
         return Result(cost, "optimal", cost, schedule, "milp", 0, limits.elapsed(), CLASSICAL_CLASS)
 
     greedy = greedy_assignment(p, w, pc)
-    h = _build(p, w, coef, j_idx, a_all, b_all)
+    # HiGHS treats a cost of 1e20 or more as infinite; w p can reach 1e24 within the model
+    # limit (docs/model-format.md). Costs are scaled by a power of two, so the largest is
+    # in [1, 2) and no bit of any cost is lost; bounds are scaled back.
+    largest = max(float((w[:, None] * p).max()), float(coef.max()) if len(coef) else 0.0)
+    scale = 2.0 ** math.floor(math.log2(largest)) if largest > 0 else 1.0
+    h = _build(p, w / scale, coef / scale, j_idx, a_all, b_all)
     if time_limit is not None:
         h.setOptionValue("time_limit", float(max(time_limit - limits.elapsed(), 1e-3)))
     if node_limit is not None:
@@ -100,8 +105,8 @@ def solve_milp(
     def callback(event: Any) -> None:
         out = event.data_out
         nodes = int(out.mip_node_count)
-        incumbent = min(float(out.mip_primal_bound), greedy_cost)
-        bound = float(out.mip_dual_bound)
+        incumbent = min(float(out.mip_primal_bound) * scale, greedy_cost)
+        bound = float(out.mip_dual_bound) * scale
         if math.isfinite(bound):
             best_dual[0] = max(best_dual[0], bound)
         limits.report(nodes, lambda: (incumbent, best_dual[0]))
@@ -118,7 +123,7 @@ def solve_milp(
     h.run()
     info = h.getInfo()
     nodes = int(info.mip_node_count)
-    dual = float(info.mip_dual_bound)
+    dual = float(info.mip_dual_bound) * scale
     model_status = h.modelStatusToString(h.getModelStatus())
     schedule, cost = schedule_from_assignment(p, w, greedy)
     if info.primal_solution_status == 2:  # HiGHS has a feasible solution: the better one
