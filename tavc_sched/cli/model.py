@@ -35,8 +35,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _problem_summary(path: str) -> dict[str, Any]:
     from tavc_sched.model import load_problem
+    from tavc_sched.model.kinds import problem_uses
 
     problem = load_problem(path)
+    holds, uses = problem_uses(problem)
     return {
         "name": problem.name,
         "machines": [m.name for m in problem.machines],
@@ -47,8 +49,10 @@ def _problem_summary(path: str) -> dict[str, Any]:
         "spatially_classifiable": problem.is_sc,
         "allow_idle": problem.allow_idle,
         "description": problem.description,
+        "holds": holds,
+        "commands": uses,
         "_text": f"{_n(problem.m, 'machine')}, {_n(problem.K, 'class')}, {_n(problem.n, 'job')}, "
-                 f"interaction {problem.interaction.kind!r}",
+                 f"interaction {problem.interaction.kind!r}\n  {holds}",
     }
 
 

@@ -116,14 +116,23 @@ def _print_evaluation(evaluation: Any) -> None:
     print(evaluation.allocation_table().round(2).to_string(index=False))
 
 
+def _need_jobs(problem: Any, path: str, verb: str) -> None:
+    """Refuse a problem without jobs, saying what the file is instead (a game model)."""
+    if problem.n == 0:
+        from tavc_sched.model.kinds import problem_uses
+
+        _, uses = problem_uses(problem)
+        raise ModelError(f"the problem has no jobs to {verb}; it is a game/interaction "
+                         f"model: use {', '.join(uses)}", file=str(path), key="jobs")
+
+
 def _solve(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     from tavc_sched.model import load_problem
     from tavc_sched.scheduling.semantics import evaluate
     from tavc_sched.scheduling.solvers import solve
 
     problem = load_problem(args.file)
-    if problem.n == 0:
-        raise ModelError("the problem has no jobs to schedule", file=str(args.file), key="jobs")
+    _need_jobs(problem, args.file, "schedule")
     progress = None if getattr(args, "quiet", False) else _print_progress
     result = solve(
         problem,
@@ -233,6 +242,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from tavc_sched.scheduling.semantics import evaluate
 
     problem = load_problem(args.file)
+    # Without jobs the tables would print as "Empty DataFrame".
+    _need_jobs(problem, args.file, "evaluate a schedule on")
     schedule = load_schedule(problem, args.schedule)
     try:
         evaluation = evaluate(problem, schedule)

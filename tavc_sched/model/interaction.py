@@ -193,7 +193,11 @@ class Unrelated(Interaction):
     def class_time(self, problem: Problem, k: int, j: int, class_alloc: Allocation) -> float:
         rows = [i for i, job in enumerate(problem.jobs) if job.cls == k]
         if not rows:
-            raise TavcError(f"class {problem.classes[k].name!r} has no jobs to take a time from")
+            # A ModelError with the key, so the games commands name the file.
+            raise ModelError(
+                f"class {problem.classes[k].name!r} has no jobs to take a time from (unrelated "
+                "times are given per job; give the class a job or use a class-based kind)",
+                key=f"classes[{k}]")
         return float(np.mean([self.times[i, j] / problem.jobs[i].work for i in rows]))
 
     def to_mapping(self, problem: Problem) -> dict:

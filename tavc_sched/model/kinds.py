@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 from tavc_sched._errors import ModelError
 
-__all__ = ["KINDS", "FileKind", "file_kind", "kind_of_mapping", "read_toml"]
+__all__ = ["KINDS", "FileKind", "file_kind", "kind_of_mapping", "read_toml", "problem_uses"]
 
 FileKind = Literal["problem", "scenario", "network", "sweep", "parameters"]
 
@@ -114,3 +114,49 @@ def file_kind(path: str | Path) -> FileKind:
     ['problem', 'scenario', 'network', 'sweep']
     """
     return kind_of_mapping(read_toml(path), file=str(path))
+
+
+#: Interaction kinds whose times come from classes, not jobs: their games need no jobs.
+_CLASS_BASED = ("count", "machine_count", "table", "composition")
+
+
+def _count(n: int, word: str, plural: str) -> str:
+    return f"{n} {word if n == 1 else plural}"
+
+
+def problem_uses(problem: Any) -> tuple[str, list[str]]:
+    """What a problem file holds, in words, and the commands that read it.
+
+    A problem without jobs is a game (interaction) model: the games commands read it,
+    ``classify`` names its machine environment, and ``solve``, ``gantt`` and ``evaluate``
+    have nothing to schedule. ``slots`` needs count-based times.
+    Jobs make it a scheduling problem; its game then exists too when every class can give
+    a time (class-based kinds, or jobs in every class for ``unrelated``).
+
+    Examples
+    --------
+    >>> from tavc_sched.model import load_problem, model_path
+    >>> problem_uses(load_problem(model_path("paper/table5.toml")))[0]
+    'a game/interaction model with 2 machines and 2 classes, no jobs: for classify, nash, response-graph, design-rewards'
+    >>> problem_uses(load_problem(model_path("teaching/p2_wspt.toml")))[1]
+    ['classify', 'solve', 'gantt', 'evaluate', 'nash', 'response-graph', 'design-rewards']
+    """
+    kind = problem.interaction.kind
+    class_based = kind in _CLASS_BASED
+    classes_with_jobs = {job.cls for job in problem.jobs}
+    games = class_based or (problem.n > 0 and (
+        kind != "unrelated" or len(classes_with_jobs) == problem.K))
+    # classify reads any problem (without jobs: the machine environment only).
+    uses = ["classify", *(["solve", "gantt", "evaluate"] if problem.n else [])]
+    if games:
+        uses += ["nash", "response-graph", "design-rewards"]
+    if kind == "count":
+        uses.append("slots")
+    machines = _count(problem.m, "machine", "machines")
+    classes = _count(problem.K, "class", "classes")
+    if problem.n == 0:
+        what = f"a game/interaction model with {machines} and {classes}, no jobs"
+    else:
+        what = (f"a scheduling problem with {machines} and {_count(problem.n, 'job', 'jobs')} "
+                f"({classes})")
+    return f"{what}: for {', '.join(uses)}", uses

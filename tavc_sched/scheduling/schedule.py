@@ -103,7 +103,10 @@ class Schedule:
             for step in seq:
                 if step.job in seen:
                     raise ModelError(
-                        f"job {step.job} appears more than once (machines {seen[step.job]} and {j})",
+                        # Indices: a Schedule does not know the names (from_mapping and
+                        # the CLI name the job before getting here).
+                        f"job index {step.job} appears more than once (machine indices "
+                        f"{seen[step.job]} and {j})",
                         key="schedule",
                     )
                 seen[step.job] = j
@@ -161,6 +164,17 @@ class Schedule:
         seqs: list[list[Step]] = [[] for _ in problem.machines]
         if not isinstance(mapping, Mapping):
             raise ModelError("expected a table {machine name = [jobs]}", file=file, key="schedule")
+        placed: dict[int, str] = {}  # job index -> machine name, to name a repeated job
+
+        def place(mname: str, step: Step, key: str) -> None:
+            if step.job in placed:
+                where = (f"machine {mname} twice" if placed[step.job] == mname
+                         else f"machines {placed[step.job]} and {mname}")
+                raise ModelError(
+                    f"job {problem.jobs[step.job].name!r} appears more than once (on {where}); "
+                    "expected each job exactly once", file=file, key=key)
+            placed[step.job] = mname
+            seqs[machine_index[mname]].append(step)
 
         def job_of(name: Any, key: str) -> int:
             if not isinstance(name, str) or name not in job_index:
@@ -184,7 +198,7 @@ class Schedule:
             for pos, entry in enumerate(entries):
                 ekey = f"{key}[{pos}]"
                 if isinstance(entry, str):
-                    seqs[machine_index[mname]].append(Step(job_of(entry, ekey)))
+                    place(mname, Step(job_of(entry, ekey)), ekey)
                     continue
                 if not isinstance(entry, Mapping) or "job" not in entry:
                     raise ModelError(
@@ -220,7 +234,7 @@ class Schedule:
                     if exc.file is not None:
                         raise
                     raise ModelError(exc.reason, file=file, key=f"{ekey}.{exc.key}") from None
-                seqs[machine_index[mname]].append(step)
+                place(mname, step, ekey)
         try:
             return cls(seqs)
         except ModelError as exc:
