@@ -19,11 +19,12 @@ from tavc_sched.games.classify import MAX_GRAPH_PROFILES, classify
 from tavc_sched.games.congestion import congestion_structure
 from tavc_sched.games.correlated import correlated_equilibrium
 from tavc_sched.games.dynamics import by_counts, count_label, stochastically_stable
-from tavc_sched.games.game import Game
+from tavc_sched.games.game import Game, as_game
 from tavc_sched.games.potential import exact_potential
 from tavc_sched.games.pure import pure_equilibria
 from tavc_sched.games.response_graph import sink_components
 from tavc_sched.games.welfare import welfare, welfare_report
+from tavc_sched.model._check import check_bool, check_scalar
 
 #: At most this many pure equilibria are listed (``n_pure_equilibria`` gives the count).
 MAX_LISTED = 1000
@@ -61,6 +62,11 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
     >>> r["price_of_anarchy"], "prisoners_dilemma" in r["classification"]["labels"]
     (1.3333333333333333, True)
     """
+    game = as_game(game)
+    check_scalar(epsilon, "epsilon", float, min_val=0)
+    check_bool(use_gambit, "use_gambit")
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, got {type(name).__name__} {name!r}")
     skipped: list[str] = []
     eqs = pure_equilibria(game, epsilon)
     exact_eqs = eqs if epsilon == 0 else pure_equilibria(game)

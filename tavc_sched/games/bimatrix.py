@@ -46,7 +46,8 @@ import networkx as nx
 import numpy as np
 
 from tavc_sched._errors import ModelError, SolverError, TooLargeError
-from tavc_sched.games.game import Game
+from tavc_sched.games.game import Game, as_game
+from tavc_sched.model._check import check_bool, check_scalar
 
 Vector = tuple[Fraction, ...]
 
@@ -215,6 +216,10 @@ def all_equilibria(
     >>> e.strategies, e.by_name[0]
     (((0.5, 0.5), (0.5, 0.5)), {'k1': 0.5, 'k2': 0.5})
     """
+    game = as_game(game)
+    check_bool(exact, "exact", allow_none=True)
+    check_scalar(max_denominator, "max_denominator", int, min_val=1, allow_none=True)
+    check_scalar(max_bases, "max_bases", int, min_val=1)
     if game.n_players != 2:
         raise ModelError(f"all_equilibria needs a two-player game, got {game.n_players} players")
     m, n = game.shape

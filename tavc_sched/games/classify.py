@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tavc_sched.games.congestion import CongestionStructure, congestion_structure
-from tavc_sched.games.game import Game, Profile
+from tavc_sched.games.game import Game, Profile, as_game, check_profile
 from tavc_sched.games.potential import exact_potential
 from tavc_sched.games.pure import pure_equilibria
 from tavc_sched.games.response_graph import SinkComponents, sink_components
@@ -57,6 +57,8 @@ def pareto_dominators(game: Game, profile: Profile) -> list[Profile]:
     >>> pareto_dominators(g, (1, 1))
     [(0, 0)]
     """
+    game = as_game(game)
+    profile = check_profile(game, profile)
     u = game.utilities
     tol = game.tolerance
     here = u[(slice(None), *profile)].reshape((-1,) + (1,) * len(game.shape))
@@ -113,6 +115,7 @@ def classify(
     >>> "no_pure_equilibrium" in classify(t6).labels
     True
     """
+    game = as_game(game)
     eqs = pure_equilibria(game) if equilibria is None else equilibria
     labels: list[str] = []
     notes: list[str] = []

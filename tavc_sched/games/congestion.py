@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tavc_sched.games.game import Game
+from tavc_sched.games.game import Game, as_game
 
 
 @dataclass(frozen=True)
@@ -86,6 +86,7 @@ def congestion_structure(game: Game) -> CongestionStructure:
     >>> cs.tables[0, :, 1:].tolist()   # m1: alone 4, with m2 2, on both classes
     [[4.0, 2.0], [4.0, 2.0]]
     """
+    game = as_game(game)
     none = CongestionStructure(None, None, False, None)
     shape = game.shape
     n = game.n_players

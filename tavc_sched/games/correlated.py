@@ -21,7 +21,7 @@ import scipy.sparse as sp
 
 from tavc_sched._errors import SolverError
 from tavc_sched.games._lp import solve
-from tavc_sched.games.game import Game
+from tavc_sched.games.game import Game, as_game
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class CorrelatedEquilibrium:
 
 def obedience_matrix(game: Game) -> sp.csr_matrix:
     """Rows ``(i, a, b)``: the gain from disobeying ``a -> b``, as a linear form in ``p``."""
+    game = as_game(game)
     u = game.utilities
     shape = game.shape
     n_prof = game.n_profiles
@@ -76,6 +77,7 @@ def correlated_equilibrium(game: Game, objective: str = "best") -> CorrelatedEqu
     >>> round(ce.welfare, 6), np.round(ce.distribution, 6).tolist()
     (8.0, [[0.0, 0.0], [0.0, 1.0]])
     """
+    game = as_game(game)
     import cvxpy as cp
 
     if objective not in ("best", "worst"):

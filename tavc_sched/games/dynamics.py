@@ -30,7 +30,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from tavc_sched._errors import ModelError, TooLargeError
-from tavc_sched.games.game import Game, Profile
+from tavc_sched.games.game import Game, Profile, as_game
+from tavc_sched.model._check import check_scalar
 from tavc_sched.model.interaction import class_counts
 
 #: Stationary masses at or below this are treated as rounding noise of the linear solve.
@@ -47,8 +48,8 @@ def transition_matrix(game: Game, epsilon: float) -> sp.csr_matrix:
     >>> P[3].round(3).tolist()   # from [k2, k2]: leave only by a mistake (ε/2 per player)
     [0.0, 0.025, 0.025, 0.95]
     """
-    if not 0 <= epsilon <= 1:
-        raise ModelError(f"epsilon must be in [0, 1], got {epsilon}", key="epsilon")
+    game = as_game(game)
+    check_scalar(epsilon, "epsilon", float, min_val=0, max_val=1)
     u = game.utilities
     tol = game.tolerance
     shape = game.shape
@@ -84,8 +85,9 @@ def stationary_distribution(game: Game, epsilon: float, *, max_profiles: int = 2
     >>> bool(pi[1, 1] > 0.9)
     True
     """
-    if not 0 < epsilon <= 1:
-        raise ModelError("the stationary distribution needs 0 < epsilon <= 1", key="epsilon")
+    game = as_game(game)
+    check_scalar(epsilon, "epsilon", float, min_val=0, max_val=1, include_boundaries="right")
+    check_scalar(max_profiles, "max_profiles", int, min_val=1)
     if game.n_profiles > max_profiles:
         raise TooLargeError(f"{game.n_profiles} profiles exceed max_profiles={max_profiles}")
     P = transition_matrix(game, epsilon)
@@ -127,6 +129,12 @@ def stochastically_stable(
     >>> ss.stable, ss.resistance.tolist()
     ([(1, 1)], [[2, 1], [1, 0]])
     """
+    game = as_game(game)
+    if isinstance(epsilons, str | bytes) or not isinstance(epsilons, Sequence | np.ndarray):
+        raise TypeError(f"epsilons must be a sequence of numbers in (0, 1], got "
+                        f"{type(epsilons).__name__} {epsilons!r}")
+    for idx, e in enumerate(epsilons):
+        check_scalar(e, f"epsilons[{idx}]", float, min_val=0, max_val=1, include_boundaries="right")
     eps = tuple(sorted(epsilons, reverse=True))
     if len(eps) < 2:
         raise ModelError("need at least two epsilons to estimate the limit", key="epsilons")
@@ -175,6 +183,7 @@ def by_counts(game: Game, distribution: np.ndarray) -> dict[str, float]:
     >>> {k: round(v, 4) for k, v in by_counts(g, stationary_distribution(g, 0.1)).items()}
     {'2:0': 0.0025, '1:1': 0.095, '0:2': 0.9025}
     """
+    game = as_game(game)
     out: dict[str, float] = defaultdict(float)
     for prof in np.ndindex(*game.shape):
         out[count_label(game, prof)] += float(distribution[prof])

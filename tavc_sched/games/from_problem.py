@@ -25,6 +25,8 @@ import numpy as np
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.games.congestion import count_game
 from tavc_sched.games.game import Game
+from tavc_sched.model._check import as_problem, check_bool, check_scalar
+from tavc_sched.model._limits import check_magnitude
 
 PAYOFFS = ("reward", "cost")
 
@@ -42,7 +44,7 @@ def game_from_problem(
     Parameters
     ----------
     problem
-        The problem model.
+        The problem model, or the path of a model file.
     payoff
         ``"reward"`` (``w / g``, maximise) or ``"cost"`` (``g``, minimise).
     idle
@@ -59,19 +61,22 @@ def game_from_problem(
     >>> g.payoff((0, 1)), g.strategy_names[0]
     ((5.0, 2.0), ('k1', 'k2'))
     """
+    problem = as_problem(problem)
     if payoff not in PAYOFFS:
         raise ModelError(f"payoff must be one of {PAYOFFS}, got {payoff!r}", key="payoff")
+    check_bool(idle, "idle", allow_none=True)
+    check_scalar(max_profiles, "max_profiles", int, min_val=1)
     idle = bool(problem.allow_idle if idle is None else idle)
     if idle and payoff == "cost":
-        raise ModelError("an idle robot has no processing time: use payoff='reward' with idling")
+        why = "the problem allows idling (allow_idle = true)" if problem.allow_idle else "idle=True"
+        raise ModelError(f"an idle robot has no processing time, and {why}: use "
+                         "payoff='reward' (tavc nash --payoff reward)", key="payoff")
     m, K = problem.m, problem.K
     n_strat = K + int(idle)
     n_profiles = n_strat**m
     if n_profiles > max_profiles:
         raise TooLargeError(f"{n_strat}^{m} = {n_profiles} profiles exceed max_profiles={max_profiles}")
-    w = problem.values if values is None else np.asarray(values, dtype=float)
-    if w.shape != (K,):
-        raise ModelError(f"expected {K} class values, got shape {w.shape}", key="values")
+    w = problem.values if values is None else _values(values, K)
     strat_names = tuple(c.name for c in problem.classes) + (("idle",) if idle else ())
     strat_classes = tuple(range(K)) + ((None,) if idle else ())
     kind = problem.interaction.kind
@@ -103,8 +108,27 @@ def game_from_problem(
     )
 
 
+def _values(values: object, K: int) -> np.ndarray:
+    """Class values given instead of the problem's: K finite numbers within the model limit."""
+    try:
+        w = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"values must be {K} numbers (one per class), got {values!r}") from None
+    if w.shape != (K,):
+        raise ModelError(f"expected {K} class values, got shape {w.shape}", key="values")
+    for k, v in enumerate(w):
+        if not np.isfinite(v):
+            raise ModelError(f"expected a finite value, got {v}", key=f"values[{k}]")
+        check_magnitude(float(v), f"values[{k}]", "value")
+    return w
+
+
 def frequencies_of(problem) -> np.ndarray:
-    """``c[k, n]`` (``n = 0..m``) of a count-based problem (``interaction.kind == "count"``)."""
+    """``c[k, n]`` (``n = 0..m``) of a count-based problem (``interaction.kind == "count"``).
+
+    ``problem`` may be a :class:`~tavc_sched.model.Problem` or the path of a model file.
+    """
+    problem = as_problem(problem)
     if problem.interaction.kind != "count":
         raise ModelError(
             f"slot values need a count-based problem (interaction kind 'count'), got {problem.interaction.kind!r}",

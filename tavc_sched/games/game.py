@@ -231,3 +231,53 @@ class Game:
             return None
         alloc = tuple(self.strategy_classes[i][s] for i, s in enumerate(profile))
         return tuple(int(c) for c in _class_counts(alloc, self.n_classes))
+
+
+def as_game(game: object, name: str = "game") -> Game:
+    """``game`` if it is a :class:`Game`; a ``TypeError`` saying how to get one otherwise.
+
+    Examples
+    --------
+    >>> from tavc_sched.model import load_problem, model_path
+    >>> as_game(load_problem(model_path("paper/table5.toml")))
+    Traceback (most recent call last):
+    ...
+    TypeError: game must be a Game, got Problem; build a problem's game with tavc_sched.games.game_from_problem(problem)
+    """
+    if isinstance(game, Game):
+        return game
+    from tavc_sched.model.problem import Problem
+
+    hint = ("build a problem's game with tavc_sched.games.game_from_problem(problem)"
+            if isinstance(game, Problem) else
+            "build one with Game(payoffs) or Game.from_bimatrix(a, b), or from a problem "
+            "with tavc_sched.games.game_from_problem(problem)")
+    raise TypeError(f"{name} must be a Game, got {type(game).__name__}; {hint}")
+
+
+def check_profile(game: Game, profile: object, name: str = "profile") -> Profile:
+    """A pure profile of ``game`` (one strategy index per player), or a clear error.
+
+    Examples
+    --------
+    >>> g = Game.from_bimatrix([[3, 5], [2, 4]], [[3, 2], [5, 4]], maximize=False)
+    >>> check_profile(g, [1, 0])
+    (1, 0)
+    >>> check_profile(g, (0, 2))
+    Traceback (most recent call last):
+    ...
+    tavc_sched._errors.ModelError: profile[1]: expected a strategy index of player m2: 0..1 (k1, k2), got 2
+    """
+    if isinstance(profile, str | bytes) or not isinstance(profile, Sequence | np.ndarray):
+        raise TypeError(f"{name} must be a sequence of strategy indices, one per player, got "
+                        f"{type(profile).__name__} {profile!r}")
+    out = tuple(profile)
+    if len(out) != game.n_players:
+        raise ModelError(f"expected one strategy index per player ({game.n_players}: "
+                         f"{', '.join(game.player_names)}), got {len(out)}", key=name)
+    for i, s in enumerate(out):
+        if isinstance(s, bool) or not isinstance(s, int | np.integer) or not 0 <= s < game.shape[i]:
+            raise ModelError(
+                f"expected a strategy index of player {game.player_names[i]}: 0..{game.shape[i] - 1} "
+                f"({', '.join(game.strategy_names[i])}), got {s!r}", key=f"{name}[{i}]")
+    return tuple(int(s) for s in out)

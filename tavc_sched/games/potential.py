@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tavc_sched.games.game import Game
+from tavc_sched.games.game import Game, as_game
 
 
 def candidate_potential(game: Game) -> np.ndarray:
@@ -80,5 +80,6 @@ def exact_potential(game: Game) -> np.ndarray | None:
     >>> exact_potential(Game.from_bimatrix([[2, 4], [4, 2]], [[2, 1], [1, 2]])) is None
     True
     """
+    game = as_game(game)
     phi = candidate_potential(game)
     return phi if is_exact_potential(game, phi) else None

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tavc_sched.games.game import Game, Profile
+from tavc_sched.games.game import Game, Profile, as_game
+from tavc_sched.model._check import check_scalar
 
 
 def equilibrium_mask(game: Game, epsilon: float = 0.0) -> np.ndarray:
@@ -24,6 +25,8 @@ def equilibrium_mask(game: Game, epsilon: float = 0.0) -> np.ndarray:
     >>> equilibrium_mask(g).tolist()
     [[False, False], [False, True]]
     """
+    game = as_game(game)
+    check_scalar(epsilon, "epsilon", float, min_val=0)
     u = game.utilities
     slack = float(epsilon) + game.tolerance
     mask = np.ones(game.shape, dtype=bool)
@@ -53,6 +56,7 @@ def pure_equilibria(game: Game, epsilon: float = 0.0) -> list[Profile]:
     >>> pure_equilibria(g, epsilon=1.0)   # every defection saves exactly 1 time unit
     [(0, 0), (0, 1), (1, 0), (1, 1)]
     """
+    game = as_game(game)
     return [tuple(int(x) for x in row) for row in np.argwhere(equilibrium_mask(game, epsilon))]
 
 
@@ -65,6 +69,7 @@ def pure_regret(game: Game) -> np.ndarray:
     >>> pure_regret(g).tolist()
     [[1.0, 1.0], [1.0, 0.0]]
     """
+    game = as_game(game)
     u = game.utilities
     out = np.zeros(game.shape)
     for i in range(game.n_players):

@@ -29,7 +29,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from tavc_sched._errors import ModelError, TooLargeError
-from tavc_sched.games.game import Game, Profile
+from tavc_sched.games.game import Game, Profile, as_game
 
 KINDS = ("better", "best")
 
@@ -56,6 +56,7 @@ def response_arcs(game: Game, kind: str = "better") -> ResponseArcs:
     >>> sorted(zip(arcs.source.tolist(), arcs.target.tolist()))
     [(0, 1), (0, 2), (1, 3), (2, 3)]
     """
+    game = as_game(game)
     if kind not in KINDS:
         raise ModelError(f"kind must be one of {KINDS}, got {kind!r}", key="kind")
     u = game.utilities
@@ -104,6 +105,7 @@ def response_graph(game: Game, kind: str = "better", *, max_profiles: int = 100_
     >>> len(max(nx.strongly_connected_components(G), key=len))
     4
     """
+    game = as_game(game)
     if game.n_profiles > max_profiles:
         raise TooLargeError(
             f"a networkx response graph of {game.n_profiles} profiles exceeds max_profiles="
@@ -152,6 +154,7 @@ def sink_components(game: Game, kind: str = "better") -> SinkComponents:
     >>> sc.equilibria, sc.cycles, sc.acyclic
     ([], [[(0, 0), (0, 1), (1, 0), (1, 1)]], False)
     """
+    game = as_game(game)
     arcs = response_arcs(game, kind)
     n = arcs.n_profiles
     adj = sp.csr_matrix(
@@ -185,6 +188,7 @@ def has_finite_improvement_property(game: Game) -> bool:
     >>> has_finite_improvement_property(Game.from_bimatrix([[2, 4], [4, 2]], [[2, 1], [1, 2]], maximize=False))
     False
     """
+    game = as_game(game)
     return sink_components(game, "better").acyclic
 
 

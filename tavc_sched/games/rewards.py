@@ -32,7 +32,8 @@ import numpy as np
 
 from tavc_sched._errors import ModelError
 from tavc_sched.games._lp import solve
-from tavc_sched.games.game import Game, Profile
+from tavc_sched.games.game import Game, Profile, as_game, check_profile
+from tavc_sched.model._check import check_index
 
 
 def average_reward_table(t: np.ndarray, w: Sequence[float]) -> np.ndarray:
@@ -181,9 +182,12 @@ def design_rewards(rate_game: Game, target: Profile, objective: str = "margin") 
     >>> d.strict, np.round(d.values, 4).tolist()
     (True, [0.5, 0.5])
     """
+    rate_game = as_game(rate_game, "rate_game")
     import cvxpy as cp
 
-    G, names = _constraints(rate_game, tuple(target))
+    if objective not in ("margin", "cheapest"):
+        raise ModelError(f"objective must be 'margin' or 'cheapest', got {objective!r}", key="objective")
+    G, names = _constraints(rate_game, check_profile(rate_game, target, "target"))
     K = G.shape[1]
     w = cp.Variable(K, nonneg=True)
     if objective == "margin":
@@ -200,15 +204,14 @@ def design_rewards(rate_game: Game, target: Profile, objective: str = "margin") 
         gains = G @ values
         tol = 1e-9 * max(1.0, float(np.abs(G).max()))
         return RewardDesign(values, margin, margin >= -tol, margin > tol, gains, names, prob.status)
-    if objective == "cheapest":
-        prob = cp.Problem(cp.Minimize(cp.sum(w)), [G @ w >= 1] if len(G) else [])
-        solve(prob)
-        if prob.status == "infeasible":
-            return RewardDesign(None, None, False, False, None, names, "infeasible")
-        values = np.asarray(w.value, float)
-        gains = G @ values
-        return RewardDesign(values, float(gains.min()) if len(gains) else None, True, True, gains, names, prob.status)
-    raise ModelError(f"objective must be 'margin' or 'cheapest', got {objective!r}", key="objective")
+    # objective == "cheapest" (checked above)
+    prob = cp.Problem(cp.Minimize(cp.sum(w)), [G @ w >= 1] if len(G) else [])
+    solve(prob)
+    if prob.status == "infeasible":
+        return RewardDesign(None, None, False, False, None, names, "infeasible")
+    values = np.asarray(w.value, float)
+    gains = G @ values
+    return RewardDesign(values, float(gains.min()) if len(gains) else None, True, True, gains, names, prob.status)
 
 
 def ratio_range(rate_game: Game, target: Profile, a: int = 0, b: int = 1) -> tuple[float, float] | None:
@@ -229,10 +232,16 @@ def ratio_range(rate_game: Game, target: Profile, a: int = 0, b: int = 1) -> tup
     >>> round(lo, 6) == round(66 / 75, 6), round(hi, 6) == round(75 / 66, 6)
     (True, True)
     """
+    rate_game = as_game(rate_game, "rate_game")
     import cvxpy as cp
 
-    G, _ = _constraints(rate_game, tuple(target))
+    G, _ = _constraints(rate_game, check_profile(rate_game, target, "target"))
     K = G.shape[1]
+    check_index(a, "a", K, "class")
+    check_index(b, "b", K, "class")
+    if a == b:
+        raise ModelError(f"a ratio of a class's value to itself is always 1; expected a != b, "
+                         f"got a = b = {a}", key="b")
     out = []
     for sense in (cp.Minimize, cp.Maximize):
         w = cp.Variable(K, nonneg=True)

@@ -32,23 +32,58 @@ from math import comb
 import numpy as np
 
 from tavc_sched._errors import ModelError, TooLargeError
+from tavc_sched.games.game import as_game
+from tavc_sched.model._check import check_bool, check_int_sequence, check_scalar
 from tavc_sched.model.interaction import completion_frequencies
 
 Counts = tuple[int, ...]
 
 
 def _check_c(c: np.ndarray, w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    c = np.asarray(c, dtype=float)
+    try:
+        c = np.asarray(c, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"c must be a (K, N+1) table of numbers, got {type(c).__name__} {c!r}") from None
     if c.ndim != 2 or c.shape[1] < 2:
         raise ModelError(f"c must have shape (K, N+1) with c[:, 0] = 0, got {c.shape}", key="c")
     if np.any(c[:, 0] != 0):
         raise ModelError("c[:, 0] must be 0 (no robots complete nothing)", key="c")
     if not np.all(np.isfinite(c)) or np.any(c < 0):
         raise ModelError("completion frequencies must be finite and non-negative", key="c")
-    w = np.ones(c.shape[0]) if w is None else np.asarray(w, dtype=float)
+    if w is None:
+        w = np.ones(c.shape[0])
+    else:
+        try:
+            w = np.asarray(w, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"w must be one number per class, got {type(w).__name__} {w!r}") from None
     if w.shape != (c.shape[0],):
         raise ModelError(f"need one value per class ({c.shape[0]}), got {w.shape}", key="values")
+    if not np.all(np.isfinite(w)):
+        raise ModelError(f"class values must be finite, got {w.tolist()}", key="values")
     return c, w
+
+
+def _check_robots(c: np.ndarray, n_robots: object, allow_idle: object) -> int:
+    """``n_robots``: an integer 0..(what c covers per class x K); ``allow_idle``: a bool."""
+    check_bool(allow_idle, "allow_idle")
+    K, N1 = c.shape
+    check_scalar(n_robots, "n_robots", int, min_val=0)
+    if n_robots > (N1 - 1) * K:
+        raise ModelError(f"{n_robots} robots but c only covers {N1 - 1} per class "
+                         f"({K} classes: at most {(N1 - 1) * K})", key="n_robots")
+    return int(n_robots)
+
+
+def _check_counts(c: np.ndarray, counts: object, name: str = "counts") -> tuple[int, ...]:
+    """Robots per class: K integers, each 0..N (the columns c covers)."""
+    K, N1 = c.shape
+    out = check_int_sequence(counts, name, K, what="class")
+    for k, n in enumerate(out):
+        if not 0 <= n < N1:
+            raise ModelError(f"expected 0..{N1 - 1} robots (the counts c covers), got {n}",
+                             key=f"{name}[{k}]")
+    return out
 
 
 def frequencies_from_times(t: Sequence[Sequence[float]]) -> np.ndarray:
@@ -73,7 +108,7 @@ def slot_values(c: np.ndarray, w: Sequence[float] | None = None) -> np.ndarray:
     >>> slot_values(np.array([[0, 1.0, 1.8, 2.1]]), [10]).round(6).tolist()
     [[0.0, 10.0, 8.0, 3.0]]
     """
-    c, w = _check_c(c, None if w is None else np.asarray(w, float))
+    c, w = _check_c(c, w)
     s = np.zeros_like(c)
     s[:, 1:] = w[:, None] * np.diff(c, axis=1)
     return s
@@ -87,13 +122,14 @@ def throughput(c: np.ndarray, w: Sequence[float], counts: Sequence[int]) -> floa
     >>> throughput(np.array([[0, 1.0, 1.8], [0, 1.0, 1.5]]), [2, 1], (1, 1))
     3.0
     """
-    c, w = _check_c(c, np.asarray(w, float))
+    c, w = _check_c(c, w)
+    counts = _check_counts(c, counts)
     return float(sum(w[k] * c[k, n] for k, n in enumerate(counts)))
 
 
 def average_rewards(c: np.ndarray, w: Sequence[float]) -> np.ndarray:
     """Average reward per robot ``w_k c[k, n] / n`` (= ``w_k / t[k, n]``); column 0 is NaN."""
-    c, w = _check_c(c, np.asarray(w, float))
+    c, w = _check_c(c, w)
     a = np.full_like(c, np.nan)
     n = np.arange(1, c.shape[1])
     a[:, 1:] = w[:, None] * c[:, 1:] / n
@@ -184,11 +220,10 @@ def greedy_allocation(c: np.ndarray, w: Sequence[float], n_robots: int, *, allow
     >>> greedy_allocation(c, [1, 1], 3).counts
     (2, 1)
     """
-    c, w = _check_c(c, np.asarray(w, float))
+    c, w = _check_c(c, w)
+    n_robots = _check_robots(c, n_robots, allow_idle)
     s = slot_values(c, w)
     K, N1 = c.shape
-    if n_robots > (N1 - 1) * K:
-        raise ModelError(f"{n_robots} robots but c only covers {N1 - 1} per class", key="c")
     counts = [0] * K
     for _ in range(n_robots):
         nxt = [s[k, counts[k] + 1] if counts[k] + 1 < N1 else -np.inf for k in range(K)]
@@ -214,10 +249,9 @@ def dp_allocation(c: np.ndarray, w: Sequence[float], n_robots: int, *, allow_idl
     >>> greedy_allocation(c, [1, 1], 2).counts, dp_allocation(c, [1, 1], 2).counts
     ((1, 1), (2, 0))
     """
-    c, w = _check_c(c, np.asarray(w, float))
+    c, w = _check_c(c, w)
+    n_robots = _check_robots(c, n_robots, allow_idle)
     K, N1 = c.shape
-    if n_robots > (N1 - 1) * K:
-        raise ModelError(f"{n_robots} robots but c only covers {N1 - 1} per class", key="c")
     R = n_robots
     best = np.full((K + 1, R + 1), -np.inf)
     best[0, 0] = 0.0
@@ -241,7 +275,8 @@ def dp_allocation(c: np.ndarray, w: Sequence[float], n_robots: int, *, allow_idl
 
 def brute_force_allocations(c: np.ndarray, w: Sequence[float], n_robots: int, *, allow_idle: bool = False) -> list[SlotAllocation]:
     """Every count vector with its throughput, best first (for tests and small cases)."""
-    c, w = _check_c(c, np.asarray(w, float))
+    c, w = _check_c(c, w)
+    n_robots = _check_robots(c, n_robots, allow_idle)
     K, N1 = c.shape
     out = [
         SlotAllocation(n, throughput(c, w, n), "brute")
@@ -277,7 +312,7 @@ def optimal_allocation(
         return dp_allocation(c, w, n_robots, allow_idle=allow_idle)
     if method == "brute":
         return brute_force_allocations(c, w, n_robots, allow_idle=allow_idle)[0]
-    raise ModelError(f"unknown method {method!r}", key="method")
+    raise ModelError(f"unknown method {method!r}; expected auto, greedy, dp or brute", key="method")
 
 
 def equilibrium_allocations(
@@ -295,7 +330,8 @@ def equilibrium_allocations(
     >>> equilibrium_allocations(frequencies_from_times(t), [2200, 2000], 6)
     [(3, 3)]
     """
-    c, w = _check_c(c, np.asarray(w, float))
+    c, w = _check_c(c, w)
+    n_robots = _check_robots(c, n_robots, allow_idle)
     a = average_rewards(c, w)
     K, N1 = c.shape
     if comb(n_robots + K, K) > max_count_vectors:
@@ -351,7 +387,8 @@ def slot_report(c: np.ndarray, w: Sequence[float], n_robots: int, *, allow_idle:
     >>> round(r.price_of_anarchy, 4)   # 4.9 / 4.0
     1.225
     """
-    c, w = _check_c(c, np.asarray(w, float))
+    c, w = _check_c(c, w)
+    n_robots = _check_robots(c, n_robots, allow_idle)
     s = slot_values(c, w)
     opt = optimal_allocation(c, w, n_robots, allow_idle=allow_idle)
     eq = [SlotAllocation(n, throughput(c, w, n), "equilibrium") for n in equilibrium_allocations(c, w, n_robots, allow_idle=allow_idle)]
@@ -379,6 +416,7 @@ def heterogeneous_optimum(game) -> tuple[tuple[int, ...], float]:
     >>> heterogeneous_optimum(count_game(f))   # robot 0 alone on class 0, robot 1 on class 1
     ((0, 1), 5.0)
     """
+    game = as_game(game)
     if not game.maximize:
         raise ModelError("throughput needs a reward game (payoff='reward')", key="payoff")
     total = game.payoffs.sum(axis=0)

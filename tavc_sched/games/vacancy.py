@@ -31,11 +31,13 @@ import numpy as np
 from tavc_sched._errors import ModelError
 from tavc_sched.games.slots import (
     Counts,
+    _check_counts,
     average_rewards,
     brute_force_allocations,
     slot_values,
     throughput,
 )
+from tavc_sched.model._check import check_index
 
 Move = tuple[int, int]  # (from class, to class)
 
@@ -143,10 +145,9 @@ def predict_vacancy(c: np.ndarray, w: Sequence[float], counts: Sequence[int], re
     """
     s = slot_values(c, w)
     w = np.asarray(w, float)
-    counts = tuple(int(x) for x in counts)
+    counts = _check_counts(np.asarray(c, float), counts)
     K = s.shape[0]
-    if not 0 <= remove_class < K:
-        raise ModelError(f"expected a class index 0..{K - 1}, got {remove_class}", key="remove_class")
+    check_index(remove_class, "remove_class", K, "class")
     if counts[remove_class] == 0:
         raise ModelError(f"allocation {counts} has no robot on class {remove_class} to remove",
                          key="remove_class")

@@ -22,12 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tavc_sched.games.game import Game, Profile
+from tavc_sched.games.game import Game, Profile, as_game
 from tavc_sched.games.pure import pure_equilibria
 
 
 def welfare(game: Game) -> np.ndarray:
     """Total payoff at every profile (shape ``game.shape``)."""
+    game = as_game(game)
     return game.payoffs.sum(axis=0)
 
 
@@ -62,6 +63,7 @@ def welfare_report(game: Game, equilibria: list[Profile] | None = None) -> Welfa
     >>> r.optimum, r.optimal_profiles, r.worst_equilibrium, round(r.price_of_anarchy, 4)
     (6.0, [(0, 0)], 8.0, 1.3333)
     """
+    game = as_game(game)
     w = welfare(game)
     tol = game.tolerance * game.n_players
     opt = float(w.max() if game.maximize else w.min())

@@ -9,6 +9,7 @@ a processing requirement (``work``). The interaction function (see
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tavc_sched._errors import ModelError, TavcError
+from tavc_sched.model._check import check_index
 from tavc_sched.model._limits import check_magnitude
 from tavc_sched.model.interaction import (
     Allocation,
@@ -116,6 +118,12 @@ class Job:
                 raise ModelError(f"expected a class name or index, got {self.cls!r}", key="class")
         elif isinstance(self.cls, bool) or not isinstance(self.cls, int | np.integer) or self.cls < 0:
             raise ModelError(f"expected a class index or name, got {self.cls!r}", key="class")
+
+
+@functools.lru_cache(maxsize=64)
+def _entries(n: int) -> frozenset:
+    """The valid entries of an allocation over ``n`` jobs or classes: ``0..n-1`` and None."""
+    return frozenset(range(n)) | {None}
 
 
 def _unique(names: Sequence[str], key: str) -> None:
@@ -254,16 +262,93 @@ class Problem:
 
     # ----------------------------------------------------------- times
     def time(self, i: int, j: int, alloc: Allocation) -> float:
-        """``g_ij(A)``: time of job ``i`` on machine ``j`` if job-allocation ``alloc`` held throughout."""
-        if alloc[j] != i:
-            raise TavcError(f"allocation {alloc} does not put job {i} on machine {j}")
-        return self.interaction.job_time(self, i, j, tuple(alloc))
+        """``g_ij(A)``: time of job ``i`` on machine ``j`` if job-allocation ``alloc`` held throughout.
+
+        ``alloc`` has one entry per machine: a job index or ``None`` (idle).
+
+        Examples
+        --------
+        >>> p = Problem(machines=(Machine("m1"), Machine("m2")), jobs=(Job("J1", work=3),))
+        >>> p.time(0, 1, (None, 0))
+        3.0
+        >>> p.time(0, 0, (None, 0))
+        Traceback (most recent call last):
+        ...
+        tavc_sched._errors.ModelError: alloc: the allocation puts idle on machine m1, not job J1
+        """
+        if self._plain(i, j, alloc, len(self.jobs)):
+            return self.interaction.job_time(self, i, j, alloc)
+        alloc = self._allocation(alloc, "alloc", "job", self.jobs)
+        check_index(i, "i", self.n, "job", lambda: [x.name for x in self.jobs])
+        self._on_machine(i, j, alloc, "alloc", "job", self.jobs)
+        return self.interaction.job_time(self, i, j, alloc)
 
     def class_time(self, k: int, j: int, class_alloc: Allocation) -> float:
-        """Time of a unit-work class-``k`` job on machine ``j`` under ``class_alloc`` (for games)."""
-        if class_alloc[j] != k:
-            raise TavcError(f"allocation {class_alloc} does not put class {k} on machine {j}")
-        return self.interaction.class_time(self, k, j, tuple(class_alloc))
+        """Time of a unit-work class-``k`` job on machine ``j`` under ``class_alloc`` (for games).
+
+        ``class_alloc`` has one entry per machine: a class index or ``None`` (idle), and
+        puts class ``k`` on machine ``j``.
+
+        Examples
+        --------
+        >>> from tavc_sched.model import load_problem, model_path
+        >>> t5 = load_problem(model_path("paper/table5.toml"))
+        >>> t5.class_time(0, 0, (0, 1))
+        5.0
+        >>> t5.class_time(0, 0, (0,))
+        Traceback (most recent call last):
+        ...
+        tavc_sched._errors.ModelError: class_alloc: expected one entry per machine (2: m1, m2), got 1
+        >>> t5.class_time(5, 0, (5, 0))
+        Traceback (most recent call last):
+        ...
+        tavc_sched._errors.ModelError: class_alloc[0]: expected a class index 0..1 (k1, k2) or None (idle), got 5
+        """
+        if self._plain(k, j, class_alloc, len(self.classes)):
+            return self.interaction.class_time(self, k, j, class_alloc)
+        alloc = self._allocation(class_alloc, "class_alloc", "class", self.classes)
+        check_index(k, "k", self.K, "class", lambda: [c.name for c in self.classes])
+        self._on_machine(k, j, alloc, "class_alloc", "class", self.classes)
+        return self.interaction.class_time(self, k, j, alloc)
+
+    def _plain(self, x: object, j: object, alloc: object, n_items: int) -> bool:
+        """The common, valid call in a few cheap tests (evaluate and the solvers make it
+        per event): plain ints, a tuple of the right length whose entries are indices or
+        None, and ``x`` on machine ``j``. Anything else takes the checks with messages."""
+        m = len(self.machines)
+        return (type(alloc) is tuple and len(alloc) == m and type(j) is int and 0 <= j < m
+                and type(x) is int and alloc[j] == x and _entries(n_items).issuperset(alloc))
+
+    def _allocation(self, alloc: object, name: str, what: str, items: Sequence) -> Allocation:
+        """``alloc`` as a tuple of one index (or None) per machine, or a clear error."""
+        if isinstance(alloc, str | bytes) or not isinstance(alloc, Sequence | np.ndarray):
+            raise TypeError(f"{name} must be a sequence of {what} indices (or None), one per "
+                            f"machine, got {type(alloc).__name__} {alloc!r}")
+        out = tuple(alloc)
+        if len(out) != self.m:
+            machines = ", ".join(mc.name for mc in self.machines)
+            raise ModelError(f"expected one entry per machine ({self.m}: {machines}), got {len(out)}",
+                             key=name)
+        for pos, x in enumerate(out):
+            if x is None:
+                continue
+            if isinstance(x, bool) or not isinstance(x, int | np.integer):
+                hint = f"; use problem.index({what!r}, {x!r})" if isinstance(x, str) else ""
+                raise TypeError(f"{name}[{pos}] must be a {what} index or None (idle), got "
+                                f"{type(x).__name__} {x!r}{hint}")
+            if not 0 <= x < len(items):
+                listed = ", ".join(it.name for it in items)
+                raise ModelError(f"expected a {what} index 0..{len(items) - 1} ({listed}) or None "
+                                 f"(idle), got {x!r}", key=f"{name}[{pos}]")
+        return out
+
+    def _on_machine(self, x: int, j: object, alloc: Allocation, name: str, what: str,
+                    items: Sequence) -> None:
+        check_index(j, "j", self.m, "machine", lambda: [mc.name for mc in self.machines])
+        if alloc[j] != x:
+            there = "idle" if alloc[j] is None else f"{what} {items[alloc[j]].name}"
+            raise ModelError(f"the allocation puts {there} on machine {self.machines[j].name}, "
+                             f"not {what} {items[x].name}", key=name)
 
     def processing_matrix(self) -> np.ndarray:
         """The ``p_ij`` table (jobs x machines) of a classical problem.

@@ -85,7 +85,12 @@ def classify(problem: Any) -> Classification:
     ('R||ΣCj', True, 'assignment')
     >>> print(classify(identical_problem([3.0, 1.0], [1.0, 2.0], m=1)).complexity)
     polynomial: O(n log n) by Smith's rule (WSPT)
+
+    ``problem`` may also be the path of a model file.
     """
+    from tavc_sched.model._check import as_problem
+
+    problem = as_problem(problem)
     m, n = problem.m, problem.n
     unit = equal_weights(problem.weights)
     gamma = "ΣCj" if unit else "ΣwjCj"

@@ -145,9 +145,10 @@ def evaluate(problem: Any, schedule: Schedule) -> Evaluation:
     ----------
     problem
         A :class:`tavc_sched.model.Problem` (anything with ``m``, ``n``, ``jobs``,
-        ``machines`` and ``time(i, j, alloc)``).
+        ``machines`` and ``time(i, j, alloc)``), or the path of a model file.
     schedule
-        Per machine the job order and optional waits; it must name every job exactly once.
+        A :class:`Schedule`: per machine the job order and optional waits; it must name
+        every job exactly once.
 
     Returns
     -------
@@ -155,6 +156,9 @@ def evaluate(problem: Any, schedule: Schedule) -> Evaluation:
 
     Raises
     ------
+    TypeError
+        If ``problem`` or ``schedule`` is of the wrong type (a list of lists is not a
+        schedule: wrap it in :class:`Schedule`).
     ModelError
         If the schedule does not fit the problem, or it deadlocks (a job waits for a job
         that can never complete, e.g. circular waits).
@@ -176,6 +180,14 @@ def evaluate(problem: Any, schedule: Schedule) -> Evaluation:
     >>> ev.completion.tolist(), [s.allocation for s in ev.slices]
     ([1.0, 2.0], [(0, None), (None, 1)])
     """
+    from tavc_sched.model._check import as_problem
+
+    problem = as_problem(problem, duck=("m", "n", "jobs", "machines", "time"))
+    if not isinstance(schedule, Schedule):
+        raise TypeError(
+            f"schedule must be a Schedule, got {type(schedule).__name__} {schedule!r}; build one "
+            "with Schedule([[0, 1], [2]]) (job indices per machine) or read a schedule file "
+            "with tavc_sched.cli.scheduling.load_schedule(problem, path)")
     validate_schedule(problem, schedule)
     m, n = problem.m, problem.n
     seqs = schedule.sequences

@@ -19,6 +19,7 @@ from typing import Any
 
 from tavc_sched._errors import ModelError
 from tavc_sched.scheduling.solvers._common import (
+    Limits,
     Progress,
     ProgressCallback,
     equal_weights,
@@ -115,7 +116,8 @@ def solve(
     Parameters
     ----------
     problem
-        A :class:`tavc_sched.model.Problem` with jobs.
+        A :class:`tavc_sched.model.Problem` with jobs, or the path of a model file
+        (loaded with :func:`tavc_sched.model.load_problem`).
     solver
         One of :data:`SOLVERS`; ``"auto"`` picks by :func:`choose_solver`.
     time_limit
@@ -138,8 +140,12 @@ def solve(
 
     Raises
     ------
+    TypeError
+        An argument of the wrong type (``time_limit="5"``, ``node_limit=2.5``, a problem
+        that is neither a Problem nor a path); the message says what to pass.
     ModelError
-        Unknown solver, or a solver that is not exact for this problem.
+        Unknown solver, a solver that is not exact for this problem, a limit out of
+        range, or a model file that does not validate.
     TooLargeError
         The chosen exact solver would not finish; the message gives the estimated size.
 
@@ -150,11 +156,25 @@ def solve(
     >>> r = solve(identical_problem([3.0, 1.0], [1.0, 2.0], m=1))
     >>> r.objective, r.solver, r.status
     (6.0, 'wspt', 'optimal')
+
+    A model file's path works too:
+
+    >>> from tavc_sched.model import model_path
+    >>> solve(model_path("teaching/idling.toml")).objective
+    3.0
     """
+    from tavc_sched.model._check import as_problem
+
+    problem = as_problem(problem)
+    if not isinstance(solver, str):
+        raise TypeError(f"solver must be a str, one of {', '.join(SOLVERS)}; got "
+                        f"{type(solver).__name__} {solver!r}")
     if solver not in SOLVERS:
         raise ModelError(
             f"unknown solver {solver!r}; expected one of {', '.join(SOLVERS)}", key="solver"
         )
+    # Check the budgets here too: the portfolio uses node_limit before any solver does.
+    Limits(time_limit, node_limit, progress=progress)
     name = choose_solver(problem) if solver == "auto" else solver
     with interrupt_on_sigint():
         if name == "enumerate+milp":

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
+from tavc_sched.model._check import check_scalar
 from tavc_sched.scheduling.schedule import Schedule
 
 #: The schedule class of the classical solvers. Why it is all schedules: with processing
@@ -200,14 +201,14 @@ class Limits:
     progress_every: float = field(default_factory=lambda: PROGRESS_EVERY)
 
     def __post_init__(self) -> None:
-        if self.time_limit is not None and not self.time_limit > 0:
-            raise ModelError(
-                f"expected a time limit > 0 seconds, got {self.time_limit!r}", key="time_limit"
-            )
-        if self.node_limit is not None and not self.node_limit >= 1:
-            raise ModelError(
-                f"expected a node limit >= 1, got {self.node_limit!r}", key="node_limit"
-            )
+        # Every solver builds its Limits first, so this is the boundary check of the
+        # budgets for all of them: time_limit="5" or node_limit=2.5 are TypeErrors.
+        check_scalar(self.time_limit, "time_limit", float, min_val=0,
+                     include_boundaries="neither", allow_none=True)
+        check_scalar(self.node_limit, "node_limit", int, min_val=1, allow_none=True)
+        if self.progress is not None and not callable(self.progress):
+            raise TypeError(f"progress must be a callable taking a Progress, or None; got "
+                            f"{type(self.progress).__name__} {self.progress!r}")
         self._next_report = self.progress_after
 
     @property
