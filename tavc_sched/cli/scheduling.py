@@ -270,10 +270,13 @@ def _solver_options(p: argparse.ArgumentParser) -> None:
     from tavc_sched.scheduling.solvers import SOLVERS
 
     p.add_argument("--solver", choices=SOLVERS, default="auto", help="exact solver (default: auto)")
+    # Checked here so that the error names the flag (--time-limit nan, --node-limit 0).
     p.add_argument(
-        "--time-limit", type=float, default=None, metavar="S", help="wall-clock limit in seconds"
+        "--time-limit", type=_args.positive_float, default=None, metavar="S",
+        help="wall-clock limit in seconds (a number > 0)"
     )
-    p.add_argument("--node-limit", type=int, default=None, metavar="N", help="search-node limit")
+    p.add_argument("--node-limit", type=_args.positive_int, default=None, metavar="N",
+                   help="search-node limit (an integer >= 1)")
     p.add_argument(
         "--quiet", action="store_true", help="no progress lines on stderr (default: after 2 s)"
     )

@@ -114,3 +114,14 @@ def test_unrelated_class_without_jobs_names_file_and_class(capsys, tmp_path):
     assert f"{f}: classes[1]: class 'b' has no jobs" in line
     _, uses = problem_uses(load_problem(f))
     assert "nash" not in uses and "solve" in uses
+
+
+@pytest.mark.parametrize("flag, value, words", [
+    ("--time-limit", "nan", "argument --time-limit: expected a positive number, got 'nan'"),
+    ("--time-limit", "-1", "argument --time-limit: expected a positive number"),
+    ("--node-limit", "0", "argument --node-limit: expected a positive integer, got '0'"),
+])
+def test_limit_flags_are_named(capsys, flag, value, words):
+    # was: "time_limit: expected a finite number, got nan" (the Python argument's name)
+    assert main(["solve", P2, flag, value]) == 2
+    assert words in capsys.readouterr().err
