@@ -62,11 +62,13 @@ def _fmt(x: float) -> str:
 
     Examples
     --------
-    >>> _fmt(94581.28080000004), _fmt(44.0), _fmt(float("inf")), _fmt(-0.001)
-    ('94581.28', '44', 'inf', '0')
+    >>> _fmt(94581.28080000004), _fmt(44.0), _fmt(float("inf")), _fmt(-0.001), _fmt(1e24)
+    ('94581.28', '44', 'inf', '0', '1e+24')
     """
     if not math.isfinite(x):
         return str(x)
+    if abs(x) >= 1e15:  # beyond float's 15-16 digits a fixed format prints noise digits
+        return f"{x:.15g}"
     text = f"{x:.2f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
 
@@ -114,14 +116,23 @@ def _print_evaluation(evaluation: Any) -> None:
     print(evaluation.allocation_table().round(2).to_string(index=False))
 
 
+def _need_jobs(problem: Any, path: str, verb: str) -> None:
+    """Refuse a problem without jobs, saying what the file is instead (a game model)."""
+    if problem.n == 0:
+        from tavc_sched.model.kinds import problem_uses
+
+        _, uses = problem_uses(problem)
+        raise ModelError(f"the problem has no jobs to {verb}; it is a game/interaction "
+                         f"model: use {', '.join(uses)}", file=str(path), key="jobs")
+
+
 def _solve(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     from tavc_sched.model import load_problem
     from tavc_sched.scheduling.semantics import evaluate
     from tavc_sched.scheduling.solvers import solve
 
     problem = load_problem(args.file)
-    if problem.n == 0:
-        raise ModelError("the problem has no jobs to schedule", file=str(args.file), key="jobs")
+    _need_jobs(problem, args.file, "schedule")
     progress = None if getattr(args, "quiet", False) else _print_progress
     result = solve(
         problem,
@@ -231,6 +242,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from tavc_sched.scheduling.semantics import evaluate
 
     problem = load_problem(args.file)
+    # Without jobs the tables would print as "Empty DataFrame".
+    _need_jobs(problem, args.file, "evaluate a schedule on")
     schedule = load_schedule(problem, args.schedule)
     try:
         evaluation = evaluate(problem, schedule)
@@ -257,10 +270,13 @@ def _solver_options(p: argparse.ArgumentParser) -> None:
     from tavc_sched.scheduling.solvers import SOLVERS
 
     p.add_argument("--solver", choices=SOLVERS, default="auto", help="exact solver (default: auto)")
+    # Checked here so that the error names the flag (--time-limit nan, --node-limit 0).
     p.add_argument(
-        "--time-limit", type=float, default=None, metavar="S", help="wall-clock limit in seconds"
+        "--time-limit", type=_args.positive_float, default=None, metavar="S",
+        help="wall-clock limit in seconds (a number > 0)"
     )
-    p.add_argument("--node-limit", type=int, default=None, metavar="N", help="search-node limit")
+    p.add_argument("--node-limit", type=_args.positive_int, default=None, metavar="N",
+                   help="search-node limit (an integer >= 1)")
     p.add_argument(
         "--quiet", action="store_true", help="no progress lines on stderr (default: after 2 s)"
     )

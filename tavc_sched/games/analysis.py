@@ -19,11 +19,12 @@ from tavc_sched.games.classify import MAX_GRAPH_PROFILES, classify
 from tavc_sched.games.congestion import congestion_structure
 from tavc_sched.games.correlated import correlated_equilibrium
 from tavc_sched.games.dynamics import by_counts, count_label, stochastically_stable
-from tavc_sched.games.game import Game
+from tavc_sched.games.game import Game, as_game
 from tavc_sched.games.potential import exact_potential
 from tavc_sched.games.pure import pure_equilibria
 from tavc_sched.games.response_graph import sink_components
 from tavc_sched.games.welfare import welfare, welfare_report
+from tavc_sched.model._check import check_bool, check_scalar
 
 #: At most this many pure equilibria are listed (``n_pure_equilibria`` gives the count).
 MAX_LISTED = 1000
@@ -36,6 +37,7 @@ LIMITS = {
 
 
 def _frac(x: Fraction) -> str:
+    """A probability for people: ``"1/2"`` when the denominator is small, else the float."""
     return str(x) if x.denominator <= 10**6 else repr(float(x))
 
 
@@ -60,6 +62,11 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
     >>> r["price_of_anarchy"], "prisoners_dilemma" in r["classification"]["labels"]
     (1.3333333333333333, True)
     """
+    game = as_game(game)
+    check_scalar(epsilon, "epsilon", float, min_val=0)
+    check_bool(use_gambit, "use_gambit")
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, got {type(name).__name__} {name!r}")
     skipped: list[str] = []
     eqs = pure_equilibria(game, epsilon)
     exact_eqs = eqs if epsilon == 0 else pure_equilibria(game)
@@ -90,7 +97,10 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
     out["nash_sets"] = []
     try:
         if game.n_players == 2:
-            res = all_equilibria(game)
+            # exact=True: Fractions whatever the payoffs are (reward rates w/g are floats),
+            # so the report always carries exact probabilities; all_equilibria's default
+            # returns floats for non-integer payoffs.
+            res = all_equilibria(game, exact=True)
             out["mixed_method"] = "exact vertex enumeration of the best-response polytopes (all extreme equilibria)"
             out["degenerate"] = res.degenerate
             for e in res.extreme:

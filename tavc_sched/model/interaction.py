@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from tavc_sched._errors import ModelError, TavcError
+from tavc_sched.model._limits import check_magnitude
 
 if TYPE_CHECKING:  # pragma: no cover
     from tavc_sched.model.problem import Problem
@@ -89,7 +90,7 @@ def _check_time(value: float, key: str, *, allow_zero: bool = False) -> float:
         raise ModelError(f"expected a finite time, got {v}", key=key)
     if v < 0 or (v == 0 and not allow_zero):
         raise ModelError(f"expected a positive time, got {v}", key=key)
-    return v
+    return check_magnitude(v, key, "time")
 
 
 def _time_array(values: Sequence, key: str, length: int) -> np.ndarray:
@@ -192,7 +193,11 @@ class Unrelated(Interaction):
     def class_time(self, problem: Problem, k: int, j: int, class_alloc: Allocation) -> float:
         rows = [i for i, job in enumerate(problem.jobs) if job.cls == k]
         if not rows:
-            raise TavcError(f"class {problem.classes[k].name!r} has no jobs to take a time from")
+            # A ModelError with the key, so the games commands name the file.
+            raise ModelError(
+                f"class {problem.classes[k].name!r} has no jobs to take a time from (unrelated "
+                "times are given per job; give the class a job or use a class-based kind)",
+                key=f"classes[{k}]")
         return float(np.mean([self.times[i, j] / problem.jobs[i].work for i in rows]))
 
     def to_mapping(self, problem: Problem) -> dict:
@@ -349,9 +354,12 @@ class AllocationTable(Interaction):
         try:
             return float(self.entries[tuple(class_alloc)][j])
         except KeyError:
-            raise TavcError(
+            # A ModelError with the key, so commands name the file (tavc nash --idle on a
+            # table without idle entries).
+            raise ModelError(
                 f"the table defines no time for allocation {_alloc_label(problem, class_alloc)}"
-                + ("" if problem.allow_idle else "; idle machines need allow_idle = true")
+                + ("" if problem.allow_idle else "; idle machines need allow_idle = true"),
+                key="interaction.entries",
             ) from None
 
     def to_mapping(self, problem: Problem) -> dict:
