@@ -140,7 +140,13 @@ class Identical(Interaction):
 
     def class_time(self, problem: Problem, k: int, j: int, class_alloc: Allocation) -> float:
         works = [job.work for job in problem.jobs if job.cls == k]
-        return float(np.mean(works)) if works else 1.0
+        if not works:
+            # A made-up time would give a game on nothing the file says (it used to be 1).
+            raise ModelError(
+                f"class {problem.classes[k].name!r} has no jobs to take a time from "
+                f"({self.kind} times are the jobs' work; give the class a job or use a "
+                "class-based kind)", key=f"classes[{k}]")
+        return float(np.mean(works))
 
 
 @dataclass(frozen=True)
