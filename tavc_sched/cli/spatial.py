@@ -55,9 +55,11 @@ def register(subparsers) -> None:
     cal.add_argument("--tune-layout", action="store_true",
                      help="first choose [spatial] dwell and avoid_margin (see docs/spatial.md)")
     cal.add_argument("--target-traversal", type=_args.seconds, default=None,
-                     help="with --tune-layout: t[k,3] in seconds (default 72, the paper's)")
-    cal.add_argument("--target-ratio", type=_args.positive_float, default=1.14,
-                     help="with --tune-layout: t[k,4]/t[k,3] (default 1.14)")
+                     help="with --tune-layout (refused without it): t[k,3] in seconds "
+                          "(default 72, the paper's)")
+    cal.add_argument("--target-ratio", type=_args.positive_float, default=None,
+                     help="with --tune-layout (refused without it): t[k,4]/t[k,3] "
+                          f"(default {DEFAULT_TARGET_RATIO:g})")
     cal.set_defaults(func=_calibrate)
 
     ren = subparsers.add_parser(
@@ -75,6 +77,10 @@ def register(subparsers) -> None:
     ren.add_argument("--seed", type=_args.seed, default=None,
                      help="seed, a non-negative integer (default: the scenario's)")
     ren.set_defaults(func=_render)
+
+
+#: t[k,4]/t[k,3] that --tune-layout aims at by default (Eq. 10 needs more than w1/w2 = 1.1).
+DEFAULT_TARGET_RATIO = 1.14
 
 
 def _say(msg: str) -> None:
@@ -95,6 +101,14 @@ def _calibrate(args: argparse.Namespace) -> int:
     )
     from tavc_sched.simulation.spatial.params import SpatialParams
 
+    if not args.tune_layout:
+        for flag, value in (("--target-traversal", args.target_traversal),
+                            ("--target-ratio", args.target_ratio)):
+            if value is not None:  # it would be ignored without a word
+                raise ModelError("only applies with --tune-layout (add it, or leave "
+                                 f"{flag} out)", key=flag)
+    if args.target_ratio is None:
+        args.target_ratio = DEFAULT_TARGET_RATIO
     scenario = load_scenario(args.scenario)
     seed = args.seed if args.seed is not None else scenario.seed
     if args.tune_layout:

@@ -23,6 +23,29 @@ def _level(text: str) -> float:
 _level.__name__ = "confidence level"
 
 
+def _local_workers(text: str) -> int:
+    """``--local N``: a positive integer; leave the option out for one worker per core.
+
+    Examples
+    --------
+    >>> _local_workers("2")
+    2
+    >>> _local_workers("0")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: expected a positive integer number of worker processes (leave --local out for one per core), got '0'
+    """
+    try:
+        return _args.positive_int(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(
+            "expected a positive integer number of worker processes (leave --local out for "
+            f"one per core), got {text!r}") from None
+
+
+_local_workers.__name__ = "number of workers"
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``sweep`` and ``results`` to the ``tavc`` command line."""
     p = sub.add_parser("sweep", help="run a parameter sweep (local processes or a Dask cluster)",
@@ -34,7 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="address of a running Dask scheduler, e.g. tcp://host:8786 "
                             f"(given up on after {CONNECT_TIMEOUT_S} s)")
-    where.add_argument("--local", metavar="N", type=_args.jobs,
+    where.add_argument("--local", metavar="N", type=_local_workers,
                        help="start a local Dask cluster of N worker processes, a positive "
                             "integer (default: one per core)")
     p.add_argument("--out", metavar="DIR", type=_args.out_dir(),
@@ -50,9 +73,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("dir", help="results store written by `tavc sweep`")
     r.add_argument("--out", metavar="DIR", type=_args.out_dir(),
                    help="output directory for tables and plots (default: DIR/summary)")
-    r.add_argument("--x", help="heatmap x axis, a swept parameter (default learner.epsilon)")
-    r.add_argument("--y", help="heatmap y axis, a swept parameter (default w1/w2 when a "
-                               "circuit value varies)")
+    r.add_argument("--x", help="heatmap x axis, a swept parameter that varies in the store "
+                               "(one with a single value is refused, exit 2; default "
+                               "learner.epsilon)")
+    r.add_argument("--y", help="heatmap y axis, a swept parameter that varies in the store "
+                               "(refused otherwise; default w1/w2 when a circuit value varies)")
     r.add_argument("--level", type=_level, default=0.9,
                    help="confidence level of the intervals, between 0 and 1 (default 0.9)")
     r.add_argument("--share", choices=("optimal", "equilibrium"), default="optimal",

@@ -536,6 +536,7 @@ def load_parameter_set(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]
     out: dict[str, dict[str, Any]] = {"epsilon": {}, "softmax": {}}
     for key, table in data.items():
         if key == "parameters":
+            _check_record(table, path)
             continue
         if key not in out or not isinstance(table, Mapping):
             raise ModelError("expected the tables [parameters], [epsilon] and [softmax]",
@@ -549,6 +550,27 @@ def load_parameter_set(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]
                 raise ModelError(exc.reason, file=str(path),
                                  key=f"{selection}.{exc.key}" if exc.key else selection) from None
     return out
+
+
+#: Keys of a parameter set's ``[parameters]`` record (written by
+#: ``tavc results --working-set`` and ``paper_checks.softmax_scale``); the tables
+#: ``paper``, ``calibration`` and ``softmax`` in it are free-form records of the procedures.
+PARAMETER_RECORD_KEYS = ("name", "description", "rule", "sweep", "calibration_seed", "points",
+                         "points_holding", "paper", "changed", "calibration", "softmax")
+
+
+def _check_record(record: Any, path: str | os.PathLike[str]) -> None:
+    """The ``[parameters]`` record: a table of known keys (a typo is not a silent no-op)."""
+    if not isinstance(record, Mapping):
+        raise ModelError("expected a table", file=str(path), key="parameters")
+    for key in record:
+        if key not in PARAMETER_RECORD_KEYS:
+            raise ModelError(f"unknown key; expected one of {', '.join(PARAMETER_RECORD_KEYS)}",
+                             file=str(path), key=f"parameters.{key}")
+    for key in ("name", "description", "rule", "sweep"):
+        if key in record and not isinstance(record[key], str):
+            raise ModelError(f"expected a string, got {record[key]!r}", file=str(path),
+                             key=f"parameters.{key}")
 
 
 def run_seed(scenario: Any, seed: int | None) -> Any:

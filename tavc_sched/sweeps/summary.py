@@ -235,6 +235,26 @@ def default_axes(table: pd.DataFrame, parameters: Sequence[str]) -> tuple[str | 
     return x, y
 
 
+def _check_varies(table: pd.DataFrame, axis: str | None, flag: str,
+                  parameters: Sequence[str]) -> None:
+    """Refuse a heatmap axis asked for that has one value (the heatmap would be one line).
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"a": [1, 1], "b": [1, 2]})
+    >>> _check_varies(t, "a", "--x", ["a", "b"])
+    Traceback (most recent call last):
+    ...
+    tavc_sched._errors.ModelError: --x: 'a' has one value in this store (1); a heatmap axis must vary: expected one of b
+    """
+    if axis is None or table[axis].nunique(dropna=False) > 1:
+        return
+    varying = [p for p in parameters if p in table.columns and table[p].nunique() > 1]
+    raise ModelError(f"{axis!r} has one value in this store ({table[axis].iloc[0]}); a heatmap "
+                     f"axis must vary: expected one of {', '.join(varying) or '(none varies)'}",
+                     key=flag)
+
+
 def _grid(table: pd.DataFrame, x: str, y: str, value: str) -> pd.DataFrame:
     if not pd.api.types.is_numeric_dtype(table[value]):
         return table.pivot_table(index=y, columns=x, values=value,
@@ -397,11 +417,12 @@ def write_summary(root: str | os.PathLike[str], out: str | os.PathLike[str] | No
         written["states"] = out_dir / "states.csv"
         write_with(written["states"], lambda tmp: states.to_csv(tmp, index=False))
     dx, dy = default_axes(table, manifest.get("parameters", []))
-    x, y = x or dx, y or dy
     for axis, flag in ((x, "--x"), (y, "--y")):
         if axis is not None and axis not in table.columns:
             raise ModelError(f"no such parameter {axis!r}; expected one of "
                              f"{', '.join([*manifest.get('parameters', []), RATIO])}", key=flag)
+        _check_varies(table, axis, flag, [*manifest.get("parameters", []), RATIO])
+    x, y = x or dx, y or dy
     if plots and x and y and {"modal_state", f"{share}_mean"} <= set(table.columns):
         import matplotlib.pyplot as plt
 
@@ -428,6 +449,11 @@ def _write_chain_summary(manifest: Mapping[str, Any], results: pd.DataFrame,
     out_dir.mkdir(parents=True, exist_ok=True)
     written = {"points": out_dir / "points.csv"}
     write_with(written["points"], lambda tmp: table.to_csv(tmp, index=False))
+    for axis, flag in ((x, "--x"), (y, "--y")):
+        if axis is not None and axis not in table.columns:
+            raise ModelError(f"no such parameter {axis!r}; expected one of "
+                             f"{', '.join(parameters)}", key=flag)
+        _check_varies(table, axis, flag, parameters)
     x = x or ("learner.gamma" if "learner.gamma" in parameters else parameters[0])
     rest = [p for p in parameters if p != x]
     y = y or ("learner.epsilon" if "learner.epsilon" in rest else (rest[0] if rest else x))

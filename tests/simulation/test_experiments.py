@@ -168,3 +168,21 @@ def test_cli_experiment_list_and_errors(capsys):
     assert main(["experiment", "nonsense"]) == 2
     assert "unknown experiment" in capsys.readouterr().err
     assert main(["simulate", str(Path("no/such/file.toml"))]) == 2
+
+
+def test_a_parameter_set_refuses_unknown_keys(tmp_path):
+    from tavc_sched._errors import ModelError
+    from tavc_sched.simulation.experiments import load_parameter_set
+
+    path = tmp_path / "p.toml"
+    path.write_text('[parameters]\nname = "mine"\nfoo = 1\n[epsilon]\n"learner.epsilon" = 0.2\n')
+    with pytest.raises(ModelError) as info:
+        load_parameter_set(path)
+    assert info.value.file == str(path) and info.value.key == "parameters.foo"
+    assert "unknown key" in str(info.value)
+    path.write_text('[parameters]\nname = "mine"\n[epsilon]\n"learner.epsilon" = 0.2\n')
+    assert load_parameter_set(path)["epsilon"] == {"learner.epsilon": 0.2}
+    # the shipped set passes
+    from tavc_sched.simulation.experiments import PARAMETERS_DIR
+
+    assert load_parameter_set(PARAMETERS_DIR / "working.toml")["epsilon"]

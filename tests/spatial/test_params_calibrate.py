@@ -120,3 +120,14 @@ def test_deterministic_fit_runs_on_the_queueing_backend_and_bad_backend_is_refus
     assert np.abs(fit.relative_error[0, 1:]).max() < 0.01
     with pytest.raises(ModelError, match="unknown backend 'warp'"):
         measure_circuits(sc, 1, hours=0.1, backend="warp")
+
+
+@pytest.mark.parametrize("flag", [["--target-ratio", "1.2"], ["--target-traversal", "60"]])
+def test_calibrate_refuses_layout_targets_without_tune_layout(capsys, flag):
+    from tavc_sched.cli import main
+    from tavc_sched.model import model_path
+
+    assert main(["calibrate", str(model_path("scenarios/paper_base.toml")), *flag]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line == (f"tavc calibrate: error: {flag[0]}: only applies with --tune-layout (add it, "
+                    f"or leave {flag[0]} out)")

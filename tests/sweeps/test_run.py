@@ -145,3 +145,13 @@ def test_task_keys_differ_between_sweeps_sharing_points(sweep_dir, write):
     assert len(set(keys)) == 12
     assert not set(keys) & {t.key for t in trial_tasks(other, predictions(other))}
     assert keys == [t.key for t in trial_tasks(spec, predictions(spec))]
+
+
+def test_local_0_names_the_local_option(capsys):
+    from tavc_sched.cli import main
+
+    assert main(["sweep", "models/sweeps/three_three_map.toml", "--local", "0"]) == 2
+    err = capsys.readouterr().err
+    assert ("argument --local: expected a positive integer number of worker processes "
+            "(leave --local out for one per core), got '0'") in err
+    assert "--jobs" not in err

@@ -140,3 +140,19 @@ def test_random_samples_are_drawn_as_scatter_plots():
     assert labels == t["modal_state"].tolist()
     bold = [a.get_text() for a in left.texts if a.get_fontweight() == "bold"]
     assert set(bold) == {"3:3"} and len(fig.axes) == 4      # two panels and their colour bars
+
+
+def test_a_heatmap_axis_with_one_value_is_refused(tmp_path, capsys):
+    # _results(): learner.epsilon is 0.1 at both points, circuits.high.value varies.
+    df, manifest = _results()
+    store = ResultStore(tmp_path / "store")
+    for row in df.to_dict("records"):
+        store.write_trial(row["point"], row["trial"], row)
+    manifest.update(kind="tavc-sweep", format=1, name="toy")
+    store.manifest_path.write_text(json.dumps(manifest))
+    assert main(["results", str(tmp_path / "store"), "--out", str(tmp_path / "s"),
+                 "--x", "learner.epsilon", "--y", "circuits.high.value"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line == ("tavc results: error: --x: 'learner.epsilon' has one value in this store "
+                    "(0.1); a heatmap axis must vary: expected one of circuits.high.value, w1/w2")
+    assert not (tmp_path / "s" / "heatmaps.png").exists()
