@@ -19,12 +19,19 @@ from group_interrupt import Command, assert_one_line_exit_130
 RUN = ("experiment", "base", "--hours", "10", "--jobs", "2", "--quiet")
 
 
-def _trials(out: Path) -> dict[Path, bytes]:
-    return {p: p.read_bytes() for p in out.rglob("trial_[0-9][0-9][0-9][0-9]/*") if p.is_file()}
+def _trial_dirs(out: Path, within: str = "") -> list[Path]:
+    # OUT/[within]runs/<run>/trial_NNNN. A fixed depth, not rglob: a rerun removes the
+    # temporary directories an interrupted save left, and rglob would walk into them.
+    return list(out.glob(f"{within}runs/*/trial_[0-9][0-9][0-9][0-9]"))
 
 
-def _finished(out: Path) -> int:
-    return sum(1 for _ in out.rglob("trial_[0-9][0-9][0-9][0-9]"))
+def _trials(out: Path, within: str = "") -> dict[Path, bytes]:
+    return {p: p.read_bytes() for d in _trial_dirs(out, within) for p in d.iterdir()
+            if p.is_file()}
+
+
+def _finished(out: Path, within: str = "") -> int:
+    return len(_trial_dirs(out, within))
 
 
 def _kept(out: Path) -> str:
@@ -74,10 +81,16 @@ def test_without_out_a_finished_experiment_says_nothing_was_stored(tmp_path):
 def test_repeated_ctrl_c_at_random_moments_never_hangs_or_prints_a_traceback(tmp_path):
     out = tmp_path / "out"
     rng = random.Random(20040501)
-    for _ in range(6):
+    for i in range(6):
         cmd = Command(*RUN, "--trials", "200", "--out", str(out))
-        cmd.wait_for(cmd.workers)
-        time.sleep(rng.uniform(0.0, 6.0))  # from the workers' start-up to well into the run
+        # Moments from the workers' start-up to well into the run (counted in finished
+        # trials, not seconds: a loaded machine starts workers slowly), then a little more.
+        if i % 3 == 0:
+            cmd.wait_for(cmd.workers)
+        else:
+            done = _finished(out) + rng.randint(1, 20)
+            cmd.wait_for(lambda done=done: _finished(out) >= done)
+        time.sleep(rng.uniform(0.0, 0.5))
         cmd.interrupt(again_after=rng.choice([None, 0.0, 0.05, 0.3]))
         assert_one_line_exit_130(cmd, _kept(out))
     before = _trials(out)
@@ -92,13 +105,14 @@ def test_reproduce_ctrl_c_keeps_finished_trials_and_the_rerun_resumes(tmp_path):
     out = tmp_path / "out"
     argv = ("reproduce", "--only", "table1", "--quick", "--out", str(out), "--jobs", "2",
             "--quiet")
+    within = "trials/*/*/"  # OUT/trials/<backend>/<settings>/runs/<run>/trial_NNNN
     cmd = Command(*argv)
-    cmd.wait_for(lambda: _finished(out) >= 2)
+    cmd.wait_for(lambda: _finished(out, within) >= 2)
     cmd.interrupt(again_after=0.1)
     assert_one_line_exit_130(
         cmd, f"tavc reproduce: interrupted; finished checks and trials are kept in {out}, run "
              "the same command again to resume")
-    before = _trials(out)
+    before = _trials(out, within)
     rerun = Command(*argv)
     assert rerun.finish(timeout=600) == 0, rerun.stderr
     assert all(p.read_bytes() == data for p, data in before.items())

@@ -98,11 +98,23 @@ def sigint_blocked() -> Iterator[None]:
     from multiprocessing import resource_tracker
 
     resource_tracker.ensure_running()
+    # The mask holds the signal back from this thread (and from what it starts), but a
+    # thread that does not block it (a BLAS library's, started at import) can still take
+    # it, and Python then runs its handler in this thread: in the middle of starting a
+    # worker, whose pipe would be left half written. So the handler is deferred too.
+    previous = signal.getsignal(signal.SIGINT)
+    caught: list[int] = []
+    if callable(previous):
+        signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
     old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        if callable(previous):
+            signal.signal(signal.SIGINT, previous)
+            if caught:  # the Ctrl-C that came meanwhile, handled as it would have been
+                previous(signal.SIGINT, None)
 
 
 @contextlib.contextmanager
