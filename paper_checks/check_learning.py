@@ -261,7 +261,7 @@ def run(ctx: Context) -> CheckResult:
 def _sweep_figure(ctx: Context, tables: dict) -> dict[str, str]:
     """The shipped vacancy-chain sweep's per-point table and heatmaps (docs/learning.md).
 
-    The sweep takes about ten minutes on two cores, so the report shows its stored
+    The sweep takes about forty minutes on two cores, so the report shows its stored
     summary (``models/sweeps/vacancy_chains_points.csv`` and ``_heatmaps.png``, both
     written by ``tavc results``) rather than running it.
     """
@@ -278,8 +278,10 @@ def _sweep_figure(ctx: Context, tables: dict) -> dict[str, str]:
         return {}
     out = ctx.figure_path("learning_vacancy_chain_sweep")
     shutil.copyfile(heatmaps, out)
-    return {"The vacancy-chain sweep (calibration seeds; * learning effect at 90 %, boxed: "
-            "predicted state modal)": str(out.relative_to(ctx.out))}
+    return {"The vacancy-chain sweep over gamma, epsilon, its reading, the Q-init scale and "
+            "the training horizon (calibration seeds; *: learning effect, boxed: predicted "
+            "state above its runner-up, both paired and Benjamini-Hochberg-corrected over the "
+            "points, 10 %)": str(out.relative_to(ctx.out))}
 
 
 def learner_of(result):

@@ -339,7 +339,9 @@ def chain_heatmaps(table: pd.DataFrame, x: str, y: str, facets: Sequence[str], *
                              figsize=(4.2 * len(panels), 3.3 * len(groups)), constrained_layout=True)
     for gi, (key, sub) in enumerate(groups):
         key = key if isinstance(key, tuple) else (key,)
-        label = ", ".join(f"{f} = {v}" for f, v in zip(facets, key, strict=True))
+        label = ", ".join(f"{f.removeprefix('learner.')} {v:g}" if isinstance(v, float) else
+                          f"{f.removeprefix('learner.')} {v}"
+                          for f, v in zip(facets, key, strict=True))
         for pi, (head, col, mark, box, cmap) in enumerate(panels):
             ax = axes[gi][pi]
             grid = sub.pivot_table(index=y, columns=x, values=col, aggfunc="first")
@@ -360,9 +362,9 @@ def chain_heatmaps(table: pd.DataFrame, x: str, y: str, facets: Sequence[str], *
                                                    ec="cyan", lw=1.5))
             ax.set_xticks(range(len(grid.columns)), [f"{v:g}" for v in grid.columns])
             ax.set_yticks(range(len(grid.index)), [f"{v:g}" for v in grid.index])
-            ax.set_xlabel(x)
-            ax.set_ylabel(y)
-            ax.set_title(f"{head}\n{label}" if label else head, fontsize=9)
+            ax.set_xlabel(x.removeprefix("learner."))
+            ax.set_ylabel(y.removeprefix("learner."))
+            ax.set_title(f"{head}\n{label}" if label else head, fontsize=8)
     if title:
         fig.suptitle(title)
     return fig

@@ -464,7 +464,8 @@ def _write_chain_summary(manifest: Mapping[str, Any], results: pd.DataFrame,
         fig = chain_heatmaps(table, x, y, facets,
                              title=f"{manifest.get('name', '')}: {len(table)} points, "
                                    f">= {int(table['n_trials'].min())} trials each "
-                                   "(* learning effect at 90 %; boxed: predicted state modal)")
+                                   "\n(*: learning effect; boxed: the predicted state beats its runner-up; both paired, "
+                                   "Benjamini-Hochberg over the points, 10 %)")
         written["heatmaps"] = out_dir / "heatmaps.png"
         save_figure(fig, written["heatmaps"], dpi=100)
         plt.close(fig)

@@ -69,8 +69,11 @@ def test_chain_table_aggregates_the_trials_of_a_point():
     # means: (60 + 70) / 2 = 65, (30 + 31) / 2 = 30.5, (50 + 70) / 2 = 60
     assert row["base_predicted_pct"] == 65.0 and row["base_frozen_predicted_pct"] == 30.5
     assert row["base_dedicated_pct"] == 60.0
-    # mean distribution 3:3 65 %, 2:4 35 %: 3:3 is modal, the predicted state
-    assert row["base_modal"] == "3:3" and row["base_predicted_modal"]
+    # mean distribution 3:3 65 %, 2:4 35 %: 3:3 has the largest mean, the predicted state,
+    # but two trials cannot make its margin significant: both differences positive is 1
+    # of 2^2 sign patterns, p = 0.25 (and so it is not counted as modal).
+    assert row["base_modal"] == "3:3" and row["base_largest"] and row["base_runner_up"] == "2:4"
+    assert row["base_modal_p"] == 0.25 and not row["base_predicted_modal"]
 
 
 def test_an_unknown_experiment_is_refused():
