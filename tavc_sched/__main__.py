@@ -2,6 +2,6 @@
 
 import sys
 
-from tavc_sched.cli import main
+from tavc_sched.cli import console
 
-sys.exit(main())
+sys.exit(console())

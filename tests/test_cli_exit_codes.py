@@ -101,7 +101,8 @@ def test_keyboard_interrupt_is_130_with_one_line(broken_validate, capsys):
     assert main(["validate", TABLE5]) == 130
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("tavc validate: interrupted")
-    assert "rerun" in err[0]
+    # validate stores nothing: it must not promise a resume (the message used to).
+    assert "nothing was written" in err[0] and "rerun" not in err[0]
 
 
 def test_exit_code_table_is_what_help_prints():

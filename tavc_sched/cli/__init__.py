@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 
 #: Modules of this package that define ``register(subparsers)``; a missing one is skipped
@@ -59,7 +60,7 @@ EXIT_CODES = {
     1: "a required claim failed (tavc reproduce --strict)",
     2: "usage or input error (bad option, malformed or inconsistent file, unwritable output)",
     3: "internal error (a bug: please report it; TAVC_DEBUG=1 shows the traceback)",
-    130: "interrupted (Ctrl-C); finished trials are kept, rerun the command to resume",
+    130: "interrupted (Ctrl-C); with --out, finished trials are kept and rerunning resumes",
 }
 
 _EPILOG = "exit codes:\n" + "\n".join(f"  {code:<4} {text}" for code, text in EXIT_CODES.items())
@@ -173,7 +174,11 @@ def main(argv: list[str] | None = None) -> int:
     2
     """
     command = "?"
+    from tavc_sched.simulation._interrupt import install_handler, stop_handling
+
+    previous = signal.getsignal(signal.SIGINT) if _main_thread() else None
     try:
+        install_handler()  # a Ctrl-C before a command's own handling: one line too
         argv = sys.argv[1:] if argv is None else list(argv)
         first = argv[0] if argv else None
         if first is None or first.startswith("-"):
@@ -187,7 +192,8 @@ def main(argv: list[str] | None = None) -> int:
         command = args.command
         return _run(args)
     except KeyboardInterrupt:
-        _say(command, "interrupted; finished trials are kept, rerun the command to resume")
+        stop_handling()
+        _say(command, "interrupted; nothing was written")
         return 130
     except BrokenPipeError:  # output piped into `head` and the like: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -204,7 +210,30 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  this is a bug in tavc; {hint}report it to the tavc-sched maintainers "
               "with the command line", file=sys.stderr)
         return 3
+    finally:
+        # main() called in a process that goes on (tests, scripts): give SIGINT back.
+        if previous is not None and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def console() -> int:
+    """The ``tavc`` console script: :func:`main`, then a quiet exit.
+
+    A Ctrl-C while the interpreter shuts down after a finished command would otherwise
+    kill the process by SIGINT (no message, a signal status instead of ``main``'s), so
+    once ``main`` has returned, SIGINT is ignored.
+    """
+    status = main()
+    if _main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(console())

@@ -307,6 +307,21 @@ def _interaction(spec: Mapping, machines, classes, jobs) -> Interaction:
     return Composition(tuple(components))
 
 
+def _check_speeds_used(data: Mapping, kind: str) -> None:
+    """Refuse a machine speed that the interaction kind would ignore without a word.
+
+    Only uniform machines (``p_i / s_j``) use ``speed``; a speed of 1 (what
+    :func:`dump_problem` writes for every machine) changes nothing and is accepted.
+    """
+    if kind == "uniform":
+        return
+    for i, row in enumerate(data.get("machines", [])):
+        if isinstance(row, Mapping) and "speed" in row and row["speed"] != 1:
+            raise ModelError(f"machine speeds are used only by kind = 'uniform'; kind {kind!r} "
+                             "would ignore this one (drop it, or use kind = 'uniform')",
+                             key=f"machines[{i}].speed")
+
+
 def problem_from_mapping(data: Mapping, *, file: str | None = None) -> Problem:
     """Build and validate a :class:`Problem` from parsed TOML data.
 
@@ -334,6 +349,7 @@ def problem_from_mapping(data: Mapping, *, file: str | None = None) -> Problem:
         if not isinstance(allow_idle, bool):
             raise ModelError(f"expected true or false, got {allow_idle!r}", key="interaction.allow_idle")
         interaction = _interaction(spec, machines, classes, jobs)
+        _check_speeds_used(data, interaction.kind)
         return Problem(
             machines=machines,
             classes=classes,

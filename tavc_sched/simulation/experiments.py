@@ -581,10 +581,13 @@ def load_parameter_set(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]
 
 
 #: Keys of a parameter set's ``[parameters]`` record (written by
-#: ``tavc results --working-set`` and ``paper_checks.softmax_scale``); the tables
-#: ``paper``, ``calibration`` and ``softmax`` in it are free-form records of the procedures.
+#: ``tavc results --working-set``, ``paper_checks.softmax_scale`` and
+#: ``paper_checks.horizon``); the tables ``paper``, ``calibration``, ``softmax``,
+#: ``horizons`` and ``onsets`` in it are free-form records of the procedures.
 PARAMETER_RECORD_KEYS = ("name", "description", "rule", "sweep", "calibration_seed", "points",
-                         "points_holding", "paper", "changed", "calibration", "softmax")
+                         "points_holding", "paper", "changed", "calibration", "softmax",
+                         "procedure", "candidates_h", "candidates_softmax_h", "horizons",
+                         "onsets")
 
 
 def _check_record(record: Any, path: str | os.PathLike[str]) -> None:
@@ -595,7 +598,7 @@ def _check_record(record: Any, path: str | os.PathLike[str]) -> None:
         if key not in PARAMETER_RECORD_KEYS:
             raise ModelError(f"unknown key; expected one of {', '.join(PARAMETER_RECORD_KEYS)}",
                              file=str(path), key=f"parameters.{key}")
-    for key in ("name", "description", "rule", "sweep"):
+    for key in ("name", "description", "rule", "sweep", "procedure"):
         if key in record and not isinstance(record[key], str):
             raise ModelError(f"expected a string, got {record[key]!r}", file=str(path),
                              key=f"parameters.{key}")
@@ -706,10 +709,12 @@ def run_experiment(
     else:
         overrides = parameter_overrides(parameters)
     tag = _store_tag(parameters, seed)
+    set_hours = False
     if hours is None and RUNS[spec.main].learns and overrides.get("horizon"):
         # The set's training horizon for this experiment's learners (their selection rule).
         selection = _load(spec.main, sdir, {}).learner.selection
         hours = overrides["horizon"].get(selection)
+        set_hours = hours is not None
     premade = {} if premade is None else dict(premade)
     cache = {} if cache is None else cache
     t0 = time.perf_counter()
@@ -740,10 +745,9 @@ def run_experiment(
         learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
         store = None
         if out is not None:
-            # Controls are shared between parameter sets, so their folder names their
-            # length when it is not the scenario's (a set's horizon runs them longer).
-            control_tag = _store_tag("paper", seed) + ("" if hours is None else
-                                                       f"{'-' if seed is not None else ''}h{hours:g}")
+            # Controls are shared between parameter sets (runs/<seed tag>/), except when a
+            # set's horizon makes them longer: then they live with that set's runs.
+            control_tag = tag if set_hours else _store_tag("paper", seed)
             store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else control_tag) / run
         t1 = time.perf_counter()
         logs[run] = run_trials(
