@@ -46,6 +46,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 MAX_ROBOTS = 10_000
 
 
+def _cli_words(text: str) -> str:
+    """The library's advice in the command line's words (``method='schweitzer'`` is
+    ``--method schweitzer`` here, and ``max_states`` has no flag).
+
+    Examples
+    --------
+    >>> _cli_words("too many; use method='schweitzer' or raise max_states")
+    'too many; use --method schweitzer'
+    """
+    return (text.replace("use method='schweitzer' or raise max_states", "use --method schweitzer")
+            .replace("method='schweitzer'", "--method schweitzer"))
+
+
 def _check_size(net: Any, pop: Any, method: str) -> None:
     """Refuse up front an exact recursion too long to finish: "auto" solves one class
     exactly at any size (multi-class "auto" switches to Schweitzer by itself, and "exact"
@@ -109,7 +122,7 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
     try:
         _check_size(net, pop, args.method)
     except TooLargeError as exc:
-        raise TooLargeError(": ".join([*where.values(), str(exc)])) from None
+        raise TooLargeError(": ".join([*where.values(), _cli_words(str(exc))])) from None
     if from_file and (isinstance(pop, bool) or not isinstance(pop, int | list) or any(
             isinstance(n, bool) or not isinstance(n, int) for n in (pop if isinstance(pop, list) else [pop]))):
         raise ModelError(f"expected a whole number per class, got {pop!r}", file=str(args.file),
@@ -121,7 +134,7 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
             raise
         raise ModelError(exc.reason, **where) from None
     except TooLargeError as exc:
-        raise TooLargeError(": ".join([*where.values(), str(exc)])) from None
+        raise TooLargeError(": ".join([*where.values(), _cli_words(str(exc))])) from None
     if args.json:
         out = res.to_dict()
         out["population"] = [int(n) for n in res.population]

@@ -408,3 +408,15 @@ def test_a_population_beyond_the_limit_is_an_input_error_not_a_crash():
     net = load_network(NETWORKS / "interactive.toml")
     with pytest.raises(ModelError, match="at most 1,000,000,000 customers"):
         mva(net, 10**9 + 1, method="schweitzer")
+
+
+def test_the_command_line_gives_its_own_advice(tmp_path, capsys):
+    # 301^3 = 27,270,901 population vectors: refused, with the flag to use instead.
+    from tavc_sched.cli import main
+
+    net = tmp_path / "n.toml"
+    net.write_text('[network]\nname = "n"\npopulation = [300, 300, 300]\n'
+                   '[[stations]]\nname = "a"\nkind = "fcfs"\ndemand = [1.0, 1.0, 1.0]\n')
+    assert main(["mva", str(net), "--method", "exact"]) == 2
+    err = capsys.readouterr().err
+    assert "27,270,901" in err and "use --method schweitzer" in err and "method='" not in err
