@@ -709,12 +709,10 @@ def run_experiment(
     else:
         overrides = parameter_overrides(parameters)
     tag = _store_tag(parameters, seed)
-    set_hours = False
     if hours is None and RUNS[spec.main].learns and overrides.get("horizon"):
         # The set's training horizon for this experiment's learners (their selection rule).
         selection = _load(spec.main, sdir, {}).learner.selection
         hours = overrides["horizon"].get(selection)
-        set_hours = hours is not None
     premade = {} if premade is None else dict(premade)
     cache = {} if cache is None else cache
     t0 = time.perf_counter()
@@ -745,9 +743,12 @@ def run_experiment(
         learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
         store = None
         if out is not None:
-            # Controls are shared between parameter sets (runs/<seed tag>/), except when a
-            # set's horizon makes them longer: then they live with that set's runs.
-            control_tag = tag if set_hours else _store_tag("paper", seed)
+            # Controls are shared between parameter sets (runs/<seed tag>/); another set
+            # run at another length (its horizon, or reproduce --quick's scaled one) keeps
+            # its controls in a folder named by that length, so no store mixes lengths.
+            control_tag = _store_tag("paper", seed)
+            if hours is not None and parameters != "paper":
+                control_tag = "-".join(t for t in (control_tag, f"h{hours:g}") if t)
             store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else control_tag) / run
         t1 = time.perf_counter()
         logs[run] = run_trials(

@@ -185,4 +185,6 @@ def test_a_parameter_set_refuses_unknown_keys(tmp_path):
     # the shipped set passes
     from tavc_sched.simulation.experiments import PARAMETERS_DIR
 
-    assert load_parameter_set(PARAMETERS_DIR / "working.toml")["epsilon"]
+    working = load_parameter_set(PARAMETERS_DIR / "working.toml")
+    assert working["epsilon"] or working["horizon"]   # the reselected set changes the horizon
+    assert load_parameter_set(PARAMETERS_DIR / "paper-horizon.toml")["horizon"]["epsilon"] > 10
