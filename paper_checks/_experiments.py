@@ -22,10 +22,12 @@ from tavc_sched.simulation.metrics import total_variation
 QUICK_TRIALS = 5
 QUICK_HOURS = {"base": 4.0, "vacancy": 4.0, "no-vacancy": 4.0, "hand-coded": 4.0, "heterogeneous": 8.0}
 
-#: Further validation seed sets (``--seed N``) of the paper-horizon and working parameter
-#: sets, fixed before either selection ran and never used by one: the report judges each
-#: set on the scenarios' own seeds and on these.
-FRESH_SEEDS = (4, 5)
+#: Further validation seed sets (``--seed N``) a table check reruns besides the scenarios'
+#: own. None by default: ``tavc reproduce`` stays within its minute, the paper-horizon
+#: set's validation on the sets 1-5 is recorded in its file
+#: (``python -m paper_checks.horizon --validate``) and shown as recorded, and
+#: ``tavc reproduce --seed N`` reruns every check on set N.
+FRESH_SEEDS: tuple[int, ...] = ()
 
 
 def trials_dir(ctx: Context, backend: str, *, cross: bool = False) -> Path:
@@ -101,30 +103,82 @@ def _horizon_ratio(parameters: str, name: str) -> float:
 
 
 def parameter_sets(ctx: Context, extra_seeds: Sequence[int] = (),
-                   sets: Sequence[str] = ("paper-horizon", "working"),
+                   sets: Sequence[str] = ("paper-horizon", "working"), *,
+                   calibration: bool = False, selection: str | None = None,
                    ) -> list[tuple[str, str, int | None]]:
     """The (label, parameter set, seed) triples a table check reports.
 
     Always the paper's parameters on the run's seeds; for each of ``sets`` whose file
     exists in ``models/parameters/``, also that set on the same (validation) seeds, which
-    its selection never saw, on the calibration seeds it was selected on (the working
-    set: its numbers there are what chose it), and on each of ``extra_seeds`` (further
-    validation sets).
+    its selection never saw, with ``calibration`` on the calibration seeds it was
+    selected on, and on each of ``extra_seeds`` (further validation sets). With the
+    learners' ``selection`` rule given, a set that defines those learners exactly as an
+    earlier one does (the same overrides and horizon) is left out: its runs would be the
+    same (see :func:`same_sets`).
     """
     from tavc_sched.simulation.experiments import PARAMETERS_DIR
     from tavc_sched.simulation.scenario import read_toml
 
     out = [("paper", "paper", None)]
+    kept: list[str] = ["paper"]
     for name in sets:
         path = PARAMETERS_DIR / f"{name}.toml"
         if not path.is_file():
             continue
+        if selection is not None and any(same_sets(name, k, selection) for k in kept):
+            continue
+        kept.append(name)
         out.append((f"{name}, validation seeds", name, None))
-        if name == "working":
+        if calibration and "calibration_seed" in read_toml(path).get("parameters", {}):
             cal = int(read_toml(path)["parameters"]["calibration_seed"])
             out.append((f"{name}, calibration seeds", name, cal))
         out += [(f"{name}, validation seeds {s}", name, s) for s in extra_seeds]
     return out
+
+
+def same_sets(a: str, b: str, selection: str) -> bool:
+    """Whether sets ``a`` and ``b`` define the learners of ``selection`` alike.
+
+    Examples
+    --------
+    >>> same_sets("paper", "paper", "epsilon")
+    True
+    """
+    from tavc_sched.simulation.experiments import parameter_overrides
+
+    pa, pb = parameter_overrides(a), parameter_overrides(b)
+    return (pa[selection] == pb[selection]
+            and pa["horizon"].get(selection) == pb["horizon"].get(selection))
+
+
+def recorded_validation(source: str, experiment_name: str) -> list[Claim]:
+    """The paper-horizon set's recorded validation on seed sets 1-5 (info rows).
+
+    ``python -m paper_checks.horizon --validate --write FILE`` ran them; the rows say so.
+    One row per learner claim: on how many seed sets it holds, and which fail.
+    """
+    from tavc_sched.simulation.experiments import PARAMETERS_DIR
+    from tavc_sched.simulation.scenario import read_toml
+
+    path = PARAMETERS_DIR / "paper-horizon.toml"
+    if not path.is_file():
+        return []
+    record = read_toml(path).get("parameters", {}).get("validation", [])
+    rows = [r for r in record if r.get("experiment") == experiment_name]
+    claims = []
+    for claim in dict.fromkeys(r["claim"] for r in rows):
+        these = [r for r in rows if r["claim"] == claim]
+        held = [str(r["seed_set"]) for r in these if r["holds"]]
+        failed = [f"{r['seed_set']} (p = {r.get('p', float('nan')):.3g})" for r in these
+                  if not r["holds"]]
+        ours = f"holds on {len(held)} of {len(these)} seed sets" + (
+            f"; fails on {', '.join(failed)}" if failed else "")
+        claims.append(Claim(f"{source} [paper-horizon, recorded validation]", claim,
+                            "holds on seed sets the choice never saw", ours,
+                            "recorded by python -m paper_checks.horizon --validate (not rerun "
+                            "here; tavc reproduce --seed N reruns set N)", "info",
+                            must_hold=False))
+    return claims
 
 
 def curve_horizons(ctx: Context, name: str) -> tuple[float, ...]:
@@ -331,7 +385,17 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
         tables["base_end_structure"] = c.structure
     tables["convergence_fixed_vs_measured"] = c.convergence
     claims += curve_claims(source, c)
-    for label, parameters, seed in parameter_sets(ctx, extra_seeds, sets):
+    from tavc_sched.simulation.experiments import EXPERIMENTS, SCENARIO_DIR, _load
+
+    selection = _load(EXPERIMENTS[experiment_name].main, SCENARIO_DIR, {}).learner.selection
+    chosen = parameter_sets(ctx, extra_seeds, sets, calibration=selection == "softmax",
+                            selection=selection)
+    for skipped in sorted(set(sets) - {p for _, p, _ in chosen}):
+        notes.append(f"The {skipped} set defines these learners exactly as an earlier set does "
+                     "(the same parameters and horizon), so its runs are those rows'.")
+    if ctx.run_seed is None and "paper-horizon" in sets:
+        claims += recorded_validation(source, experiment_name)
+    for label, parameters, seed in chosen:
         result = experiment(ctx, experiment_name, parameters, seed)
         tag = "" if parameters == "paper" else f" [{label}]"
         suffix = "" if parameters == "paper" else "__" + label.replace(", ", "_").replace(" ", "_")

@@ -42,6 +42,38 @@ def _time_constant(spec) -> float:
     return float("inf") if spec.alpha == 0 or spec.gamma == 1 else 1.0 / (spec.alpha * (1 - spec.gamma))
 
 
+#: The true gap between staying and switching, relative to the value of staying, for the
+#: paper's circuits (docs/learning.md, "The mechanism": 0.010 of 0.608).
+RELATIVE_GAP = 0.016
+
+
+def updates_needed(spec) -> float:
+    """Updates before an action's estimate is within the true gap: ln(gap) / ln(1 - α).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> round(updates_needed(SimpleNamespace(alpha=0.1)))
+    39
+    """
+    import math
+
+    return math.log(RELATIVE_GAP) / math.log(1.0 - spec.alpha) if 0 < spec.alpha < 1 else math.inf
+
+
+def explored_rate(logs) -> float:
+    """Median over robots of the explored action's updates per hour in the robot's main
+    state (the circuit state it decides in most)."""
+    counts = policies.explored_updates(policies.update_counts(logs))
+    if counts.empty:
+        return 0.0
+    counts = counts.assign(visits=counts["most"] + counts["least"])
+    main = counts.loc[counts.groupby(["trial", "robot"])["visits"].idxmax()]
+    hours = np.array([float(log.meta.get("hours", 0.0)) for log in logs])
+    per_hour = main["least"].to_numpy(float) / hours[main["trial"].to_numpy(int)]
+    return float(np.median(per_hour))
+
+
 def update_table(logs, spec) -> pd.DataFrame:
     """Per circuit state: updates of the greedy (most-updated) and explored action."""
     counts = policies.explored_updates(policies.update_counts(logs))
@@ -166,7 +198,7 @@ def run(ctx: Context) -> CheckResult:
 
     claims, tables, figures = [], {}, {}
     notes = [learning_note(), *quick_note(ctx)]
-    for label, parameters, seed in parameter_sets(ctx):
+    for label, parameters, seed in parameter_sets(ctx, selection="epsilon"):
         base = experiment(ctx, "base", parameters, seed)
         vac = experiment(ctx, "vacancy", parameters, seed)
         spec = learner_of(base)
@@ -190,13 +222,14 @@ def run(ctx: Context) -> CheckResult:
             must_hold=False))
         upd = update_table(base.logs["base"], spec)
         tables[f"update_counts{suffix}"] = upd
-        tau = _time_constant(spec)
-        explored = float(upd["explored_updates_median"].median()) if len(upd) else float("nan")
+        rate = explored_rate(base.logs["base"])
+        need = updates_needed(spec)
         claims.append(Claim(
-            "§4.4" + tag, "updates an explored action gets in a trial, against the time constant "
-            "1/(α(1-γ))", "-",
-            f"median {explored:.0f} updates per state vs 1/(α(1-γ)) = {tau:.0f} "
-            f"(α = {spec.alpha:g}, γ = {spec.gamma:g})", "reported, no criterion", "info",
+            "§4.4" + tag, "how fast the explored action learns: its updates per hour in a "
+            "robot's main state, against the updates it needs (docs/learning.md)", "-",
+            f"median {rate:.2f} updates per hour; about {need:.0f} needed "
+            f"(ln(0.016)/ln(1-α), α = {spec.alpha:g}): predicted onset {need / rate:.0f} h"
+            if rate > 0 else "no explored updates", "reported, no criterion", "info",
             must_hold=False))
         resp = vacancy_response(base.logs["base"], vac.logs["vacancy"])
         tables[f"vacancy_response{suffix}"] = resp
@@ -228,12 +261,14 @@ def run(ctx: Context) -> CheckResult:
             tables["policy_census"] = pd.concat(
                 [c.assign(run=r) for r, c in (base.census | vac.census).items()], ignore_index=True)
             notes.append(
-                f"Time constant: a Q-value whose target bootstraps on itself, Q <- Q + α(r + γQ - "
-                f"Q), approaches r/(1-γ) as 1 - (1 - α(1-γ))^n, i.e. in about 1/(α(1-γ)) = "
-                f"{tau:.0f} updates. The explored action of a state gets ε/|A| of that state's "
-                f"decisions (median {explored:.0f} updates in a trial here), so its value stays "
-                "far below the greedy action's, whatever the true difference: the greedy action "
-                "of the initial table keeps winning (docs/learning.md derives the lag).")
+                f"What limits learning is the explored action: it is taken with probability "
+                f"ε/|A| of its state's decisions, {rate:.2f} times per hour in a robot's main "
+                f"state here, and must be updated about {need:.0f} times (ln(0.016)/ln(1 - α)) "
+                f"before its estimate is within the true gap between staying and switching "
+                f"(1.6 % of the value), so a robot keeps its initial table's argmax for about "
+                f"{need / rate:.0f} h. The greedy action's own time constant 1/(α(1-γ)) = "
+                f"{_time_constant(spec):.0f} updates is reached in a few hours. The learning "
+                "curves of Tables 1-3 measure the onset (docs/learning.md derives both).")
     figures.update(_sweep_figure(ctx, tables))
     corr = [utility_correlation(ctx, g) for g in (0.95, 0.0)]
     tables["utility_correlation"] = pd.DataFrame(corr)

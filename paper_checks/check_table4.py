@@ -32,7 +32,8 @@ def run(ctx: Context) -> CheckResult:
                   "difference": "Fig. 9: difference to random allocation (absolute and relative)"},
         extra_seeds=(EXTRA_SEED,), sets=SETS,
     )
-    for label, parameters, seed in parameter_sets(ctx, extra_seeds=(EXTRA_SEED,), sets=SETS):
+    for label, parameters, seed in parameter_sets(ctx, extra_seeds=(EXTRA_SEED,), sets=SETS,
+                                                  calibration=True, selection="softmax"):
         r = experiment(ctx, "heterogeneous", parameters, seed)
         state, value = largest_relative_increase(r.run_table("heterogeneous"),
                                                  r.run_table("heterogeneous-random"))

@@ -185,6 +185,36 @@ def choose(*, out: str | Path | None = None, jobs: int | None = None, progress: 
             "curves": [*eps, soft]}
 
 
+#: The validation seed sets, fixed before the choice: the scenarios' own (None) and
+#: ``--seed 1`` to ``5``. None of them is the calibration set.
+VALIDATION_SEEDS = (None, 1, 2, 3, 4, 5)
+
+
+def validate(*, parameters: str = "paper-horizon", seeds: Sequence[int | None] = VALIDATION_SEEDS,
+             jobs: int | None = None, progress: bool = True) -> pd.DataFrame:
+    """Run Tables 1-3 with a parameter set on every validation seed set.
+
+    Returns one row per seed set, experiment and learner claim: ``seed_set`` (``None``:
+    the scenarios' own), ``experiment``, ``claim``, ``holds``, ``p``, ``effect_p`` and
+    ``observed``. ``tavc reproduce`` reruns the scenarios' seeds; the other sets are
+    recorded in the parameter file by ``--validate --write`` and shown in the report
+    as recorded (``tavc reproduce --seed N`` reruns everything on set N).
+    """
+    from tavc_sched.simulation.experiments import run_experiments
+
+    rows = []
+    for seed in seeds:
+        results = run_experiments(list(EPSILON_EXPERIMENTS), parameters=parameters, seed=seed,
+                                  jobs=jobs, progress=progress, lean=True)
+        for name, r in results.items():
+            for row in learner_claims(r.checks).itertuples(index=False):
+                rows.append({"seed_set": "scenarios" if seed is None else int(seed),
+                             "experiment": name, "claim": row.claim, "holds": bool(row.holds),
+                             "p": row.p, "effect_p": row.effect_p,
+                             "observed": str(row.observed)})
+    return pd.DataFrame(rows)
+
+
 def _plain(v: Any) -> Any:
     if isinstance(v, float) and not math.isfinite(v):
         return "none"
@@ -193,6 +223,24 @@ def _plain(v: Any) -> Any:
     if isinstance(v, list):
         return [_plain(x) for x in v]
     return v
+
+
+def write_validation(table: pd.DataFrame, path: str | Path) -> Path:
+    """Record :func:`validate`'s table in the parameter file's ``[parameters] validation``."""
+    import tomllib
+
+    import tomli_w
+
+    from tavc_sched._io import write_text
+
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    data = tomllib.loads(text)
+    data["parameters"]["validation"] = [
+        {k: _plain(v) for k, v in row.items() if not (isinstance(v, float) and pd.isna(v))}
+        for row in table.to_dict(orient="records")]
+    head = "".join(line + "\n" for line in text.splitlines() if line.startswith("#"))
+    return write_text(path, head + tomli_w.dumps(data))
 
 
 def write(choice: dict[str, Any], path: str | Path) -> Path:
@@ -241,7 +289,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--write", metavar="FILE", help="parameter-set file to write")
     parser.add_argument("--out", metavar="DIR", help="resumable trial stores")
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument("--validate", action="store_true",
+                        help="instead of choosing H: run the set in --write on every validation "
+                             "seed set and record the outcome in that file")
     args = parser.parse_args(argv)
+    if args.validate:
+        table = validate(jobs=args.jobs)
+        with pd.option_context("display.width", 200, "display.max_colwidth", 60):
+            print(table.drop(columns="observed").to_string(index=False))
+        if args.write:
+            print(f"wrote {write_validation(table, args.write)}")
+        return 0
     choice = choose(out=args.out, jobs=args.jobs)
     with pd.option_context("display.width", 200, "display.max_colwidth", 70):
         print(choice["onsets"].to_string(index=False))

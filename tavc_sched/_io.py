@@ -60,13 +60,17 @@ def _mode_for(target: Path) -> int:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str], *, suffix: str | None = None) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike[str], *, suffix: str | None = None,
+                durable: bool = True) -> Iterator[Path]:
     """A temporary path beside ``path``; on success it is fsynced and renamed onto ``path``.
 
     For writers that want a file name rather than a handle (matplotlib, pyarrow,
     pandas). On an exception (Ctrl-C included) the temporary file is removed and
     ``path`` is untouched. ``suffix`` defaults to ``path``'s own, so writers that infer a
-    format from the extension still do.
+    format from the extension still do. ``durable=False`` skips the fsyncs: the rename is
+    still atomic for every reader and for a crash of this process, only a power cut may
+    lose the new file (for an index that is rewritten after every trial and rebuilt
+    from the trials themselves).
 
     Examples
     --------
@@ -85,8 +89,9 @@ def atomic_path(path: str | os.PathLike[str], *, suffix: str | None = None) -> I
     tmp = Path(name)
     try:
         yield tmp
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
+        if durable:
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
         # mkstemp makes the file private (0600); give it the mode a plain open() would
         # (the old file's, or 0666 less the umask).
         os.chmod(tmp, _mode_for(target))
@@ -95,12 +100,13 @@ def atomic_path(path: str | os.PathLike[str], *, suffix: str | None = None) -> I
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
-    _fsync_dir(directory)
+    if durable:
+        _fsync_dir(directory)
 
 
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike[str], mode: str = "w",
-                encoding: str | None = "utf-8") -> Iterator[IO[Any]]:
+                encoding: str | None = "utf-8", *, durable: bool = True) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path`` for writing; it replaces ``path`` on success.
 
     Examples
@@ -114,7 +120,7 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w",
     """
     if "b" in mode:
         encoding = None
-    with atomic_path(path) as tmp, open(tmp, mode, encoding=encoding) as fh:
+    with atomic_path(path, durable=durable) as tmp, open(tmp, mode, encoding=encoding) as fh:
         yield fh
         fh.flush()
 
@@ -141,7 +147,8 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     return Path(path)
 
 
-def write_json(path: str | os.PathLike[str], data: Any, **kwargs: Any) -> Path:
+def write_json(path: str | os.PathLike[str], data: Any, *, durable: bool = True,
+               **kwargs: Any) -> Path:
     """Write ``data`` as JSON (``json.dump`` options in ``kwargs``) atomically.
 
     Examples
@@ -151,7 +158,7 @@ def write_json(path: str | os.PathLike[str], data: Any, **kwargs: Any) -> Path:
     >>> json.loads(write_json(p, {"a": 1}, indent=1).read_text())
     {'a': 1}
     """
-    with atomic_open(path, "w") as fh:
+    with atomic_open(path, "w", durable=durable) as fh:
         json.dump(data, fh, **kwargs)
     return Path(path)
 

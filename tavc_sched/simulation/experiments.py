@@ -583,11 +583,11 @@ def load_parameter_set(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]
 #: Keys of a parameter set's ``[parameters]`` record (written by
 #: ``tavc results --working-set``, ``paper_checks.softmax_scale`` and
 #: ``paper_checks.horizon``); the tables ``paper``, ``calibration``, ``softmax``,
-#: ``horizons`` and ``onsets`` in it are free-form records of the procedures.
+#: ``horizons``, ``onsets`` and ``validation`` in it are free-form records of the procedures.
 PARAMETER_RECORD_KEYS = ("name", "description", "rule", "sweep", "calibration_seed", "points",
                          "points_holding", "paper", "changed", "calibration", "softmax",
                          "procedure", "candidates_h", "candidates_softmax_h", "horizons",
-                         "onsets")
+                         "onsets", "validation")
 
 
 def _check_record(record: Any, path: str | os.PathLike[str]) -> None:

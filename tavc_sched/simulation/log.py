@@ -202,7 +202,9 @@ class TrialLog:
                 pq.write_table(table, tmp / f"{name}.parquet")
             for name in ("end_state", "meta"):
                 with open(tmp / f"{name}.json", "w", encoding="utf-8") as fh:
-                    json.dump(getattr(self, name), fh, default=_json_default, indent=1)
+                    # Compact: json's C encoder (an indent takes the pure Python one).
+                    json.dump(getattr(self, name), fh, default=_json_default,
+                              separators=(",", ":"))
             if target.exists():
                 # os.replace cannot overwrite a non-empty directory: move the old one
                 # aside first, so there is never a moment with a partial log at target.

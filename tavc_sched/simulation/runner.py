@@ -369,7 +369,9 @@ _IDENTITY = ("format", "scenario_hash", "backend", "hours", "seed", "learner")
 
 
 def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    write_json(path, data, indent=1, sort_keys=True)
+    # Rewritten after every trial: compact (the C encoder; indent would take the pure
+    # Python one) and without fsync (an index of atomic trial folders, not the data).
+    write_json(path, data, sort_keys=True, separators=(",", ":"), durable=False)
 
 
 def _open_manifest(out: Path, head: dict[str, Any]) -> dict[str, Any]:
