@@ -66,9 +66,12 @@ def experiment(ctx: Context, name: str, parameters: str = "paper", seed: int | N
         seed = ctx.run_seed
 
     def make():
+        # Figures, traversal times and Eq. 9 are reported for the paper's parameters;
+        # the other sets need their claims and census only.
         options = {"backend": ctx.backend, "jobs": ctx.jobs, "progress": not ctx.quiet,
                    "cache": cache, "out": trials_dir(ctx, ctx.backend),
-                   "parameters": parameters, "seed": seed}
+                   "parameters": parameters, "seed": seed,
+                   "lean": parameters != "paper", "census": True}
         if ctx.quick:
             # A set's training horizon keeps its ratio to the paper's length.
             scale = 1.0 if isinstance(parameters, dict) else _horizon_ratio(parameters, name)

@@ -15,6 +15,7 @@ import contextlib
 import json
 import os
 import tempfile
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
@@ -83,18 +84,24 @@ def atomic_path(path: str | os.PathLike[str], *, suffix: str | None = None,
     """
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=(
-        target.suffix if suffix is None else suffix) + ".tmp", dir=directory)
-    os.close(fd)
-    tmp = Path(name)
+    if durable:
+        fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=(
+            target.suffix if suffix is None else suffix) + ".tmp", dir=directory)
+        os.close(fd)
+        tmp = Path(name)
+    else:
+        # An index rewritten after every trial: one temporary name per process and
+        # thread is enough (no other writer shares it) and costs no mkstemp.
+        tmp = directory / (f".{target.name}.{os.getpid()}.{threading.get_ident()}"
+                           f"{target.suffix if suffix is None else suffix}.tmp")
     try:
         yield tmp
         if durable:
             with open(tmp, "rb+") as fh:
                 os.fsync(fh.fileno())
-        # mkstemp makes the file private (0600); give it the mode a plain open() would
-        # (the old file's, or 0666 less the umask).
-        os.chmod(tmp, _mode_for(target))
+            # mkstemp makes the file private (0600); give it the mode a plain open() would
+            # (the old file's, or 0666 less the umask).
+            os.chmod(tmp, _mode_for(target))
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):

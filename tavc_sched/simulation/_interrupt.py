@@ -40,6 +40,7 @@ __all__ = [
     "watch_parent",
     "sigint_blocked",
     "sigint_ignored",
+    "sigint_deferred",
     "stop_pool",
     "install_handler",
     "stop_handling",
@@ -169,6 +170,66 @@ def sigint_ignored() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+class _Deferred:
+    """What :func:`sigint_deferred` yields: whether a Ctrl-C came, and a safe point."""
+
+    def __init__(self) -> None:
+        self.caught = False
+
+    def check(self) -> None:
+        """Raise ``KeyboardInterrupt`` here if a Ctrl-C came since the block began."""
+        if self.caught:
+            raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def sigint_deferred() -> Iterator[_Deferred]:
+    """Turn a Ctrl-C into a flag, raised as ``KeyboardInterrupt`` only at safe points.
+
+    Python raises ``KeyboardInterrupt`` wherever the main thread happens to be, also
+    inside ``threading`` and ``concurrent.futures`` code that holds a lock: a Ctrl-C
+    that lands in ``concurrent.futures.wait`` can leave a waiter's lock held and the
+    waiter registered on the futures, and the pool's manager thread then blocks for
+    ever on that lock when it fails those futures, and the interpreter's exit blocks on
+    the manager thread (a hang after the "interrupted" line, seen in CI). Inside this
+    block the handler only records the Ctrl-C; the code waits with a timeout and calls
+    :meth:`_Deferred.check` between waits. A later Ctrl-C is ignored, as
+    :func:`install_handler`'s handler does; on leaving, the previous handler comes back
+    (SIGINT stays ignored if that handler would have ignored it from now on). Does
+    nothing outside the main thread, or where SIGINT is ignored or has the default
+    action.
+
+    Examples
+    --------
+    >>> import os
+    >>> with sigint_deferred() as deferred:
+    ...     os.kill(os.getpid(), signal.SIGINT)     # nothing is raised here ...
+    ...     deferred.caught
+    True
+    >>> try:
+    ...     deferred.check()                        # ... but here
+    ... except KeyboardInterrupt:
+    ...     print("interrupted")
+    interrupted
+    """
+    deferred = _Deferred()
+    previous = signal.getsignal(signal.SIGINT) if _main_thread() else None
+    if not callable(previous):
+        yield deferred
+        return
+
+    def record(signum: int, frame: Any) -> None:
+        deferred.caught = True
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    signal.signal(signal.SIGINT, record)
+    try:
+        yield deferred
+    finally:
+        ignoring = deferred.caught and previous is _first_interrupt
+        signal.signal(signal.SIGINT, signal.SIG_IGN if ignoring else previous)
 
 
 def stop_pool(pool: ProcessPoolExecutor, timeout: float = 5.0) -> None:

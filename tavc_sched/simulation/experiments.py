@@ -648,6 +648,7 @@ def run_experiment(
     seed: int | None = None,
     premade: Mapping[str, Sequence[Any]] | None = None,
     lean: bool = False,
+    census: bool | None = None,
 ) -> ExperimentResult:
     """Run (or resume) one of the paper's experiments and analyse it.
 
@@ -683,6 +684,8 @@ def run_experiment(
         Only what the claims need (distributions, performance, statistics, checks and
         learning effects): no traversal-time table, Eq. 9, policy census or performance
         over time. A learning curve analyses each horizon this way.
+    census
+        Whether to take the policy census of the learning runs (default: unless ``lean``).
 
     Every learning run comes with its frozen twin (same scenario and seeds, learning
     rate 0), so the result can tell learning from initial conditions.
@@ -761,7 +764,8 @@ def run_experiment(
     convergence = {run: {"fixed_h": w[0], "measured_h": None} for run, w in windows.items()}
     if spec.measured_convergence:
         windows, convergence = _measured_windows(spec, logs, windows)
-    result = analyse(spec, logs, windows, bin_h=bin_h, lean=lean)
+    result = analyse(spec, logs, windows, bin_h=bin_h, lean=lean,
+                     census=not lean if census is None else census)
     result.convergence = convergence
     result.runtime_s = time.perf_counter() - t0
     result.run_runtime_s = runtimes
@@ -828,10 +832,12 @@ def analyse(
     *,
     bin_h: float = 0.5,
     lean: bool = False,
+    census: bool | None = None,
 ) -> ExperimentResult:
     """Tables, statistics and claims of an experiment from its runs' logs.
 
-    ``lean`` leaves out what no claim needs (see :func:`run_experiment`).
+    ``lean`` leaves out what no claim needs (see :func:`run_experiment`); ``census``
+    (default: unless ``lean``) takes the policy census of the learning runs.
     """
     dists, summaries, perfs, travs, eq9 = {}, [], [], [], []
     for run, run_logs in logs.items():
@@ -873,8 +879,9 @@ def analyse(
     statistics, checks = _claims(spec, dists, performance, baseline, logs, windows, effects)
     traversal_times = _run_first(pd.concat(travs, ignore_index=True)) if travs else pd.DataFrame()
     eq9_table = _run_first(pd.concat(eq9, ignore_index=True)) if eq9 else pd.DataFrame()
-    census = {} if lean else {run: _census(run, logs, windows) for run in logs
-                              if RUNS[run].learns}
+    take_census = not lean if census is None else census
+    census = {run: _census(run, logs, windows) for run in logs
+              if RUNS[run].learns} if take_census else {}
     return ExperimentResult(spec, dict(logs), dict(windows), state_time, summary, baseline,
                             performance, performance_over_time, statistics, checks,
                             traversal_times, eq9_table, learning_effect=effects, census=census)

@@ -116,6 +116,15 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON-serialisable: {type(obj).__name__}")
 
 
+def _until(frame: pd.DataFrame, column: str, end: float) -> pd.DataFrame:
+    """The rows with ``column <= end``: a slice when the column is sorted (a trial's
+    tables are written in time order), a mask otherwise."""
+    values = frame[column].to_numpy(float)
+    if len(values) < 2 or (np.diff(values) >= 0).all():
+        return frame.iloc[: int(np.searchsorted(values, end, side="right"))].reset_index(drop=True)
+    return frame[values <= end].reset_index(drop=True)
+
+
 @dataclass
 class TrialLog:
     """One trial: tables (see the module docstring), ``end_state`` and ``meta``.
@@ -180,10 +189,10 @@ class TrialLog:
                                                       self.meta.get("hours"))}
         return TrialLog(
             robots=robots.reset_index(drop=True),
-            visits=self.visits[self.visits["time_s"] <= end].reset_index(drop=True),
-            traversals=self.traversals[self.traversals["end_s"] <= end].reset_index(drop=True),
-            q_snapshots=self.q_snapshots[self.q_snapshots["time_s"] <= end].reset_index(drop=True),
-            events=self.events[self.events["time_s"] <= end].reset_index(drop=True),
+            visits=_until(self.visits, "time_s", end),
+            traversals=_until(self.traversals, "end_s", end),
+            q_snapshots=_until(self.q_snapshots, "time_s", end),
+            events=_until(self.events, "time_s", end),
             end_state={}, meta=meta)
 
     def save(self, directory: str | os.PathLike[str]) -> None:

@@ -314,14 +314,51 @@ def _location_arrays(log: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     start = np.where(start >= 0, start, _UNDEFINED)
     gone = ~np.isnan(removed)
     n_gone = int(gone.sum())
-    times = np.concatenate([added, visits["time_s"].to_numpy(float), removed[gone]])
-    order = np.concatenate([np.zeros(len(rid), np.int64), np.ones(len(visits), np.int64),
-                            np.full(n_gone, 2, np.int64)])
+    vt = visits["time_s"].to_numpy(float)
+    times = np.concatenate([added, vt, removed[gone]])
     who = np.concatenate([rid, visits["robot"].to_numpy(int), rid[gone]])
     code = np.concatenate([start, visits["circuit"].to_numpy(int),
                            np.full(n_gone, _ABSENT, dtype=int)]).astype(int)
-    sort = np.lexsort((order, times))  # stable: by time, then order, then position
+    sort = _change_order(added, vt, removed[gone])
     return times[sort], who[sort], code[sort]
+
+
+def _change_order(added: np.ndarray, visits: np.ndarray, removed: np.ndarray) -> np.ndarray:
+    """The permutation sorting additions, visits and removals by time, then kind
+    (added, visit, removed), then position: ``np.lexsort`` of those keys.
+
+    The visits of a log come in time order, and there are few additions and removals,
+    so they are merged into the visits with binary searches instead of sorting every
+    change again (a 100-h trial has 50 000 visits); a log whose visits are out of order
+    takes the full sort.
+
+    Examples
+    --------
+    >>> _change_order(np.array([0.0, 5.0]), np.array([0.0, 5.0, 7.0]), np.array([5.0])).tolist()
+    [0, 2, 1, 3, 5, 4]
+    """
+    n_a, n_v, n_r = len(added), len(visits), len(removed)
+    if n_v > 1 and not (np.diff(visits) >= 0).all():
+        times = np.concatenate([added, visits, removed])
+        kind = np.concatenate([np.zeros(n_a, np.int64), np.ones(n_v, np.int64),
+                               np.full(n_r, 2, np.int64)])
+        return np.lexsort((kind, times))
+    a_sort = np.argsort(added, kind="stable")
+    r_sort = np.argsort(removed, kind="stable")
+    a_t, r_t = added[a_sort], removed[r_sort]
+    # Final position of each change: its rank in its own kind plus how many changes of
+    # the other kinds come before it (ties: additions, then visits, then removals).
+    pos_v = (np.arange(n_v) + np.searchsorted(a_t, visits, side="right")
+             + np.searchsorted(r_t, visits, side="left"))
+    pos_a = (np.arange(n_a) + np.searchsorted(visits, a_t, side="left")
+             + np.searchsorted(r_t, a_t, side="left"))
+    pos_r = (np.arange(n_r) + np.searchsorted(visits, r_t, side="right")
+             + np.searchsorted(a_t, r_t, side="right"))
+    perm = np.empty(n_a + n_v + n_r, dtype=np.int64)
+    perm[pos_a] = a_sort
+    perm[pos_v] = n_a + np.arange(n_v)
+    perm[pos_r] = n_a + n_v + r_sort
+    return perm
 
 
 def _previous_of_same(who: np.ndarray, code: np.ndarray, fill: int) -> np.ndarray:
@@ -497,7 +534,10 @@ def _state_durations(log: Any, space: StateSpace, start_h: float, end_h: float |
     k = space.n_circuits
     if codes.max(initial=0) >= k:
         raise ModelError(f"a visit names circuit {codes.max()} but there are {k} circuits")
-    ids, index = np.unique(who, return_inverse=True)
+    ids = np.unique(_table(log, "robots")["robot"].to_numpy(np.int64))
+    index = np.searchsorted(ids, who)
+    if len(ids) == 0 or (index >= len(ids)).any() or (ids[np.minimum(index, len(ids) - 1)] != who).any():
+        ids, index = np.unique(who, return_inverse=True)  # a visit by a robot not in the table
     groups = _robot_groups(_table(log, "robots"), space)
     group = np.array([groups.get(int(r), 0) for r in ids], dtype=np.int64)[index]
     n_groups = max(1, len(space.groups)) if space.by == "group" else 1

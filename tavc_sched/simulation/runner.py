@@ -42,6 +42,7 @@ from tavc_sched._rng import as_seed_sequence, child_seeds, seed_record
 from tavc_sched.simulation._interrupt import (
     ignore_sigint,
     sigint_blocked,
+    sigint_deferred,
     sigint_ignored,
     stop_pool,
 )
@@ -270,6 +271,9 @@ def make_executor(jobs: int | None = None) -> Executor | None:
 
 
 _SHARED: dict[int, ProcessPoolExecutor] = {}
+
+#: How often a run waiting on its workers looks for a Ctrl-C (seconds).
+_POLL_S = 0.1
 
 
 def shared_executor(jobs: int | None = None) -> Executor | None:
@@ -565,16 +569,23 @@ def run_trials(
                 finished(*_run_task(task))
         else:
             futures: set[Future] = set()
-            try:
-                futures = {pool.submit(_run_task, task) for task in pending}
-                while futures:
-                    done, futures = wait(futures, return_when=FIRST_COMPLETED)
-                    for fut in sorted(done, key=lambda f: f.result()[0]):
-                        finished(*fut.result())
-            except BaseException:
-                with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
-                    _abandon(pool, futures)
-                raise
+            # Ctrl-C is taken between waits, never inside the pool's locks (see
+            # sigint_deferred: an interrupted wait can deadlock the pool's shutdown).
+            with sigint_deferred() as ctrl_c:
+                try:
+                    for task in pending:
+                        futures.add(pool.submit(_run_task, task))
+                        ctrl_c.check()
+                    while futures:
+                        done, futures = wait(futures, timeout=_POLL_S,
+                                             return_when=FIRST_COMPLETED)
+                        ctrl_c.check()
+                        for fut in sorted(done, key=lambda f: f.result()[0]):
+                            finished(*fut.result())
+                except BaseException:
+                    with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
+                        _abandon(pool, futures)
+                    raise
     finally:
         if bar is not None:
             bar.close()
