@@ -8,6 +8,7 @@ import importlib
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -123,3 +124,11 @@ def test_command_index_matches_what_the_parts_register():
         only = build_parser(name)
         (choices,) = [a.choices for a in only._actions if isinstance(a, argparse._SubParsersAction)]
         assert name in choices, f"{name} is not registered by tavc_sched.cli.{part}"
+
+
+def test_readme_lists_the_exit_codes_as_help_does():
+    # The README's block is the contract users read first; it must not drift from
+    # EXIT_CODES (it did once: 130's text changed and the README kept the old one).
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    block = readme.split("Exit codes (also in `tavc --help`):", 1)[1].split("```")[1]
+    assert block.strip().splitlines() == [f"{c:<4} {t}" for c, t in EXIT_CODES.items()]

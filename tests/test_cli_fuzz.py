@@ -38,6 +38,13 @@ IDLING = str(model_path("teaching/idling.toml"))
 
 BASES: dict[str, dict[str, Any]] = {
     "problem": _doc("teaching/idling.toml"),
+    "game": _doc("paper/table5.toml"),
+    "interaction": _doc("teaching/synergy.toml"),
+    "parameters": _doc("parameters/working.toml"),
+    "experiment-sweep": {"sweep": {"name": "fuzz-chains", "base": str(model_path(
+        "scenarios/base.toml")), "experiment": "no-vacancy", "seed": 1, "trials": 2,
+        "hours": 0.5, "convergence_hours": 0.1},
+        "grid": {"learner.gamma": [0.0, 0.95], "hours": [0.5, 1.0]}},
     "scenario": _doc("scenarios/paper_base.toml"),
     "network": _doc("networks/two_class_batch.toml"),
     "sweep": {"sweep": {"name": "fuzz", "base": PAPER_BASE, "seed": 1, "trials": 2,
@@ -49,6 +56,10 @@ BASES: dict[str, dict[str, Any]] = {
 #: Commands each kind of file goes through ({} is the file).
 COMMANDS: dict[str, list[list[str]]] = {
     "problem": [["validate", "{}"], ["solve", "{}", "--json"]],
+    "game": [["validate", "{}"], ["nash", "{}"], ["nash", "{}", "--payoff", "cost"]],
+    "interaction": [["validate", "{}"], ["nash", "{}"], ["solve", "{}", "--json"]],
+    "parameters": [["validate", "{}"]],
+    "experiment-sweep": [["validate", "{}"]],
     "scenario": [["validate", "{}"], ["mva", "{}"],
                  ["simulate", "{}", "--trials", "1", "--hours", "0.01", "--jobs", "1",
                   "--quiet"]],
@@ -61,9 +72,12 @@ COMMANDS: dict[str, list[list[str]]] = {
 # small so that a mutated count or population is malformed, not merely a long run.
 VALUES = st.one_of(
     st.integers(-3, 12),
+    st.sampled_from([10**9, 10**18, -(10**9)]),
     st.sampled_from([0.0, -1.0, 1e-9, 0.5, 1e300, math.nan, math.inf, -math.inf]),
+    st.sampled_from([1e308, -1e308, 1e-308, 5e-324]),
     st.booleans(),
-    st.sampled_from(["", "idle", "high", "low", "m1", "a", "nonsense", "../nowhere.toml"]),
+    st.sampled_from(["", "idle", "high", "low", "m1", "a", "nonsense", "../nowhere.toml",
+                     "../../x", "/tmp", "."]),
     st.lists(st.integers(-2, 5), max_size=3),
     st.lists(st.sampled_from(["A", "B", "idle", "x"]), max_size=3),
     st.fixed_dictionaries({"name": st.sampled_from(["a", "m1", "zz"])}),
@@ -186,3 +200,27 @@ def test_malformed_sweep_files(data):
 @given(data=malformed("schedule"))
 def test_malformed_schedule_files(data):
     _check("schedule", data)
+
+
+@FUZZ
+@given(data=malformed("game"))
+def test_malformed_game_files(data):
+    _check("game", data)
+
+
+@FUZZ
+@given(data=malformed("interaction"))
+def test_malformed_interaction_files(data):
+    _check("interaction", data)
+
+
+@FUZZ
+@given(data=malformed("parameters"))
+def test_malformed_parameter_sets(data):
+    _check("parameters", data)
+
+
+@FUZZ
+@given(data=malformed("experiment-sweep"))
+def test_malformed_experiment_sweeps(data):
+    _check("experiment-sweep", data)
