@@ -204,6 +204,7 @@ def sigint_deferred() -> Iterator[_Deferred]:
     Examples
     --------
     >>> import os
+    >>> previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     >>> with sigint_deferred() as deferred:
     ...     os.kill(os.getpid(), signal.SIGINT)     # nothing is raised here ...
     ...     deferred.caught
@@ -213,6 +214,9 @@ def sigint_deferred() -> Iterator[_Deferred]:
     ... except KeyboardInterrupt:
     ...     print("interrupted")
     interrupted
+    >>> signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    True
+    >>> _ = signal.signal(signal.SIGINT, previous)
     """
     deferred = _Deferred()
     previous = signal.getsignal(signal.SIGINT) if _main_thread() else None
