@@ -96,15 +96,23 @@ def play(
     switches = 0
     start_count = int(warmup * completions)
     window_start = None
+    # A game has few allocations and a run visits them thousands of times: each one's
+    # rates and label are computed once (the same floats, so the same run).
+    rates_of: dict[tuple[int, ...], np.ndarray] = {}
+    label_of: dict[tuple[int, ...], str] = {}
     for done in range(completions):
         a = tuple(alloc)
-        rates = np.array([1.0 / problem.class_time(a[j], j, a) for j in range(m)])
+        rates = rates_of.get(a)
+        if rates is None:
+            rates = rates_of[a] = np.array([1.0 / problem.class_time(a[j], j, a)
+                                            for j in range(m)])
+            label_of[a] = _label(problem, a)
         dt = (1.0 - progress) / rates
         j = int(np.argmin(dt))
         step = float(dt[j])
         if done >= start_count:
             window_start = now if window_start is None else window_start
-            time_in[_label(problem, a)] += step
+            time_in[label_of[a]] += step
         now += step
         progress += rates * step
         k = a[j]
