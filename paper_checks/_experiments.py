@@ -241,6 +241,10 @@ def curve(ctx: Context, name: str):
     return ctx.shared(f"curve:{name}", make)
 
 
+#: How a curve's onset row names its claim (``<claim><ONSET_SUFFIX>``).
+ONSET_SUFFIX = ": onset over training time"
+
+
 def curve_claims(source: str, c) -> list[Claim]:
     """The curve's findings as report rows: each learner claim's onset (info)."""
     rows = []
@@ -250,7 +254,7 @@ def curve_claims(source: str, c) -> list[Claim]:
         onset = ("does not hold at the longest horizon" if pd.isna(row.onset_h)
                  else f"holds from {row.onset_h:g} h on")
         held = ", ".join(f"{h:g}" for h in row.holds_at_h) or "none"
-        rows.append(Claim(f"{source} [learning curve]", f"{row.claim}: onset over training time",
+        rows.append(Claim(f"{source} [learning curve]", f"{row.claim}{ONSET_SUFFIX}",
                           "the paper trains 10 h", f"{onset} (holds at: {held} h)",
                           "reported, no criterion (onset: holds at H and every longer horizon)",
                           "info", must_hold=False))

@@ -285,8 +285,12 @@ def _table_sentences(results: Sequence[CheckResult]) -> list[str]:
                 text += f" With {what}: " + "; ".join(parts) + "."
         onsets = [c for c in claims if c.source == f"{table} [learning curve]"]
         if onsets:
+            from paper_checks._experiments import ONSET_SUFFIX
+
             text += " Learning curve (paper's parameters): " + "; ".join(
-                f"{c.statement.split(':')[0]} {c.ours.split(' (')[0]}" for c in onsets) + "."
+                # A claim's name can hold a colon ("3:3 share above random").
+                f"{c.statement.removesuffix(ONSET_SUFFIX)} {c.ours.split(' (')[0]}"
+                for c in onsets) + "."
         lines.append(text)
     return lines
 
@@ -317,6 +321,8 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
     data_dir = ctx.out / "data"
     data_dir.mkdir(parents=True, exist_ok=True)
     counts = tally(results)
+    from tavc_sched.simulation.stats import PAIRED_TEST
+
     summary = summary_frame(results)
     summary.to_csv(data_dir / "summary.csv", index=False)
     parts = ["# tavc-sched: the paper's claims, reproduced", "", *_header(ctx, results, total_s), "",
@@ -325,7 +331,7 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
              "of the paper, `info` for a figure reported without a criterion, `error` for a check "
              "that crashed (a bug of ours). A claim about the learners passes only if the learning "
              "run also differs from its frozen twin (same seeds, learning rate 0) in the claimed "
-             "direction at 90 % (Student's t, one-sided).", "",
+             f"direction at 90 % ({PAIRED_TEST}, one-sided: learning > frozen).", "",
              "## What the algorithm reproduces, table by table", "", *_table_sentences(results), "",
              "## What does not come out, and why", ""]
     failed = [(r, c) for r in results for c in r.claims if c.verdict in ("fail", "error")]
