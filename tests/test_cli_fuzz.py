@@ -21,6 +21,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -172,55 +173,8 @@ FUZZ = settings(max_examples=50, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
 
 
+@pytest.mark.parametrize("kind", list(BASES))
 @FUZZ
-@given(data=malformed("problem"))
-def test_malformed_problem_files(data):
-    _check("problem", data)
-
-
-@FUZZ
-@given(data=malformed("scenario"))
-def test_malformed_scenario_files(data):
-    _check("scenario", data)
-
-
-@FUZZ
-@given(data=malformed("network"))
-def test_malformed_network_files(data):
-    _check("network", data)
-
-
-@FUZZ
-@given(data=malformed("sweep"))
-def test_malformed_sweep_files(data):
-    _check("sweep", data)
-
-
-@FUZZ
-@given(data=malformed("schedule"))
-def test_malformed_schedule_files(data):
-    _check("schedule", data)
-
-
-@FUZZ
-@given(data=malformed("game"))
-def test_malformed_game_files(data):
-    _check("game", data)
-
-
-@FUZZ
-@given(data=malformed("interaction"))
-def test_malformed_interaction_files(data):
-    _check("interaction", data)
-
-
-@FUZZ
-@given(data=malformed("parameters"))
-def test_malformed_parameter_sets(data):
-    _check("parameters", data)
-
-
-@FUZZ
-@given(data=malformed("experiment-sweep"))
-def test_malformed_experiment_sweeps(data):
-    _check("experiment-sweep", data)
+@given(data=st.data())
+def test_malformed_files(kind, data):
+    _check(kind, data.draw(malformed(kind)))
