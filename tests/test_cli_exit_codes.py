@@ -132,3 +132,21 @@ def test_readme_lists_the_exit_codes_as_help_does():
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     block = readme.split("Exit codes (also in `tavc --help`):", 1)[1].split("```")[1]
     assert block.strip().splitlines() == [f"{c:<4} {t}" for c, t in EXIT_CODES.items()]
+
+
+def test_an_interrupted_command_gives_sigint_back_to_a_caller_that_goes_on(monkeypatch, capsys):
+    # main() called from a script or a test: after an interrupted command the caller's
+    # Ctrl-C must work again (it stayed ignored, and a later test's Ctrl-C did nothing).
+    import signal
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_run", interrupted)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        assert main(["validate", TABLE5]) == 130
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert capsys.readouterr().err == "tavc validate: interrupted; nothing was written\n"

@@ -211,8 +211,11 @@ def main(argv: list[str] | None = None) -> int:
               "with the command line", file=sys.stderr)
         return 3
     finally:
-        # main() called in a process that goes on (tests, scripts): give SIGINT back.
-        if previous is not None and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        # main() called in a process that goes on (tests, scripts): give SIGINT back,
+        # also after an interrupted command. The console script keeps it ignored once
+        # a command was interrupted: a second Ctrl-C during the exit must stay silent.
+        ignoring = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        if previous is not None and not (ignoring and _CONSOLE):
             signal.signal(signal.SIGINT, previous)
 
 
@@ -222,6 +225,10 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+#: Whether :func:`main` runs as the console script (set by :func:`console`).
+_CONSOLE = False
+
+
 def console() -> int:
     """The ``tavc`` console script: :func:`main`, then a quiet exit.
 
@@ -229,6 +236,8 @@ def console() -> int:
     kill the process by SIGINT (no message, a signal status instead of ``main``'s), so
     once ``main`` has returned, SIGINT is ignored.
     """
+    global _CONSOLE
+    _CONSOLE = True
     status = main()
     if _main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
