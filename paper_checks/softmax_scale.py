@@ -58,9 +58,15 @@ def overrides(k: float) -> dict[str, dict[str, Any]]:
     --------
     >>> overrides(10.0)["softmax"]
     {'learner.reward_scale': 0.01, 'learner.q_init': [-1.0, 1.0]}
+    >>> overrides(0.1)["softmax"]["learner.q_init"]    # not -0.010000000000000002
+    [-0.01, 0.01]
     """
-    return {"epsilon": {}, "softmax": {"learner.reward_scale": 1e-3 * k,
-                                       "learner.q_init": [-0.1 * k, 0.1 * k]}}
+    def clean(x: float) -> float:
+        # The products of decimal factors, as the file shows them (12 digits).
+        return float(f"{x:.12g}")
+
+    return {"epsilon": {}, "softmax": {"learner.reward_scale": clean(1e-3 * k),
+                                       "learner.q_init": [clean(-0.1 * k), clean(0.1 * k)]}}
 
 
 def non_greedy_probability(logs: Sequence[Any], tau: float) -> float:
