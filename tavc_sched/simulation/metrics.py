@@ -516,6 +516,31 @@ def _digits(keys: np.ndarray, base: int, width: int) -> list[str]:
     return out
 
 
+def _robot_index(table_ids: np.ndarray, who: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The sorted robot ids and each change's position among them.
+
+    The ids come from the robots table (a few rows: a binary search per change instead
+    of ``np.unique`` over every change); a change by a robot the table lacks falls back
+    to the ids the changes name.
+
+    Examples
+    --------
+    >>> ids, index = _robot_index(np.array([7, 3]), np.array([3, 7, 7]))
+    >>> ids.tolist(), index.tolist()
+    ([3, 7], [0, 1, 1])
+    >>> ids, index = _robot_index(np.array([3]), np.array([3, 9]))
+    >>> ids.tolist(), index.tolist()
+    ([3, 9], [0, 1])
+    """
+    ids = np.unique(table_ids)
+    index = np.searchsorted(ids, who)
+    found = index < len(ids)
+    if found.all() and (ids[index] == who).all():
+        return ids, index
+    ids, index = np.unique(who, return_inverse=True)
+    return ids, index
+
+
 def _state_durations(log: Any, space: StateSpace, start_h: float, end_h: float | None
                      ) -> tuple[pd.Series, float, list[str]]:
     """Seconds per state label in the window, undefined seconds, and the present labels.
@@ -534,11 +559,9 @@ def _state_durations(log: Any, space: StateSpace, start_h: float, end_h: float |
     k = space.n_circuits
     if codes.max(initial=0) >= k:
         raise ModelError(f"a visit names circuit {codes.max()} but there are {k} circuits")
-    ids = np.unique(_table(log, "robots")["robot"].to_numpy(np.int64))
-    index = np.searchsorted(ids, who)
-    if len(ids) == 0 or (index >= len(ids)).any() or (ids[np.minimum(index, len(ids) - 1)] != who).any():
-        ids, index = np.unique(who, return_inverse=True)  # a visit by a robot not in the table
-    groups = _robot_groups(_table(log, "robots"), space)
+    robots = _table(log, "robots")
+    ids, index = _robot_index(robots["robot"].to_numpy(np.int64), who)
+    groups = _robot_groups(robots, space)
     group = np.array([groups.get(int(r), 0) for r in ids], dtype=np.int64)[index]
     n_groups = max(1, len(space.groups)) if space.by == "group" else 1
     keys, undefined, present = state_keys(

@@ -98,21 +98,19 @@ def play(
     window_start = None
     # A game has few allocations and a run visits them thousands of times: each one's
     # rates and label are computed once (the same floats, so the same run).
-    rates_of: dict[tuple[int, ...], np.ndarray] = {}
-    label_of: dict[tuple[int, ...], str] = {}
+    seen: dict[tuple[int, ...], tuple[np.ndarray, str]] = {}
     for done in range(completions):
         a = tuple(alloc)
-        rates = rates_of.get(a)
-        if rates is None:
-            rates = rates_of[a] = np.array([1.0 / problem.class_time(a[j], j, a)
-                                            for j in range(m)])
-            label_of[a] = _label(problem, a)
+        if a not in seen:
+            seen[a] = (np.array([1.0 / problem.class_time(a[j], j, a) for j in range(m)]),
+                       _label(problem, a))
+        rates, label = seen[a]
         dt = (1.0 - progress) / rates
         j = int(np.argmin(dt))
         step = float(dt[j])
         if done >= start_count:
             window_start = now if window_start is None else window_start
-            time_in[label_of[a]] += step
+            time_in[label] += step
         now += step
         progress += rates * step
         k = a[j]

@@ -451,6 +451,15 @@ def modal_margin(distribution: pd.DataFrame, state: str, *, alpha: float = ALPHA
     return out
 
 
+def _finite_order(p: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``p`` as floats (``None`` as NaN), an all-NaN result array, and the positions of
+    the finite values in ascending order (ties in input order): what both corrections
+    start from. An empty ``order`` leaves the result all NaN."""
+    arr = np.array([np.nan if v is None else float(v) for v in p], dtype=float)
+    ok = np.flatnonzero(np.isfinite(arr))
+    return arr, np.full(arr.shape, np.nan), ok[np.argsort(arr[ok], kind="stable")]
+
+
 def holm(p: Sequence[float | None]) -> np.ndarray:
     """Holm's step-down adjusted p-values (family-wise error control); NaN stays NaN.
 
@@ -462,12 +471,7 @@ def holm(p: Sequence[float | None]) -> np.ndarray:
     >>> holm([0.04, 0.01, 0.02]).round(4).tolist()
     [0.04, 0.03, 0.04]
     """
-    arr = np.array([np.nan if v is None else float(v) for v in p], dtype=float)
-    out = np.full(arr.shape, np.nan)
-    ok = np.flatnonzero(np.isfinite(arr))
-    if len(ok) == 0:
-        return out
-    order = ok[np.argsort(arr[ok], kind="stable")]
+    arr, out, order = _finite_order(p)
     m = len(order)
     adjusted = np.maximum.accumulate((m - np.arange(m)) * arr[order])
     out[order] = np.minimum(adjusted, 1.0)
@@ -485,12 +489,7 @@ def benjamini_hochberg(p: Sequence[float | None]) -> np.ndarray:
     >>> benjamini_hochberg([0.01, 0.02, 0.03, 0.5]).round(4).tolist()
     [0.04, 0.04, 0.04, 0.5]
     """
-    arr = np.array([np.nan if v is None else float(v) for v in p], dtype=float)
-    out = np.full(arr.shape, np.nan)
-    ok = np.flatnonzero(np.isfinite(arr))
-    if len(ok) == 0:
-        return out
-    order = ok[np.argsort(arr[ok], kind="stable")]
+    arr, out, order = _finite_order(p)
     m = len(order)
     scaled = arr[order] * m / np.arange(1, m + 1)
     out[order] = np.minimum(np.minimum.accumulate(scaled[::-1])[::-1], 1.0)
