@@ -366,7 +366,8 @@ def learning_curve(
                             **{k: eff.get(k) for k in ("learning_mean", "frozen_mean",
                                                        "difference", "p", "n_nonzero",
                                                        "n_positive", "significant", "test")}})
-        if spec.predicted is not None and name != "heterogeneous":
+        # The experiment's analysis decides whether it makes a modal-state claim.
+        if spec.predicted is not None and (result.checks["claim"] == "modal state").any():
             m = modal_margin(dists[spec.main], spec.predicted)
             modal.append({"horizon_h": h, **{k: m.get(k) for k in (
                 "state", "mean", "runner_up", "runner_up_mean", "margin", "p", "holds")}})
