@@ -22,6 +22,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -65,16 +66,26 @@ def check_names() -> list[str]:
     return [c.removeprefix("check_") for c in CHECKS]
 
 
-def select_checks(only: Sequence[str] | None) -> list[str]:
-    """The check modules to run: all, or those named in ``only`` (report names).
+#: Checks a run on the queueing backend leaves out unless ``--only`` names them: the
+#: backends check runs the spatial backend (six 10-h trials, about 20 s of a minute's
+#: budget), which ``tavc reproduce`` runs only when asked (``--backend spatial``, where
+#: this check's other backend is the cheap queueing one, or ``--only backends``).
+SPATIAL_ONLY = ("check_backends",)
+
+
+def select_checks(only: Sequence[str] | None, backend: str = "queueing") -> list[str]:
+    """The check modules to run: all (see :data:`SPATIAL_ONLY`), or those named in
+    ``only`` (report names).
 
     Examples
     --------
     >>> select_checks(["table1", "check_errata"])
     ['check_table1', 'check_errata']
+    >>> "check_backends" in select_checks(None), "check_backends" in select_checks(None, "spatial")
+    (False, True)
     """
     if not only:
-        return list(CHECKS)
+        return [c for c in CHECKS if backend == "spatial" or c not in SPATIAL_ONLY]
     names = check_names()
     unknown = [n for n in only if n.removeprefix("check_") not in names]
     if unknown:
@@ -106,42 +117,133 @@ def open_output(ctx: Context, *, fresh: bool) -> None:
     tmp.replace(path)
 
 
+#: Checks that share no simulation with the others while they run (Table 4's
+#: heterogeneous experiment is its own; the rest simulate nothing stored): when a run
+#: has several workers and other checks to run too, they run one after another in a
+#: worker, beside those (see :func:`run_checks`). Table 4 first: it is the longest.
+INDEPENDENT = ("check_table4", "check_theorem1", "check_calibration", "check_tables5_6",
+               "check_slots", "check_errata")
+
+#: A check that reads what an independent check simulates waits until the worker is
+#: done, then finds it in the trial store (the baselines read Table 4's random runs).
+WAITS_FOR = {"check_baselines": ("check_table4",)}
+
+
+def _run_one(ctx: Context, name: str) -> CheckResult:
+    """Run check module ``name`` and store its result; a check that raises is reported
+    with verdict ``error`` and its traceback as a note (the others still run)."""
+    module = importlib.import_module(f"paper_checks.{name}")
+    start = time.perf_counter()
+    try:
+        result = module.run(ctx)
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # a broken check is reported, not fatal for the others
+        return CheckResult(
+            name=module.NAME, title=module.TITLE,
+            claims=[Claim(module.TITLE, "the check runs", "-", f"error: {exc}",
+                          "no exception", "error")],
+            notes=[traceback.format_exc()], runtime_s=time.perf_counter() - start,
+            settings=ctx.settings())
+    result.save(ctx.out / "checks" / module.NAME)
+    return result
+
+
+def _run_in_worker(ctx: Context, names: Sequence[str]) -> list[CheckResult]:
+    """:func:`_run_one` for each of ``names`` in turn, in a worker process (each result
+    stored as it finishes, so an interrupted run keeps the finished ones)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    return [_run_one(ctx, name) for name in names]
+
+
+def _stored(ctx: Context, name: str, fresh: bool) -> CheckResult | None:
+    store = ctx.out / "checks" / name.removeprefix("check_")
+    if fresh or not (store / "result.json").exists():
+        return None
+    result = CheckResult.load(store)
+    return result if result.settings == ctx.settings() else None
+
+
+def _ended(result: CheckResult) -> str:
+    return (f"[{result.name}] {len(result.claims)} claims, {len(result.failed)} failed, "
+            f"{result.runtime_s:.1f} s")
+
+
 def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
                log: Callable[[str], None] = print) -> list[CheckResult]:
-    """Run (or load) the named check modules and return their results.
+    """Run (or load) the named check modules and return their results, in ``names`` order.
 
     A check that raises is reported with verdict ``error`` (and its traceback as a
-    note), not ``fail``: the others still run.
+    note), not ``fail``: the others still run. With more than one worker (``ctx.jobs``)
+    and checks of both kinds to run, the :data:`INDEPENDENT` ones run in one worker of
+    the run's shared pool while this process runs the others, whose trials take the
+    remaining workers: a core that would wait for this process's analysis works on them.
+    Their numbers do not depend on where they run (each check seeds its own streams).
     """
-    results = []
+    from tavc_sched.simulation.runner import _abandon, _jobs, shared_executor
+
+    results: dict[str, CheckResult] = {}
     for name in names:
-        module = importlib.import_module(f"paper_checks.{name}")
-        store = ctx.out / "checks" / module.NAME
-        if not fresh and (store / "result.json").exists():
-            stored = CheckResult.load(store)
-            if stored.settings == ctx.settings():
-                log(f"[{module.NAME}] stored result ({stored.runtime_s:.1f} s when run)")
-                results.append(stored)
+        stored = _stored(ctx, name, fresh)
+        if stored is not None:
+            log(f"[{stored.name}] stored result ({stored.runtime_s:.1f} s when run)")
+            results[name] = stored
+    pending = [n for n in names if n not in results]
+    aside = [n for n in pending if n in INDEPENDENT]
+    if not aside or len(aside) == len(pending) or _jobs(ctx.jobs) < 2:
+        aside = []
+    pool = shared_executor(ctx.jobs) if aside else None
+    future = None
+    try:
+        if pool is not None:
+            # One process, its trials in it (jobs=1): the pool's other workers stay free
+            # for this process's trials.
+            future = pool.submit(_run_in_worker, replace(ctx, _cache={}, jobs=1), aside)
+            log(f"[{', '.join(n.removeprefix('check_') for n in aside)}] running in a worker ...")
+
+        def collect() -> None:
+            nonlocal future
+            if future is not None:
+                for name, result in zip(aside, _result(future), strict=True):
+                    results[name] = result
+                    log(_ended(result))
+                future = None
+
+        for name in pending:
+            if name in aside:
                 continue
-        log(f"[{module.NAME}] {module.TITLE} ...")
-        start = time.perf_counter()
-        try:
-            result = module.run(ctx)
-        except KeyboardInterrupt:
-            raise
-        except Exception as exc:  # a broken check is reported, not fatal for the others
-            result = CheckResult(
-                name=module.NAME, title=module.TITLE,
-                claims=[Claim(module.TITLE, "the check runs", "-", f"error: {exc}",
-                              "no exception", "error")],
-                notes=[traceback.format_exc()], runtime_s=time.perf_counter() - start,
-                settings=ctx.settings())
-        else:
-            result.save(store)
-        log(f"[{module.NAME}] {len(result.claims)} claims, {len(result.failed)} failed, "
-            f"{result.runtime_s:.1f} s")
-        results.append(result)
-    return results
+            if set(WAITS_FOR.get(name, ())) & set(aside):
+                collect()
+            module = importlib.import_module(f"paper_checks.{name}")
+            log(f"[{module.NAME}] {module.TITLE} ...")
+            results[name] = _run_one(ctx, name)
+            log(_ended(results[name]))
+        collect()
+    except BaseException:
+        if future is not None and not future.done():
+            from tavc_sched.simulation._interrupt import sigint_ignored
+
+            with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
+                _abandon(pool, {future})
+        raise
+    return [results[n] for n in names]
+
+
+def _result(future: Any) -> Any:
+    """The future's result, waited for in short steps that a Ctrl-C may end between
+    (:func:`~tavc_sched.simulation._interrupt.sigint_deferred`)."""
+    from concurrent.futures import wait
+
+    from tavc_sched.simulation._interrupt import sigint_deferred
+    from tavc_sched.simulation.runner import _POLL_S
+
+    with sigint_deferred() as ctrl_c:
+        while not future.done():
+            wait([future], timeout=_POLL_S)
+            ctrl_c.check()
+    return future.result()
 
 
 def summary_frame(results: Sequence[CheckResult]) -> pd.DataFrame:
@@ -315,9 +417,10 @@ def _which_fail(claims: Sequence[Claim]) -> str:
     return f" (not: {'; '.join(failed)})" if failed else ""
 
 
-def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float = 0.0) -> Path:
+def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float = 0.0,
+                 left_out: Sequence[str] = ()) -> Path:
     """Write ``report.md`` (header, tally, what fails and why, one section per check) and
-    the CSVs behind it."""
+    the CSVs behind it; ``left_out`` names the checks a default run did not run."""
     data_dir = ctx.out / "data"
     data_dir.mkdir(parents=True, exist_ok=True)
     counts = tally(results)
@@ -327,6 +430,9 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
     summary.to_csv(data_dir / "summary.csv", index=False)
     parts = ["# tavc-sched: the paper's claims, reproduced", "", *_header(ctx, results, total_s), "",
              "**Tally:** " + ", ".join(f"{n} {k}" for k, n in counts.items()) + ".", "",
+             *([f"Not run: {', '.join(f'`{n}`' for n in left_out)} (it runs the spatial "
+                "backend, which `tavc reproduce` runs only when asked: `--backend spatial`, "
+                "or `--only " + " ".join(left_out) + "`).", ""] if left_out else []),
              "Verdicts: `pass`/`fail` for claims the paper makes, `erratum` for a confirmed error "
              "of the paper, `info` for a figure reported without a criterion, `error` for a check "
              "that crashed (a bug of ours). A claim about the learners passes only if the learning "
@@ -384,9 +490,10 @@ def reproduce(ctx: Context, *, only: Sequence[str] | None = None, fresh: bool = 
               log: Callable[[str], None] | None = None) -> tuple[list[CheckResult], Path, float]:
     """Run every selected check (resuming), write the report; return results, report, seconds."""
     log = log or (lambda s: print(s, file=sys.stderr))
-    names = select_checks(only)
+    names = select_checks(only, ctx.backend)
     open_output(ctx, fresh=fresh)
     start = time.perf_counter()
     results = run_checks(ctx, names, fresh=fresh, log=log)
     total = time.perf_counter() - start
-    return results, write_report(ctx, results, total_s=total), total
+    left_out = [] if only else [c.removeprefix("check_") for c in CHECKS if c not in names]
+    return results, write_report(ctx, results, total_s=total, left_out=left_out), total

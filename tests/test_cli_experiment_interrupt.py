@@ -103,11 +103,13 @@ def test_repeated_ctrl_c_at_random_moments_never_hangs_or_prints_a_traceback(tmp
 @pytest.mark.slow
 def test_reproduce_ctrl_c_keeps_finished_trials_and_the_rerun_resumes(tmp_path):
     out = tmp_path / "out"
-    argv = ("reproduce", "--only", "table1", "--quick", "--out", str(out), "--jobs", "2",
-            "--quiet")
+    # tables5_6 runs in a worker beside table1 (paper_checks.report.INDEPENDENT): the
+    # Ctrl-C reaches it mid-check, and it must end with the rest.
+    argv = ("reproduce", "--only", "table1", "tables5_6", "--quick", "--out", str(out),
+            "--jobs", "2", "--quiet")
     within = "trials/*/*/"  # OUT/trials/<backend>/<settings>/runs/<run>/trial_NNNN
     cmd = Command(*argv)
-    cmd.wait_for(lambda: _finished(out, within) >= 2)
+    cmd.wait_for(lambda: _finished(out, within) >= 2 and cmd.workers())
     cmd.interrupt(again_after=0.1)
     assert_one_line_exit_130(
         cmd, f"tavc reproduce: interrupted; finished checks and trials are kept in {out}, run "

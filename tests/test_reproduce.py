@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from paper_checks.report import CHECKS
+from paper_checks.report import select_checks
 from tavc_sched.cli import main
 
 
@@ -22,7 +22,10 @@ def test_quick_reproduce_writes_a_report(quick_run):
     assert status == 0
     report = (out / "report.md").read_text()
     assert "## Summary" in report and "erratum" in report
-    for name in CHECKS:
+    # The spatial backend runs only when asked: the backends check is left out, and said so.
+    assert "Not run: `backends`" in report
+    assert not (out / "checks" / "backends").exists() and not (out / "trials" / "spatial").exists()
+    for name in select_checks(None):
         stored = out / "checks" / name.removeprefix("check_")
         assert (stored / "result.json").exists(), name
         meta = json.loads((stored / "result.json").read_text())
@@ -38,11 +41,12 @@ def test_quick_reproduce_writes_a_report(quick_run):
 @pytest.mark.slow
 def test_rerun_resumes_from_stored_results(quick_run, capsys):
     out, status = quick_run
-    before = {n: (out / "checks" / n.removeprefix("check_") / "result.json").read_text() for n in CHECKS}
+    before = {n: (out / "checks" / n.removeprefix("check_") / "result.json").read_text()
+              for n in select_checks(None)}
     again = main(["reproduce", "--quick", "--out", str(out), "--jobs", "1"])
     assert again == status
     # Every check is loaded, none re-run: one "stored result" line each, files untouched.
-    assert capsys.readouterr().err.count("stored result") == len(CHECKS)
+    assert capsys.readouterr().err.count("stored result") == len(before)
     for n, text in before.items():
         assert (out / "checks" / n.removeprefix("check_") / "result.json").read_text() == text
 
@@ -113,3 +117,56 @@ def test_claims_fit_a_terminal(tmp_path, capsys):
     assert len(claims) > 10
     assert max(map(len, claims)) <= 100, max(claims, key=len)
     assert any(line.startswith("  erratum  ") for line in claims)
+
+
+@pytest.mark.slow
+def test_checks_run_in_a_worker_give_what_they_give_in_this_process(tmp_path, capsys):
+    # errata and slots run in a worker beside predictions with two jobs, in this process
+    # with one; their claims and tables must be the same either way.
+    only = ["--only", "errata", "slots", "predictions", "--quick", "--quiet"]
+    assert main(["reproduce", *only, "--out", str(tmp_path / "two"), "--jobs", "2"]) == 0
+    assert main(["reproduce", *only, "--out", str(tmp_path / "one"), "--jobs", "1"]) == 0
+    for name in ("errata", "slots", "predictions"):
+        two, one = (json.loads((tmp_path / d / "checks" / name / "result.json").read_text())
+                    for d in ("two", "one"))
+        assert two["claims"] == one["claims"], name
+        for table in two["tables"]:
+            assert ((tmp_path / "two" / "checks" / name / f"{table}.csv").read_text()
+                    == (tmp_path / "one" / "checks" / name / f"{table}.csv").read_text())
+
+
+def test_a_check_that_waits_for_the_worker_runs_after_it(tmp_path, monkeypatch):
+    # The baselines read Table 4's runs: run_checks must collect the worker first.
+    from paper_checks import report
+    from paper_checks._framework import CheckResult, Context
+
+    order = []
+
+    class Future:
+        def __init__(self, fn, ctx, names):
+            self.fn, self.ctx, self.names = fn, ctx, names
+
+        def done(self):
+            return True
+
+        def result(self):
+            order.append(("worker", tuple(self.names)))
+            return [CheckResult(n, n, []) for n in self.names]
+
+    class Pool:
+        def submit(self, fn, ctx, names):
+            assert ctx.jobs == 1  # the worker runs its trials in itself
+            return Future(fn, ctx, names)
+
+    def run_one(ctx, name):
+        order.append(("here", name))
+        return CheckResult(name, name, [])
+
+    monkeypatch.setattr("tavc_sched.simulation.runner.shared_executor", lambda jobs: Pool())
+    monkeypatch.setattr(report, "_run_one", run_one)
+    ctx = Context(out=tmp_path, jobs=2, quiet=True)
+    names = ["check_table1", "check_table4", "check_baselines", "check_errata"]
+    results = report.run_checks(ctx, names, log=lambda s: None)
+    assert [r.name for r in results] == names
+    assert order == [("here", "check_table1"), ("worker", ("check_table4", "check_errata")),
+                     ("here", "check_baselines")]

@@ -39,7 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="output directory (default: reproduce-out, or reproduce-quick with --quick)")
     p.add_argument("--jobs", type=_args.jobs, default=None, help=_args.JOBS_HELP)
     p.add_argument("--only", nargs="+", metavar="CHECK", choices=CHECK_NAMES,
-                   help=f"run only these checks: {', '.join(CHECK_NAMES)}")
+                   help=f"run only these checks: {', '.join(CHECK_NAMES)} (by default all "
+                        "but backends, which runs the spatial backend: it runs with --backend "
+                        "spatial or when named here)")
     p.add_argument("--seed", type=_args.seed, default=None,
                    help="a fresh seed set, a non-negative integer (default: the scenarios' own "
                         "seeds; see tavc experiment --seed)")

@@ -3,9 +3,16 @@
 A :class:`TrialLog` holds five DataFrames (``robots``, ``visits``, ``traversals``,
 ``q_snapshots``, ``events``), the JSON-able ``end_state`` from which another trial can
 continue, and ``meta`` (scenario name, backend, seed, hours, circuit names and values,
-learner kind). ``save(dir)`` writes one Parquet file per table plus ``end_state.json``
-and ``meta.json`` into a temporary sibling directory and moves it into place with
-``os.replace``, so a reader never sees a half-written log.
+learner kind). ``save(dir)`` writes one Arrow IPC file per table (``<table>.arrow``,
+Feather v2, LZ4-compressed: ``pandas.read_feather`` reads it) plus ``end_state.json`` and
+``meta.json`` into a temporary sibling directory and moves it into place with
+``os.replace``, so a reader never sees a half-written log. ``load`` also reads the
+Parquet tables (``<table>.parquet``) that earlier versions wrote, so their stores resume.
+
+Why Arrow IPC: a trial is written once and read by this toolkit, thousands of times per
+``tavc reproduce``; Parquet's encoding made saving and loading 2.6-2.9 times slower
+(a 10-h base trial: 18 ms against 7 ms to save, 31 ms against 12 ms to load;
+``benchmarks/bench_trial_store.py``), three times as long as simulating the trial.
 
 Columns (``COLUMNS``):
 
@@ -70,6 +77,9 @@ COLUMNS: dict[str, dict[str, str]] = {
 }
 
 _TABLES = tuple(COLUMNS)
+
+#: File suffix of a stored table (Arrow IPC, Feather v2).
+_SUFFIX = ".arrow"
 
 
 def frame(table: str, rows: Any) -> pd.DataFrame:
@@ -201,14 +211,13 @@ class TrialLog:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
         try:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
+            import pyarrow.feather as feather
 
             for name in _TABLES:
-                # What DataFrame.to_parquet(index=False) writes, byte for byte, without
-                # its per-call overhead (a third of the save time of a short trial).
-                table = pa.Table.from_pandas(getattr(self, name), preserve_index=False)
-                pq.write_table(table, tmp / f"{name}.parquet")
+                # LZ4: half the bytes of an uncompressed file (a reproduce stores 1 GB
+                # instead of 2) for about 1 ms per 100-h trial.
+                feather.write_feather(_to_arrow(getattr(self, name), name),
+                                      tmp / f"{name}{_SUFFIX}", compression="lz4")
             for name in ("end_state", "meta"):
                 with open(tmp / f"{name}.json", "w", encoding="utf-8") as fh:
                     # Compact: json's C encoder (an indent takes the pure Python one).
@@ -233,19 +242,7 @@ class TrialLog:
         src = Path(directory)
         if not src.is_dir():
             raise ModelError("no trial log here (expected a directory)", file=str(src))
-        tables = {}
-        for name in _TABLES:
-            path = src / f"{name}.parquet"
-            if not path.is_file():
-                raise ModelError("missing table of a trial log", file=str(path))
-            try:
-                df = pd.read_parquet(path)
-            except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
-                raise _unreadable(path, src, exc) from None
-            missing = [c for c in COLUMNS[name] if c not in df.columns]
-            if missing:
-                raise ModelError(f"missing columns {missing}", file=str(path))
-            tables[name] = _normalise(df, name)
+        tables = {name: _read_table(src, name) for name in _TABLES}
         extra = {}
         for name in ("end_state", "meta"):
             path = src / f"{name}.json"
@@ -255,6 +252,74 @@ class TrialLog:
                 except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
                     raise _unreadable(path, src, exc) from None
         return cls(**tables, **extra)
+
+
+def _to_arrow(df: pd.DataFrame, table: str) -> Any:
+    """``df`` as an Arrow table of ``table``'s columns, text dictionary-encoded.
+
+    A long text column of few distinct values (visits' ``target``) is then written as
+    small integer codes and read back without building a ``str`` per row.
+    """
+    import pyarrow as pa
+
+    arrays = []
+    for col, dtype in COLUMNS[table].items():
+        values = df[col].to_numpy()
+        if dtype == "object":
+            arrays.append(pa.array(values, type=pa.string(), from_pandas=True).dictionary_encode())
+        else:
+            arrays.append(pa.array(np.asarray(values, dtype=dtype)))
+    return pa.Table.from_arrays(arrays, names=list(COLUMNS[table]))
+
+
+def _text(column: Any) -> np.ndarray:
+    """An Arrow text column (dictionary-encoded or plain) as an object array, null None."""
+    import pyarrow as pa
+
+    array = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
+    if isinstance(array, pa.DictionaryArray):
+        values = np.array([*array.dictionary.to_pylist(), None], dtype=object)
+        return values[array.indices.fill_null(len(values) - 1).to_numpy(zero_copy_only=False)]
+    return np.array(array.to_pylist(), dtype=object)
+
+
+def _from_arrow(arrow: Any, table: str, path: Path) -> pd.DataFrame:
+    missing = [c for c in COLUMNS[table] if c not in arrow.column_names]
+    if missing:
+        raise ModelError(f"missing columns {missing}", file=str(path))
+    data = {}
+    for col, dtype in COLUMNS[table].items():
+        column = arrow.column(col)
+        values = (_text(column) if dtype == "object"
+                  else column.to_numpy().astype(dtype, copy=False))
+        # An explicit dtype: pandas 3 would read an object array of text as ``str``.
+        data[col] = pd.Series(values, dtype=dtype, copy=False)
+    return pd.DataFrame(data, copy=False)
+
+
+def _read_table(src: Path, table: str) -> pd.DataFrame:
+    """Table ``table`` of the trial in ``src``: its Arrow file, or an earlier version's
+    Parquet file."""
+    import pyarrow.feather as feather
+
+    path = src / f"{table}{_SUFFIX}"
+    legacy = src / f"{table}.parquet"
+    if not path.is_file() and legacy.is_file():
+        try:
+            df = pd.read_parquet(legacy)
+        except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
+            raise _unreadable(legacy, src, exc) from None
+        missing = [c for c in COLUMNS[table] if c not in df.columns]
+        if missing:
+            raise ModelError(f"missing columns {missing}", file=str(legacy))
+        return _normalise(df, table)
+    if not path.is_file():
+        raise ModelError("missing table of a trial log", file=str(path))
+    try:
+        arrow = feather.read_table(path, memory_map=False)
+    except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
+        raise _unreadable(path, src, exc) from None
+    return _from_arrow(arrow, table, path)
 
 
 def _unreadable(path: Path, trial: Path, exc: Exception) -> ModelError:

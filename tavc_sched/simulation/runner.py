@@ -373,9 +373,17 @@ _IDENTITY = ("format", "scenario_hash", "backend", "hours", "seed", "learner")
 
 
 def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    # Rewritten after every trial: compact (the C encoder; indent would take the pure
+    # Rewritten as trials finish: compact (the C encoder; indent would take the pure
     # Python one) and without fsync (an index of atomic trial folders, not the data).
     write_json(path, data, sort_keys=True, separators=(",", ":"), durable=False)
+
+
+#: The manifest is rewritten at most this often while trials finish (seconds), and when
+#: the run ends or is interrupted. Replacing a file ext4 has just written waits for its
+#: data under write load (12 ms a time while a reproduce stores its trials), so once per
+#: trial cost a reproduce 16 s. A trial folder whose record a killed run had not yet
+#: written is still a finished trial; a rerun loads it without its start-state check.
+MANIFEST_EVERY_S = 0.5
 
 
 def _open_manifest(out: Path, head: dict[str, Any]) -> dict[str, Any]:
@@ -546,14 +554,24 @@ def run_trials(
         if progress is not False and pending else None
     )
 
+    written = {"at": time.monotonic(), "all": True}
+
+    def save_manifest(*, now: bool) -> None:
+        if manifest is None or out_path is None or written["all"]:
+            return
+        if now or time.monotonic() - written["at"] >= MANIFEST_EVERY_S:
+            _write_json_atomic(out_path / MANIFEST, manifest)
+            written.update(at=time.monotonic(), all=True)
+
     def finished(index: int, log: Any) -> None:
         results[index] = log
-        if manifest is not None and out_path is not None:
+        if manifest is not None:
             manifest["trials"][str(index)] = {
                 "seed": seed_record(seeds[index]),
                 "start_hash": _state_hash(None if starts is None else starts[index]),
             }
-            _write_json_atomic(out_path / MANIFEST, manifest)
+            written["all"] = False
+            save_manifest(now=False)
         if bar is not None:
             bar.advance()
         if on_trial is not None:
@@ -587,6 +605,7 @@ def run_trials(
                         _abandon(pool, futures)
                     raise
     finally:
+        save_manifest(now=True)
         if bar is not None:
             bar.close()
     return [results[i] for i in range(trials)]

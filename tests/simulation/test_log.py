@@ -1,4 +1,5 @@
-"""Tests of the trial log: schema, Parquet/JSON round trip, atomic replacement."""
+"""Tests of the trial log: schema, Arrow/JSON round trip, earlier Parquet stores, atomic
+replacement."""
 
 from __future__ import annotations
 
@@ -72,8 +73,38 @@ def test_save_replaces_atomically_and_leaves_no_temporaries(log, tmp_path):
     assert TrialLog.load(d).meta == json.loads(json.dumps(log.meta))
     assert os.listdir(tmp_path) == ["trial"]
     assert sorted(os.listdir(d)) == sorted(
-        [f"{n}.parquet" for n in COLUMNS] + ["end_state.json", "meta.json"]
+        [f"{n}.arrow" for n in COLUMNS] + ["end_state.json", "meta.json"]
     )
+
+
+def test_a_table_file_is_arrow_that_pandas_reads(log, tmp_path):
+    # The stored tables are a standard format: pandas reads them without this toolkit
+    # (text comes back dictionary-encoded, as pandas' categorical).
+    log.save(tmp_path / "t")
+    visits = pd.read_feather(tmp_path / "t" / "visits.arrow")
+    assert visits["time_s"].tolist() == log.visits["time_s"].tolist()
+    assert visits["target"].astype(str).tolist() == log.visits["target"].tolist()
+
+
+def test_a_trial_stored_as_parquet_by_an_earlier_version_still_loads(log, tmp_path):
+    # Version 0.x stores wrote one Parquet file per table (DataFrame.to_parquet): a rerun
+    # of such a store must load its finished trials, not refuse or rerun them.
+    d = tmp_path / "old"
+    d.mkdir()
+    for name in COLUMNS:
+        getattr(log, name).to_parquet(d / f"{name}.parquet", index=False)
+    for name in ("end_state", "meta"):
+        (d / f"{name}.json").write_text(json.dumps(getattr(log, name)), encoding="utf-8")
+    back = TrialLog.load(d)
+    for name in COLUMNS:
+        pd.testing.assert_frame_equal(getattr(back, name), getattr(log, name))
+
+
+def test_a_damaged_table_file_names_the_file(log, tmp_path):
+    log.save(tmp_path / "t")
+    (tmp_path / "t" / "traversals.arrow").write_bytes(b"ARROW1 not really")
+    with pytest.raises(ModelError, match="traversals.arrow.*damaged|damaged.*traversals"):
+        TrialLog.load(tmp_path / "t")
 
 
 def test_failed_save_keeps_the_old_log(tmp_path):

@@ -68,13 +68,13 @@ def test_results_do_not_depend_on_the_number_of_workers(scenario):
 def test_resume_skips_finished_trials_and_extends(tmp_path, scenario):
     out = tmp_path / "run"
     first = runner.run_trials(scenario, trials=2, jobs=1, out=out, progress=False)
-    stamp = {p.name: p.stat().st_mtime_ns for p in out.glob("trial_*/*.parquet")}
+    stamp = {p.name: p.stat().st_mtime_ns for p in out.glob("trial_*/*.arrow")}
     manifest = json.loads((out / runner.MANIFEST).read_text())
     assert manifest["scenario_hash"] == runner.scenario_hash(scenario)
     assert set(manifest["trials"]) == {"0", "1"}
     more = runner.run_trials(scenario, trials=3, jobs=1, out=out, progress=False)
     same_logs(first, more[:2])
-    after = {p.name: p.stat().st_mtime_ns for p in out.glob("trial_000[01]/*.parquet")}
+    after = {p.name: p.stat().st_mtime_ns for p in out.glob("trial_000[01]/*.arrow")}
     assert after == {k: v for k, v in stamp.items()}  # not rewritten
     same_logs(more, runner.run_trials(scenario, trials=3, jobs=1, progress=False))
     same_logs(more, runner.load_run(out))
@@ -143,7 +143,7 @@ def test_interrupted_run_resumes_without_losing_finished_trials(tmp_path, scenar
         proc.wait()
     done = sorted(p.name for p in out.glob("trial_*"))
     assert 2 <= len(done) < trials, done
-    stamps = {p: p.stat().st_mtime_ns for p in out.glob("trial_*/traversals.parquet")}
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("trial_*/traversals.arrow")}
     logs = runner.run_trials(sc, trials=trials, jobs=1, out=out, progress=False)
     assert len(logs) == trials
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps  # finished trials kept
@@ -178,7 +178,7 @@ def test_an_interrupted_pool_run_stops_its_workers_within_seconds(scenario):
     assert runner.shared_executor(2) is not pool  # the next run gets a fresh pool
 
 
-@pytest.mark.parametrize("damaged", ["traversals.parquet", "end_state.json"])
+@pytest.mark.parametrize("damaged", ["traversals.arrow", "end_state.json"])
 def test_a_damaged_trial_file_is_an_input_error_naming_it(tmp_path, scenario, damaged):
     out = tmp_path / "run"
     runner.run_trials(scenario, trials=2, jobs=1, out=out, progress=False)
