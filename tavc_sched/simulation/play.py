@@ -16,7 +16,6 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 
 from tavc_sched._rng import RngLike, as_generator
@@ -89,8 +88,12 @@ def play(
     values = problem.values
     state = [-1] * m
     alloc = [agents.choose(j, -1) for j in range(m)]
-    progress = np.zeros(m)
-    started = np.zeros(m)
+    # Plain floats, not arrays: a game has a handful of machines, and numpy's per-call
+    # cost on arrays of two was most of a step. Each element gets the same IEEE
+    # operations as the array code did, so the run is the same to the last bit.
+    progress = [0.0] * m
+    started = [0.0] * m
+    machines = range(m)
     now = 0.0
     time_in: Counter[str] = Counter()
     switches = 0
@@ -98,21 +101,21 @@ def play(
     window_start = None
     # A game has few allocations and a run visits them thousands of times: each one's
     # rates and label are computed once (the same floats, so the same run).
-    seen: dict[tuple[int, ...], tuple[np.ndarray, str]] = {}
+    seen: dict[tuple[int, ...], tuple[list[float], str]] = {}
     for done in range(completions):
         a = tuple(alloc)
         if a not in seen:
-            seen[a] = (np.array([1.0 / problem.class_time(a[j], j, a) for j in range(m)]),
+            seen[a] = ([1.0 / float(problem.class_time(a[j], j, a)) for j in machines],
                        _label(problem, a))
         rates, label = seen[a]
-        dt = (1.0 - progress) / rates
-        j = int(np.argmin(dt))
-        step = float(dt[j])
+        dt = [(1.0 - progress[i]) / rates[i] for i in machines]
+        step = min(dt)
+        j = dt.index(step)  # the first machine to finish, as np.argmin picks
         if done >= start_count:
             window_start = now if window_start is None else window_start
             time_in[label] += step
         now += step
-        progress += rates * step
+        progress = [progress[i] + rates[i] * step for i in machines]
         k = a[j]
         t = now - started[j]
         agents.observe(j, state[j], k, values[k] / t, k)
