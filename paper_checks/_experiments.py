@@ -313,23 +313,26 @@ def experiment_claims(source: str, result, *, skip: Set[str] = frozenset(),
 
 
 def frozen_table(result, run: str) -> pd.DataFrame:
-    """Per state: the learning run beside its frozen twin, and the two-sided p of each."""
-    from tavc_sched.simulation.experiments import frozen_name
+    """Per state: the learning run beside its frozen twin, and the one-sided paired p of
+    each direction (``p_learning_greater``: more time in the state with learning)."""
+    from tavc_sched.simulation.experiments import TWIN_STATE_TESTS, frozen_name
 
     twin = frozen_name(run)
     learn = result.run_table(run).set_index("state")
     frozen = result.run_table(twin).set_index("state")
-    stat = result.statistics[(result.statistics["claim"] == "state shares: main vs frozen twin "
-                                                             "(Student)")].set_index("state")
     states = list(learn.index) + [s for s in frozen.index if s not in learn.index]
-    return pd.DataFrame({
+    table = pd.DataFrame({
         "state": states,
         "learning_mean": [float(learn["mean"].get(s, 0.0)) for s in states],
         "learning_sd": [float(learn["sd"].get(s, 0.0)) for s in states],
         "frozen_mean": [float(frozen["mean"].get(s, 0.0)) for s in states],
         "frozen_sd": [float(frozen["sd"].get(s, 0.0)) for s in states],
-        "p_two_sided": [float(stat["p"].get(s, np.nan)) if len(stat) else np.nan for s in states],
     })
+    for claim, alternative in TWIN_STATE_TESTS.items():
+        stat = result.statistics[result.statistics["claim"] == claim].set_index("state")
+        table[f"p_learning_{alternative}"] = [float(stat["p"].get(s, np.nan)) if len(stat)
+                                              else np.nan for s in states]
+    return table
 
 
 def census_table(result) -> pd.DataFrame:

@@ -1017,6 +1017,12 @@ def _share(dist: pd.DataFrame, state: str) -> np.ndarray:
     return wide[state].to_numpy(float) if state in wide.columns else np.zeros(len(wide))
 
 
+#: The per-state comparisons of a learning run with its frozen twin in ``statistics``:
+#: claim text -> alternative (one-sided, learning against frozen).
+TWIN_STATE_TESTS = {"state shares: main > frozen twin (paired)": "greater",
+                    "state shares: main < frozen twin (paired)": "less"}
+
+
 #: What a claim about the learners needs besides the paper's criterion (the report
 #: states it before the numbers): the learning run differs from its frozen twin in the
 #: claimed direction, tested over the pairs (trial i and its twin) at 90 %.
@@ -1135,8 +1141,11 @@ def _claims(spec, dists, performance, baseline, logs, windows, effects):
     add("state shares: main vs random (Student)",
         stats.compare_states(d_main, d_ctrl, names=(main, control)))
     if learns:
-        add("state shares: main vs frozen twin (Student)",
-            stats.compare_states(d_main, dists[frozen_name(main)], names=(main, frozen_name(main))))
+        # Trial i and its twin are a pair: per state, the paired test in each direction.
+        for claim, alternative in TWIN_STATE_TESTS.items():
+            add(claim, stats.compare_states_paired(d_main, dists[frozen_name(main)],
+                                                   names=(main, frozen_name(main)),
+                                                   alternative=alternative))
     modal_rows = add("modal state above every other state (paired)",
                      stats.modal_state_test(d_main, name=main))
     base_rows = add("random vs binomial (one-sample)",

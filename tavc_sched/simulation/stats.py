@@ -36,6 +36,7 @@ __all__ = [
     "paired_test",
     "signed_rank_test",
     "compare_states",
+    "compare_states_paired",
     "compare_to_baseline",
     "modal_state_test",
     "modal_margin",
@@ -220,6 +221,55 @@ def compare_states(
         for s in states
     ]
     return pd.concat(frames, ignore_index=True)
+
+
+def compare_states_paired(
+    a: pd.DataFrame,
+    b: pd.DataFrame,
+    *,
+    names: tuple[str, str] = ("a", "b"),
+    alternative: Alternative = "greater",
+    alpha: float = ALPHA,
+) -> pd.DataFrame:
+    """Per-state paired tests of two distributions whose trial ``i`` are a pair.
+
+    For a learning run against its frozen twin (trial ``i`` and twin ``i`` share seeds
+    and initial tables): each state's per-pair differences ``a - b`` by
+    :func:`signed_rank_test` (:data:`PAIRED_TEST`), one-sided in the direction of
+    ``alternative`` (``"greater"``: the state has more time in ``a``). ``df`` holds the
+    number of non-zero pairs; states missing from one side count as 0 %.
+
+    Examples
+    --------
+    Three pairs: state 1:0 gains 5, 6 and 7 points in ``a``, state 0:1 loses them, so
+    for 1:0 the gains are the most extreme of 2^3 sign patterns (p = 1/8), and for 0:1
+    "greater" has every pattern at least as large (p = 1):
+
+    >>> import pandas as pd
+    >>> a = pd.DataFrame({"trial": [0, 0, 1, 1, 2, 2], "state": ["0:1", "1:0"] * 3,
+    ...                   "share_pct": [45.0, 55.0, 44.0, 56.0, 43.0, 57.0]})
+    >>> b = pd.DataFrame({"trial": [0, 0, 1, 1, 2, 2], "state": ["0:1", "1:0"] * 3,
+    ...                   "share_pct": [50.0, 50.0] * 3})
+    >>> r = compare_states_paired(a, b)
+    >>> r["state"].tolist(), r["p"].tolist()
+    (['0:1', '1:0'], [1.0, 0.125])
+    >>> compare_states_paired(a, b, alternative="less")["p"].tolist()
+    [0.125, 1.0]
+    """
+    _check(alpha, alternative)
+    wa, wb = _wide(a), _wide(b)
+    if list(wa.index) != list(wb.index):
+        raise ModelError(f"paired distributions need the same trials ({len(wa)} vs {len(wb)})")
+    states = list(wa.columns) + [s for s in wb.columns if s not in wa.columns]
+    wa = wa.reindex(columns=states, fill_value=0.0).fillna(0.0)
+    wb = wb.reindex(columns=states, fill_value=0.0).fillna(0.0)
+    rows = []
+    for s in states:
+        x, y = wa[s].to_numpy(float), wb[s].to_numpy(float)
+        r = signed_rank_test(x - y, alternative=alternative)
+        rows.append(_row(PAIRED_TEST, names[0], names[1], s, float(x.mean()), float(y.mean()),
+                         r["statistic"], float(r["n_nonzero"]), r["p"], alpha, alternative))
+    return pd.DataFrame(rows, columns=_COLUMNS)
 
 
 def compare_to_baseline(

@@ -173,6 +173,26 @@ def test_compare_states_fills_missing_states_with_zero():
     assert r.iloc[2]["mean_a"] == 0.0
 
 
+def test_compare_states_paired_is_the_signed_rank_test_of_each_state():
+    # Five pairs, each state's differences distinct and non-zero: the exact Wilcoxon of
+    # scipy (an independent oracle) must give the same one-sided p in each direction.
+    rng = np.random.default_rng(5)
+    learn = {t: {"0:2": 30.0 + d, "1:1": 40.0 - d, "2:0": 30.0}
+             for t, d in enumerate(rng.permutation([-3.0, 1.5, 4.0, 6.5, 8.0]))}
+    frozen = {t: {"0:2": 30.0, "1:1": 40.0, "2:0": 30.0} for t in range(5)}
+    a, b = dist(learn), dist(frozen)
+    for alternative in ("greater", "less"):
+        r = stats.compare_states_paired(a, b, alternative=alternative).set_index("state")
+        for state in ("0:2", "1:1"):
+            d = np.array([learn[t][state] - 30.0 - (state == "1:1") * 10.0 for t in range(5)])
+            ref = sps.wilcoxon(d, alternative=alternative, method="exact").pvalue
+            assert r.loc[state, "p"] == pytest.approx(ref), (alternative, state)
+        # A state the pairs never differ in: no evidence either way.
+        assert r.loc["2:0", "p"] == 1.0 and r.loc["2:0", "df"] == 0.0
+    with pytest.raises(ModelError, match="same trials"):
+        stats.compare_states_paired(a, dist({0: {"0:2": 1.0}}))
+
+
 def test_compare_to_baseline():
     d = dist({0: {"0:1": 45.0, "1:0": 55.0}, 1: {"0:1": 47.0, "1:0": 53.0},
               2: {"0:1": 46.0, "1:0": 54.0}})
