@@ -206,10 +206,16 @@ class TrialLog:
             end_state={}, meta=meta)
 
     def save(self, directory: str | os.PathLike[str]) -> None:
-        """Write the log to ``directory`` atomically (replacing an existing log there)."""
+        """Write the log to ``directory`` atomically (replacing an existing log there).
+
+        The temporary directory is named ``.<name>.<pid>.*`` (:func:`temporary_owner`),
+        so a run cleaning up after a killed one leaves another live process's alone. Two
+        processes saving the same trial at once (two runs sharing a store) both succeed:
+        the later one finds the trial in place and drops its own copy.
+        """
         target = Path(directory)
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.", dir=target.parent))
         try:
             import pyarrow.feather as feather
 
@@ -226,12 +232,16 @@ class TrialLog:
             if target.exists():
                 # os.replace cannot overwrite a non-empty directory: move the old one
                 # aside first, so there is never a moment with a partial log at target.
-                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
-                os.replace(target, old / "log")
-                os.replace(tmp, target)
+                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.old.",
+                                            dir=target.parent))
+                try:
+                    os.replace(target, old / "log")
+                except FileNotFoundError:  # another process moved it aside meanwhile
+                    pass
+                _move_in(tmp, target)
                 shutil.rmtree(old, ignore_errors=True)
             else:
-                os.replace(tmp, target)
+                _move_in(tmp, target)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
@@ -252,6 +262,29 @@ class TrialLog:
                 except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
                     raise _unreadable(path, src, exc) from None
         return cls(**tables, **extra)
+
+
+def _move_in(tmp: Path, target: Path) -> None:
+    """Rename the finished ``tmp`` to ``target``; if another process has just put a log
+    there (the same trial, saved by a run sharing the store), keep that one."""
+    try:
+        os.replace(tmp, target)
+    except OSError:
+        if not target.is_dir():
+            raise
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def temporary_owner(path: Path) -> int | None:
+    """The process id in the name of a temporary trial directory (``None``: none).
+
+    Examples
+    --------
+    >>> temporary_owner(Path(".trial_0003.4242.k2x9")), temporary_owner(Path(".trial_0003.k2x9"))
+    (4242, None)
+    """
+    parts = path.name.split(".")
+    return int(parts[2]) if len(parts) > 3 and parts[2].isdigit() else None
 
 
 def _to_arrow(df: pd.DataFrame, table: str) -> Any:

@@ -407,9 +407,25 @@ def _open_manifest(out: Path, head: dict[str, Any]) -> dict[str, Any]:
 
 
 def _clean_temporaries(out: Path) -> None:
-    # Left behind by a process killed while saving; never a finished trial.
+    # Left behind by a process killed while saving; never a finished trial. A live
+    # process's (another run writing to the same store) is in use: left alone.
+    from tavc_sched.simulation.log import temporary_owner
+
     for stale in out.glob(".trial_*"):
+        owner = temporary_owner(stale)
+        if owner is not None and owner != os.getpid() and _alive(owner):
+            continue
         shutil.rmtree(stale, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: alive
+        return True
+    return True
 
 
 def load_run(out: str | os.PathLike[str], trials: int | None = None) -> list[Any]:

@@ -129,3 +129,18 @@ def test_load_errors_and_validation(tmp_path):
             traversals=frame("traversals", []), q_snapshots=frame("q_snapshots", []),
             events=frame("events", []),
         )
+
+
+def test_a_trial_saved_by_two_processes_at_once_keeps_one_whole_copy(log, tmp_path):
+    # Two runs sharing a store (tavc reproduce's checks in two processes) may finish the
+    # same trial together: the second rename finds the first's trial in place.
+    from tavc_sched.simulation.log import _move_in
+
+    target = tmp_path / "trial_0000"
+    log.save(target)
+    before = {p.name: p.read_bytes() for p in target.iterdir()}
+    late = tmp_path / f".trial_0000.{os.getpid()}.late"
+    log.save(late)
+    _move_in(late, target)
+    assert {p.name: p.read_bytes() for p in target.iterdir()} == before
+    assert sorted(os.listdir(tmp_path)) == ["trial_0000"]

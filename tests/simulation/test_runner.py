@@ -189,3 +189,19 @@ def test_a_damaged_trial_file_is_an_input_error_naming_it(tmp_path, scenario, da
     assert info.value.file == str(bad)
     assert "damaged trial file" in str(info.value)
     assert f"delete {out / 'trial_0001'} and rerun" in str(info.value)
+
+
+def test_cleaning_up_leaves_a_live_process_s_temporary_trial_alone(tmp_path, scenario):
+    # A killed run's half-written trial is removed; one a live process is writing (a
+    # second run on the same store) is not.
+    out = tmp_path / "run"
+    out.mkdir()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    stale = out / f".trial_0000.{int(dead.stdout)}.x"
+    live = out / f".trial_0001.{os.getppid()}.x"
+    old_style = out / ".trial_0002.x"
+    for d in (stale, live, old_style):
+        d.mkdir()
+    runner.run_trials(scenario, trials=1, jobs=1, out=out, progress=False)
+    assert live.is_dir() and not stale.exists() and not old_style.exists()
