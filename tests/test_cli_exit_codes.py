@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -118,12 +119,27 @@ def test_command_index_matches_what_the_parts_register():
     parser = build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     registered = [(c.dest, c.help) for c in sub._choices_actions]
-    indexed = [(name, help_text) for name, (_, help_text) in cli._COMMANDS.items()]
+    indexed = [(name, help_text) for name, (_, help_text) in cli.command_index().items()]
     assert registered == indexed, "update tavc_sched/cli/__init__.py _COMMANDS"
-    for name, (part, _) in cli._COMMANDS.items():
+    for name, (module, _) in cli.command_index().items():
         only = build_parser(name)
         (choices,) = [a.choices for a in only._actions if isinstance(a, argparse._SubParsersAction)]
-        assert name in choices, f"{name} is not registered by tavc_sched.cli.{part}"
+        assert name in choices, f"{name} is not registered by {module}"
+
+
+def test_the_toolkit_never_imports_the_paper_checks():
+    # paper_checks adds tavc reproduce through an entry point; no module of the toolkit
+    # may import it (issue 19), in any form (from/import, importlib by name).
+    root = Path(__file__).resolve().parents[1] / "tavc_sched"
+    offenders = []
+    for path in root.rglob("*.py"):
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            code = line.split("#", 1)[0]
+            if re.search(r"^\s*(from|import)\s+paper_checks\b", code) or re.search(
+                    r"import_module\(\s*[\"']paper_checks", code):
+                offenders.append(f"{path.relative_to(root.parent)}:{number}")
+    assert offenders == []
+    assert cli.command_index()["reproduce"][0] == "paper_checks.cli"
 
 
 def test_readme_lists_the_exit_codes_as_help_does():

@@ -59,8 +59,8 @@ def _errata_only(out, *extra):
 
 
 def test_check_names_of_the_parser_are_the_reports():
+    from paper_checks.cli import CHECK_NAMES
     from paper_checks.report import check_names
-    from tavc_sched.cli.reproduce import CHECK_NAMES
 
     assert list(CHECK_NAMES) == check_names()
 

@@ -1,8 +1,10 @@
 """The tavc command line.
 
 Each part registers its own subcommands in its own module (``scheduling``, ``games``,
-``simulation``, ``spatial``, ``sweeps``, ``reproduce``); this module only assembles them
-and turns what goes wrong into one line on stderr and an exit status (:data:`EXIT_CODES`).
+``simulation``, ``spatial``, ``sweeps``); other packages add commands through the
+:data:`PLUGIN_GROUP` entry point (``tavc reproduce`` is ``paper_checks``'s). This module
+only assembles them and turns what goes wrong into one line on stderr and an exit status
+(:data:`EXIT_CODES`).
 
 Building the parser imports no heavy library (pandas, matplotlib, cvxpy, numba, dask):
 each command imports what it needs when it runs, so ``tavc --help`` starts at once.
@@ -26,8 +28,13 @@ _PARTS = (
     "mva",
     "spatial",
     "sweeps",
-    "reproduce",
 )
+
+#: The entry-point group through which another package adds a ``tavc`` command: the
+#: entry point's name is the command, its value a module with ``HELP`` (the line of
+#: ``tavc --help``; importing the module must stay cheap) and ``register(subparsers)``.
+#: ``paper_checks`` adds ``reproduce`` this way, so the toolkit never imports it.
+PLUGIN_GROUP = "tavc_sched.commands"
 
 #: Every command: the part that registers it and its one-line help, in ``--help`` order.
 #: ``tavc CMD ...`` imports only CMD's part, and ``tavc --help`` is printed from this
@@ -51,7 +58,6 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("spatial", "draw the spatial simulation (Fig. 3 style)"),
     "sweep": ("sweeps", "run a parameter sweep (local processes or a Dask cluster)"),
     "results": ("sweeps", "summarise a sweep store: tables with t intervals, plots"),
-    "reproduce": ("reproduce", "run every paper check and write a report"),
 }
 
 #: Exit statuses of ``tavc`` (a public contract, printed by ``tavc --help``).
@@ -75,10 +81,41 @@ def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
     return parser, sub
 
 
+def _plugins() -> dict[str, str]:
+    """Commands other packages add (:data:`PLUGIN_GROUP`): name -> module.
+
+    A plug-in cannot take a built-in command's name. Looking entry points up scans the
+    installed packages (about 60 ms), so only ``tavc --help``, the full parser and a
+    command that is not built in do it.
+    """
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep.value for ep in entry_points(group=PLUGIN_GROUP)
+            if ep.name not in _COMMANDS}
+
+
+def command_index() -> dict[str, tuple[str, str]]:
+    """Every command: the module that registers it and its one-line help, in order.
+
+    Examples
+    --------
+    >>> index = command_index()
+    >>> index["validate"]
+    ('tavc_sched.cli.model', 'check a problem, scenario, network or sweep file (TOML)')
+    >>> index["reproduce"][0]
+    'paper_checks.cli'
+    """
+    index = {name: (f"tavc_sched.cli.{part}", text) for name, (part, text) in _COMMANDS.items()}
+    for name, module in _plugins().items():
+        index[name] = (module, str(importlib.import_module(module).HELP))
+    return index
+
+
 def _index_parser() -> argparse.ArgumentParser:
-    """The top-level parser for ``tavc --help``: every command listed, none imported."""
+    """The top-level parser for ``tavc --help``: every command listed, none imported
+    (but the plug-ins' cheap modules, for their help line)."""
     parser, sub = _top_parser()
-    for name, (_, help_text) in _COMMANDS.items():
+    for name, (_, help_text) in command_index().items():
         sub.add_parser(name, help=help_text)
     return parser
 
@@ -101,12 +138,17 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     ['mva']
     """
     parser, sub = _top_parser()
-    parts = _PARTS if command not in _COMMANDS else (_COMMANDS[command][0],)
-    for part in parts:
+    if command in _COMMANDS:
+        modules = [f"tavc_sched.cli.{_COMMANDS[command][0]}"]
+    else:
+        plugins = _plugins()
+        modules = ([plugins[command]] if command in plugins else
+                   [*(f"tavc_sched.cli.{part}" for part in _PARTS), *plugins.values()])
+    for name in modules:
         try:
-            module = importlib.import_module(f"tavc_sched.cli.{part}")
+            module = importlib.import_module(name)
         except ModuleNotFoundError as exc:
-            if exc.name != f"tavc_sched.cli.{part}":
+            if exc.name != name:
                 raise
             continue
         module.register(sub)

@@ -1,7 +1,11 @@
 """``tavc reproduce``: run every paper check and write ``DIR/report.md`` with the data behind it.
 
 The checks, their store and the report writer live in ``paper_checks.report`` (the
-application); this module only parses arguments, calls it and prints the tally.
+application); this module only parses arguments, calls it and prints the tally. The
+toolkit does not know this command: ``paper_checks`` adds it to ``tavc`` through the
+``tavc_sched.commands`` entry point (``pyproject.toml``), as any package can add one
+(:data:`tavc_sched.cli.PLUGIN_GROUP`). Importing this module stays cheap (``tavc
+--help`` reads :data:`HELP`): the checks are imported when the command runs.
 """
 
 from __future__ import annotations
@@ -21,11 +25,14 @@ CHECK_NAMES = ("theorem1", "calibration", "table1", "table2", "table3", "table4"
 #: Seed of the deterministic checks when --seed is not given.
 DEFAULT_SEED = 20040501
 
+#: The command's line in ``tavc --help``.
+HELP = "run every paper check and write a report"
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``reproduce`` to the ``tavc`` command line."""
     p = sub.add_parser(
-        "reproduce", help="run every paper check and write a report",
+        "reproduce", help=HELP,
         description="Run every check of the paper's tables and claims, each beside the paper's "
                     "figure, and write DIR/report.md with its tables and figures. Finished "
                     "checks and trials are stored, so a rerun resumes. Exit status 0 when the "
