@@ -25,6 +25,7 @@ are reported as mean and sample standard deviation (ddof = 1, the paper's ``s``)
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -541,21 +542,36 @@ def _robot_index(table_ids: np.ndarray, who: np.ndarray) -> tuple[np.ndarray, np
     return ids, index
 
 
-def _state_durations(log: Any, space: StateSpace, start_h: float, end_h: float | None
-                     ) -> tuple[pd.Series, float, list[str]]:
-    """Seconds per state label in the window, undefined seconds, and the present labels.
+@dataclass(frozen=True)
+class _WindowKeys:
+    """One trial's defined intervals in a window, keyed, before any label is built.
 
-    The durations :func:`state_intervals` gives, summed per state with the same pandas
-    sum, from one compiled pass (:func:`_state_kernel.state_keys`) that keys every
-    change by an integer instead of building a label per interval; only the distinct
-    keys get a label.
+    ``keys`` and ``duration``: one integer state key and length per defined interval,
+    in time order; ``undefined_s``: the time with a robot present but without a target;
+    ``present``: the distinct keys of the robots present; ``base`` and the widths say
+    how a key is written as a label (:func:`_digits`).
     """
+
+    keys: np.ndarray
+    duration: np.ndarray
+    undefined_s: float
+    present: np.ndarray
+    base: int
+    width: int
+    present_width: int
+
+
+def _window_keys(log: Any, space: StateSpace, start_h: float, end_h: float | None
+                 ) -> _WindowKeys | None:
+    """The state key of every defined interval of the window (``None``: no changes),
+    from one compiled pass (:func:`_state_kernel.state_keys`) that keys every change by
+    an integer instead of building a label per interval."""
     from tavc_sched.simulation._state_kernel import state_keys
 
     a, b = _window(log, start_h, end_h)
     times, who, codes = _location_arrays(log)
     if len(times) == 0:
-        return pd.Series(dtype=float), 0.0, []
+        return None
     k = space.n_circuits
     if codes.max(initial=0) >= k:
         raise ModelError(f"a visit names circuit {codes.max()} but there are {k} circuits")
@@ -575,15 +591,51 @@ def _state_durations(log: Any, space: StateSpace, start_h: float, end_h: float |
     duration = (hi - lo)[keep]
     keys, undefined, present = keys[keep], undefined[keep], present[keep]
     defined = undefined == 0
-    undefined_s = float(pd.Series(duration[~defined]).sum())
-    base = len(ids) + 1
-    per_key = pd.Series(duration[defined]).groupby(keys[defined]).sum()
-    width = k if space.by == "circuit" else n_groups
-    by_label = pd.Series(per_key.to_numpy(), index=_digits(per_key.index.to_numpy(), base, width),
-                         dtype=float)
-    present_width = 1 if space.by == "circuit" else n_groups
-    present_labels = _digits(np.unique(present[defined]), base, present_width)
-    return by_label, undefined_s, present_labels
+    return _WindowKeys(
+        keys=keys[defined], duration=duration[defined],
+        undefined_s=float(pd.Series(duration[~defined]).sum()),
+        present=np.unique(present[defined]), base=len(ids) + 1,
+        width=k if space.by == "circuit" else n_groups,
+        present_width=1 if space.by == "circuit" else n_groups)
+
+
+def _state_durations(log: Any, space: StateSpace, start_h: float, end_h: float | None
+                     ) -> tuple[pd.Series, float, list[str]]:
+    """Seconds per state label in the window, undefined seconds, and the present labels.
+
+    The durations :func:`state_intervals` gives, summed per state with pandas' sum
+    (:func:`_window_keys`); only the distinct keys get a label.
+    """
+    w = _window_keys(log, space, start_h, end_h)
+    if w is None:
+        return pd.Series(dtype=float), 0.0, []
+    per_key = pd.Series(w.duration).groupby(w.keys).sum()
+    by_label = pd.Series(per_key.to_numpy(), index=_digits(per_key.index.to_numpy(), w.base,
+                                                           w.width), dtype=float)
+    return by_label, w.undefined_s, _digits(w.present, w.base, w.present_width)
+
+
+def _summed_by_trial(windows: Sequence[_WindowKeys | None]) -> dict[int, tuple[np.ndarray,
+                                                                                 np.ndarray]]:
+    """Each trial's seconds per state key: ``trial -> (sorted keys, sums)``.
+
+    One pandas sum grouped by (trial, key) for every trial: a group holds the rows of
+    one trial's key in the order that trial's own sum (:func:`_state_durations`) takes
+    them, so every total is the same, bit for bit (``tests/simulation/test_metrics.py``
+    checks it), and pandas' per-call cost is paid once instead of once per trial.
+    """
+    used = [(i, w) for i, w in enumerate(windows) if w is not None and len(w.keys)]
+    if not used:
+        return {}
+    trial = np.concatenate([np.full(len(w.keys), i, dtype=np.int64) for i, w in used])
+    total = pd.Series(np.concatenate([w.duration for _, w in used])).groupby(
+        [trial, np.concatenate([w.keys for _, w in used])]).sum()
+    of_trial = total.index.get_level_values(0).to_numpy()
+    keys = total.index.get_level_values(1).to_numpy()
+    values = total.to_numpy()
+    bounds = np.searchsorted(of_trial, [i for i, _ in used] + [len(windows)])
+    return {i: (keys[lo:hi], values[lo:hi])
+            for (i, _), lo, hi in zip(used, bounds[:-1], bounds[1:], strict=True)}
 
 
 def _present_dict(present: str, space: StateSpace) -> dict[str | None, int]:
@@ -591,6 +643,19 @@ def _present_dict(present: str, space: StateSpace) -> dict[str | None, int]:
     if space.by == "circuit":
         return {None: counts[0]}
     return dict(zip(space.groups, counts, strict=True))
+
+
+@functools.lru_cache(maxsize=256)
+def _listed_states(presents: tuple[str, ...], space: StateSpace) -> tuple[str, ...] | None:
+    """:func:`possible_states` of sorted distinct ``presents`` when it lists every state
+    (``None`` when there are too many to list); the trials of a run share it."""
+    total = sum(space.size(_present_dict(p, space)) for p in presents)
+    if total > MAX_LISTED_STATES:
+        return None
+    labels: dict[str, None] = {}
+    for present in presents:
+        labels.update(dict.fromkeys(space.labels(_present_dict(present, space))))
+    return tuple(labels)
 
 
 def possible_states(presents: Iterable[str], space: StateSpace,
@@ -611,21 +676,17 @@ def possible_states(presents: Iterable[str], space: StateSpace,
     if isinstance(presents, pd.Series | np.ndarray | pd.Index):
         presents = pd.unique(np.asarray(presents, dtype=object))  # one str() per distinct label
     distinct = sorted({str(p) for p in presents}, key=lambda p: [int(x) for x in p.split(":")])
-    total = sum(space.size(_present_dict(p, space)) for p in distinct)
-    if total > MAX_LISTED_STATES:
-        if observed is None:
-            raise ModelError(f"the state space has {total:.3g} states, too many to list (at "
-                             f"most {MAX_LISTED_STATES})")
-        seen = {str(s) for s in observed}
-        # Label order within a robot count is lexicographic in the counts.
-        return sorted(seen, key=lambda s: (sum(int(x) for x in s.split(":")),
-                                           [int(x) for x in s.split(":")]))
-    labels: list[str] = []
-    for present in distinct:
-        for label in space.labels(_present_dict(present, space)):
-            if label not in labels:
-                labels.append(label)
-    return labels
+    listed = _listed_states(tuple(distinct), space)
+    if listed is not None:
+        return list(listed)
+    if observed is None:
+        total = sum(space.size(_present_dict(p, space)) for p in distinct)
+        raise ModelError(f"the state space has {total:.3g} states, too many to list (at "
+                         f"most {MAX_LISTED_STATES})")
+    seen = {str(s) for s in observed}
+    # Label order within a robot count is lexicographic in the counts.
+    return sorted(seen, key=lambda s: (sum(int(x) for x in s.split(":")),
+                                       [int(x) for x in s.split(":")]))
 
 
 def state_time(
@@ -703,29 +764,48 @@ def state_time_distribution(
     >>> d.pivot(index="trial", columns="state", values="share_pct").values.tolist()
     [[80.0, 20.0], [40.0, 60.0]]
     """
-    frames = []
-    for i, log in enumerate(logs):
-        one = state_time(log, start_h=start_h, end_h=end_h, by=by, circuit=circuit)
-        one.insert(0, "trial", i)
-        frames.append(one)
-    if not frames:
+    if not len(logs):
         return pd.DataFrame(columns=["trial", "state", "time_s", "share_pct"])
-    order: list[str] = []
-    for f in frames:
-        order.extend(s for s in f["state"] if s not in order)
+    # What state_time gives trial by trial, without a frame per trial: the trials' keyed
+    # intervals, summed in one pandas call, labelled, then one frame for all.
+    spaces = [state_space(log, by, circuit) for log in logs]
+    windows = [_window_keys(log, space, start_h, end_h) for log, space in zip(logs, spaces,
+                                                                              strict=True)]
+    sums = _summed_by_trial(windows)
+    trials = []
+    for i, (space, w) in enumerate(zip(spaces, windows, strict=True)):
+        keys, seconds = sums.get(i, (np.zeros(0, np.int64), np.zeros(0)))
+        times = {} if w is None else dict(zip(_digits(keys, w.base, w.width), seconds.tolist(),
+                                              strict=True))
+        presents = [] if w is None else _digits(w.present, w.base, w.present_width)
+        labels = possible_states(presents, space, observed=list(times))
+        time_s = np.array([float(times.get(label, 0.0)) for label in labels])
+        total = time_s.sum()
+        share = 100.0 * time_s / total if total > 0 else np.full(len(labels), np.nan)
+        trials.append((labels, time_s, share, w.undefined_s if w is not None else 0.0))
+    order = list(dict.fromkeys(label for labels, *_ in trials for label in labels))
 
     def key(label: str) -> tuple:
         counts = [int(x) for x in label.split(":")]
         # Circuit states of different group sizes (before/after a breakdown) sort by
         # size first; group states (f:s) are in plain lexicographic order, as Table 4.
-        return (sum(counts) if frames[0].attrs.get("by") == "circuit" else 0, counts)
+        return (sum(counts) if spaces[0].by == "circuit" else 0, counts)
 
     order.sort(key=key)
-    full = pd.concat(frames, ignore_index=True)
-    index = pd.MultiIndex.from_product([range(len(frames)), order], names=["trial", "state"])
-    full = full.set_index(["trial", "state"]).reindex(index)
-    full["time_s"] = full["time_s"].fillna(0.0)
-    full["share_pct"] = full["share_pct"].fillna(0.0)
+    column = {label: j for j, label in enumerate(order)}
+    time_s = np.zeros((len(trials), len(order)))
+    share = np.zeros((len(trials), len(order)))
+    for i, (labels, t, sh, _) in enumerate(trials):
+        where = [column[label] for label in labels]
+        time_s[i, where] = t
+        share[i, where] = np.where(np.isnan(sh), 0.0, sh)  # as fillna(0.0) on the union
+    index = pd.MultiIndex.from_product([range(len(trials)), order], names=["trial", "state"])
+    full = pd.DataFrame({"time_s": time_s.ravel(), "share_pct": share.ravel()}, index=index)
+    # A frame of trials with the same attrs keeps them (pandas' concat did, before).
+    attrs = {(u, space.by) for (*_, u), space in zip(trials, spaces, strict=True)}
+    if len(attrs) == 1:
+        ((undefined_s, by_what),) = attrs
+        full.attrs.update(undefined_s=undefined_s, by=by_what)
     return full.reset_index()
 
 

@@ -109,3 +109,47 @@ def test_memo_entry_goes_with_the_logs():
     del logs
     gc.collect()
     assert key not in experiments._MEMO
+
+
+def _per_trial_distribution(logs, **window):
+    """The definition: each trial's state_time, stacked over the union of states in
+    state order, zero where a trial lacks a state (what the distribution was built as)."""
+    frames = []
+    for i, log in enumerate(logs):
+        one = metrics.state_time(log, **window)
+        one.insert(0, "trial", i)
+        frames.append(one)
+    order = list(dict.fromkeys(s for f in frames for s in f["state"]))
+    by = frames[0].attrs["by"]
+    order.sort(key=lambda s: (sum(map(int, s.split(":"))) if by == "circuit" else 0,
+                              [int(x) for x in s.split(":")]))
+    full = pd.concat(frames, ignore_index=True)
+    index = pd.MultiIndex.from_product([range(len(frames)), order], names=["trial", "state"])
+    full = full.set_index(["trial", "state"]).reindex(index)
+    return full.fillna({"time_s": 0.0, "share_pct": 0.0}).reset_index()
+
+
+_GROUPS = Scenario.from_mapping({
+    "scenario": {"snapshot_minutes": 10.0},
+    "circuits": [{"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
+                 {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]}],
+    "robots": [{"name": "f1", "speed": 0.3, "group": "fast"},
+               {"name": "f2", "speed": 0.3, "group": "fast"},
+               {"name": "s1", "speed": 0.2, "group": "slow"}],
+    "events": [{"at_hours": 0.3, "kind": "remove_robot", "robot": "s1"}]})
+
+
+@pytest.mark.parametrize("window", [{}, {"start_h": 0.1, "end_h": 0.4}, {"start_h": 0.04},
+                                    {"start_h": 2.0, "end_h": 3.0}])
+@pytest.mark.parametrize("by", [None, "circuit"])
+def test_distribution_equals_the_per_trial_state_times_bit_for_bit(window, by):
+    # Robots of two groups (group states by default), one removed mid-trial, windows
+    # inside, across and beyond the trial: every float must be the per-trial one.
+    from tavc_sched.simulation.engine import simulate
+
+    logs = [simulate(_GROUPS, seed, hours=0.5) for seed in range(4)]
+    logs.append(logs[0].truncated(0.05))  # a short trial: states the others lack
+    got = metrics.state_time_distribution(logs, by=by, **window)
+    want = _per_trial_distribution(logs, by=by, **window)
+    pd.testing.assert_frame_equal(got, want, check_exact=True)
+    assert got.attrs == want.attrs
