@@ -61,9 +61,9 @@ def table(by_scale: dict[float, object]) -> pd.DataFrame:
 
 def figure(frame: pd.DataFrame, predicted: str = "3:2"):
     """The predicted share over the horizon, one line per reward scale, frozen dashed."""
-    from tavc_sched.simulation.experiments import _pyplot
+    from tavc_sched._plot import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for scale, sub in frame.groupby("reward_scale"):
         line, = ax.plot(sub["horizon_h"], sub["learning"], "-o", ms=3,

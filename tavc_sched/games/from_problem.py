@@ -25,8 +25,9 @@ import numpy as np
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.games.congestion import count_game
 from tavc_sched.games.game import Game
-from tavc_sched.model._check import as_problem, check_bool, check_scalar
+from tavc_sched.model._check import check_bool, check_scalar
 from tavc_sched.model._limits import check_magnitude
+from tavc_sched.model.io import as_problem
 
 PAYOFFS = ("reward", "cost")
 

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from tavc_sched._errors import ModelError
 
-__all__ = ["check_scalar", "check_bool", "as_problem", "check_index", "check_int_sequence"]
+__all__ = ["check_scalar", "check_bool", "check_index", "check_int_sequence"]
 
 
 def _kind(target: type) -> str:
@@ -123,37 +122,6 @@ def check_bool(x: Any, name: str, *, allow_none: bool = False) -> bool | None:
         return bool(x)
     raise TypeError(f"{name} must be True or False{' or None' if allow_none else ''}, got "
                     f"{type(x).__name__} {x!r}")
-
-
-def as_problem(problem: Any, name: str = "problem", *, duck: tuple[str, ...] = ()) -> Any:
-    """A :class:`~tavc_sched.model.Problem`: given one, or loaded from a model file path.
-
-    ``duck`` names attributes that make any other object acceptable too (``evaluate``
-    documents that it takes anything with ``m``, ``n``, ``jobs``, ``machines``, ``time``).
-
-    Examples
-    --------
-    >>> from tavc_sched.model import model_path
-    >>> as_problem(str(model_path("paper/table5.toml"))).name
-    'table5'
-    >>> as_problem(42)
-    Traceback (most recent call last):
-    ...
-    TypeError: problem must be a Problem or the path of a model file, got int 42; load one with tavc_sched.model.load_problem(path)
-    """
-    from tavc_sched.model.problem import Problem
-
-    if isinstance(problem, Problem):
-        return problem
-    if isinstance(problem, str | os.PathLike):
-        from tavc_sched.model.io import load_problem
-
-        return load_problem(problem)
-    if duck and all(hasattr(problem, a) for a in duck):
-        return problem
-    raise TypeError(f"{name} must be a Problem or the path of a model file, got "
-                    f"{type(problem).__name__} {problem!r}; load one with "
-                    "tavc_sched.model.load_problem(path)")
 
 
 def check_index(x: Any, name: str, size: int, what: str,

@@ -5,6 +5,7 @@ Every error names the file, the key (a dotted path) and what was expected.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -408,3 +409,30 @@ def dump_problem(problem: Problem, path: str | Path | None = None) -> str:
 
         write_text(path, text)
     return text
+
+
+def as_problem(problem: Any, name: str = "problem", *, duck: tuple[str, ...] = ()) -> Any:
+    """A :class:`~tavc_sched.model.Problem`: given one, or loaded from a model file path.
+
+    ``duck`` names attributes that make any other object acceptable too (``evaluate``
+    documents that it takes anything with ``m``, ``n``, ``jobs``, ``machines``, ``time``).
+
+    Examples
+    --------
+    >>> from tavc_sched.model import model_path
+    >>> as_problem(str(model_path("paper/table5.toml"))).name
+    'table5'
+    >>> as_problem(42)
+    Traceback (most recent call last):
+    ...
+    TypeError: problem must be a Problem or the path of a model file, got int 42; load one with tavc_sched.model.load_problem(path)
+    """
+    if isinstance(problem, Problem):
+        return problem
+    if isinstance(problem, str | os.PathLike):
+        return load_problem(problem)
+    if duck and all(hasattr(problem, a) for a in duck):
+        return problem
+    raise TypeError(f"{name} must be a Problem or the path of a model file, got "
+                    f"{type(problem).__name__} {problem!r}; load one with "
+                    "tavc_sched.model.load_problem(path)")

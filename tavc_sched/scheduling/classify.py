@@ -88,7 +88,7 @@ def classify(problem: Any) -> Classification:
 
     ``problem`` may also be the path of a model file.
     """
-    from tavc_sched.model._check import as_problem
+    from tavc_sched.model.io import as_problem
 
     problem = as_problem(problem)
     m, n = problem.m, problem.n

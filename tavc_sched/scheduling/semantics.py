@@ -180,7 +180,7 @@ def evaluate(problem: Any, schedule: Schedule) -> Evaluation:
     >>> ev.completion.tolist(), [s.allocation for s in ev.slices]
     ([1.0, 2.0], [(0, None), (None, 1)])
     """
-    from tavc_sched.model._check import as_problem
+    from tavc_sched.model.io import as_problem
 
     problem = as_problem(problem, duck=("m", "n", "jobs", "machines", "time"))
     if not isinstance(schedule, Schedule):

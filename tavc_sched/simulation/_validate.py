@@ -7,6 +7,7 @@ silently (``trials="3"``, ``trials=2.5``, ``seeds="abc"`` as three seeds).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -111,3 +112,64 @@ def check_mapping(value: Any, name: str, example: str) -> Mapping[str, Any]:
             raise TypeError(f"{name}: expected string keys such as {example}, got "
                             f"{type(key).__name__} {key!r}")
     return value
+
+
+# Field checks of the TOML loaders (scenario, learner spec): the value, or a
+# ModelError naming the file and key.
+
+
+def _is_number(value: Any) -> bool:
+    # bool is an int subclass; a TOML `true` is never a speed.
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _number(
+    value: Any,
+    *,
+    file: str | None,
+    key: str,
+    minimum: float | None = None,
+    strict: bool = False,
+    maximum: float | None = None,
+) -> float:
+    """A finite float, optionally bounded below (``strict``: exclusive) and above."""
+    if not _is_number(value) or not math.isfinite(value):
+        raise ModelError(f"expected a finite number, got {value!r}", file=file, key=key)
+    value = float(value)
+    if minimum is not None:
+        if strict and value <= minimum:
+            raise ModelError(f"expected a number > {minimum:g}, got {value:g}", file=file, key=key)
+        if not strict and value < minimum:
+            raise ModelError(f"expected a number >= {minimum:g}, got {value:g}", file=file, key=key)
+    if maximum is not None and value > maximum:
+        raise ModelError(f"expected a number <= {maximum:g}, got {value:g}", file=file, key=key)
+    return value
+
+
+def _integer(value: Any, *, file: str | None, key: str, minimum: int = 0) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise ModelError(f"expected an integer, got {value!r}", file=file, key=key)
+    if value < minimum:
+        raise ModelError(f"expected an integer >= {minimum}, got {value}", file=file, key=key)
+    return int(value)
+
+
+def _string(value: Any, *, file: str | None, key: str) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise ModelError(f"expected a non-empty string, got {value!r}", file=file, key=key)
+    return value
+
+
+def _table(value: Any, *, file: str | None, key: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ModelError(f"expected a table, got {type(value).__name__}", file=file, key=key)
+    return value
+
+
+def _check_keys(data: Mapping[str, Any], allowed: Sequence[str] | frozenset, *, file, key) -> None:
+    for name in data:
+        if name not in allowed:
+            where = f"{key}.{name}" if key else str(name)
+            raise ModelError(
+                f"unknown key; expected one of {', '.join(sorted(allowed))}", file=file, key=where
+            )

@@ -120,7 +120,7 @@ class LearningCurve:
         """Write ``curve_<table>.csv``, ``curve.png`` and ``curve.json`` into ``directory``."""
         import json
 
-        from tavc_sched.simulation.experiments import _pyplot
+        from tavc_sched._plot import pyplot
 
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
@@ -131,7 +131,7 @@ class LearningCurve:
                                       lambda tmp, frame=frame: frame.to_csv(tmp, index=False)))
         fig = self.figure()
         written.append(save_figure(fig, out / "curve.png", dpi=110, bbox_inches="tight"))
-        _pyplot().close(fig)
+        pyplot().close(fig)
         from tavc_sched.cli._args import jsonable
 
         written.append(write_text(out / "curve.json",
@@ -439,9 +439,9 @@ def curve_figure(curve: LearningCurve, *, paper: Mapping[str, float] | None = No
     >>> len(curve_figure(c).axes)
     1
     """
-    from tavc_sched.simulation.experiments import _pyplot
+    from tavc_sched._plot import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     quantities = [q for q in ("predicted_share", "performance")
                   if q in set(curve.points["quantity"])]
     fig, axes = plt.subplots(1, len(quantities), figsize=(5.2 * len(quantities), 3.8),

@@ -31,14 +31,13 @@ from __future__ import annotations
 import heapq
 import math
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from tavc_sched._errors import ModelError
-from tavc_sched._rng import RngLike, child_seeds, seed_record
+from tavc_sched._rng import RngLike
 from tavc_sched.simulation._validate import check_seeds
 from tavc_sched.simulation.learners import (
     FixedLearner,
@@ -49,81 +48,22 @@ from tavc_sched.simulation.learners import (
     observe_in,
 )
 from tavc_sched.simulation.limits import trial_horizon_s
-from tavc_sched.simulation.log import COLUMNS, TrialLog
+from tavc_sched.simulation.log import TrialLog
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
+from tavc_sched.simulation.trial import (
+    _BLOCK,
+    _build_log,
+    breakdown_candidates,
+    check_starts,
+    trial_streams,
+)
 
 __all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown_candidates"]
 
 _LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = 0, 1, 2, 3, 4, 5
 _ON_LEG, _QUEUED, _IN_SERVICE, _GONE = 0, 1, 2, 3
-_BLOCK = 4096
-_TARGET_NAMES = np.array(["source", "sink"], dtype=object)
 # Learners the compiled kernel (engine_kernel.py) reproduces; exact classes only.
 _COMPILED_LEARNERS = (QLearner, RandomLearner, FixedLearner)
-
-
-def trial_streams(seed: RngLike) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
-    """The (timing, learner) seed sequences of a trial seeded with ``seed``.
-
-    Derived from the seed's entropy and spawn key without calling ``spawn``, so the
-    same seed object always gives the same streams.
-
-    Examples
-    --------
-    >>> a, b = trial_streams(5)
-    >>> a.spawn_key, b.spawn_key
-    ((0,), (1,))
-    """
-    if isinstance(seed, np.random.Generator):
-        raise ModelError("expected an int or SeedSequence seed for a trial (not a Generator)", key="seeds")
-    timing, learner = child_seeds(seed, 2)
-    return timing, learner
-
-
-def check_starts(seeds: Sequence[Any], starts: Sequence[Any] | None) -> None:
-    """Check that ``starts`` is ``None`` or has one entry per seed (the ``run_trials``
-    protocol that both backends follow).
-
-    Examples
-    --------
-    >>> check_starts([1, 2], None)
-    >>> check_starts([1, 2], [None])
-    Traceback (most recent call last):
-    ...
-    tavc_sched._errors.ModelError: starts: expected 2 starts (one per seed), got 1
-    """
-    if starts is not None and len(starts) != len(seeds):
-        raise ModelError(f"expected {len(seeds)} starts (one per seed), got {len(starts)}", key="starts")
-
-
-def breakdown_candidates(
-    robots: Sequence[int],
-    circuit: int,
-    dedicated: Callable[[int], int | None],
-    last_circuit: Callable[[int], int],
-) -> tuple[list[int], str]:
-    """The robots a breakdown on ``circuit`` draws from, and the rule that chose them.
-
-    Both backends use this rule (``Event``): robots whose greedy policy is dedicated to
-    the circuit; failing that, robots whose last target was on it; failing that, none
-    (the backend then removes the next robot to visit the circuit).
-
-    Examples
-    --------
-    >>> breakdown_candidates([0, 1, 2], 0, {0: 0, 1: None, 2: 0}.get, {0: 0, 1: 0, 2: 1}.get)
-    ([0, 2], 'dedicated')
-    >>> breakdown_candidates([0, 1, 2], 0, lambda r: None, {0: 0, 1: 0, 2: 1}.get)
-    ([0, 1], 'no robot dedicated; last target on the circuit')
-    >>> breakdown_candidates([2], 0, lambda r: None, lambda r: 1)
-    ([], 'no robot on the circuit; the next to visit it breaks down')
-    """
-    cands = [r for r in robots if dedicated(r) == circuit]
-    if cands:
-        return cands, "dedicated"
-    cands = [r for r in robots if last_circuit(r) == circuit]
-    if cands:
-        return cands, "no robot dedicated; last target on the circuit"
-    return [], "no robot on the circuit; the next to visit it breaks down"
 
 
 def simulate(
@@ -592,114 +532,6 @@ def _restore(start, scenario, new_robot, r_state, restored, resume) -> tuple[lis
         initial.append(rid)
     next_id = int(start.get("next_robot", max(initial, default=-1) + 1))
     return initial, next_id
-
-
-def _table(table: str, rows: Any) -> pd.DataFrame:
-    """``log.frame(table, rows)`` (the same frame), built with the dtypes from the start.
-
-    ``frame`` builds the DataFrame and then casts every column (``astype``), which costs
-    more than a whole compiled trial; converting the columns first needs no cast. Text
-    columns become object Series explicitly (pandas would infer its string dtype), and
-    missing text is ``None``, as ``frame`` makes it.
-
-    Examples
-    --------
-    >>> from tavc_sched.simulation.log import frame
-    >>> rows = [(1.5, 0, 1, "sink"), (2.0, 1, 0, None)]
-    >>> _table("visits", rows).equals(frame("visits", rows))
-    True
-    """
-    cols = COLUMNS[table]
-    if not isinstance(rows, Mapping):
-        rows = list(rows)
-        columns = list(zip(*rows, strict=True)) if rows else [()] * len(cols)
-        rows = dict(zip(cols, columns, strict=True))
-    data: dict[str, Any] = {}
-    for c, dtype in cols.items():
-        if dtype == "object":
-            values = np.asarray(rows[c], dtype=object)
-            missing = pd.isna(values)
-            if missing.any():
-                values = values.copy()
-                values[missing] = None
-            data[c] = pd.Series(values, dtype=object, copy=False)
-        else:
-            data[c] = np.asarray(rows[c], dtype=dtype)
-    return pd.DataFrame(data, copy=False)
-
-
-def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, state, last,
-               circ, tstart, visits, traversals, snapshots, events, next_id) -> TrialLog:
-    """The trial log of either event loop.
-
-    ``visits`` is three columns (times, robots, targets); ``traversals`` and
-    ``snapshots`` are row tuples or column mappings (see ``log.frame``).
-    """
-    names = scenario.circuit_names
-    r_name, r_speed, r_group, r_added, r_removed, r_start = robots
-    n = len(r_name)
-    robots_df = _table(
-        "robots",
-        {
-            "robot": list(range(n)), "name": r_name, "speed": r_speed, "group": r_group,
-            "added_s": r_added, "removed_s": r_removed, "start_circuit": r_start,
-        },
-    )
-    vt, vr, vtg = visits
-    if len(vt):
-        tg = np.asarray(vtg)
-        visits_df = _table(
-            "visits",
-            {"time_s": vt, "robot": vr, "circuit": tg >> 1,
-             "target": _TARGET_NAMES[tg & 1]},  # object array: indexing shares two strs
-        )
-    else:
-        visits_df = _table("visits", [])
-    end_robots = []
-    for r in range(n):
-        if not alive[r]:
-            continue
-        tg = last[r]
-        entry = {
-            "robot": r, "name": r_name[r], "speed": r_speed[r], "group": r_group[r],
-            "state": state[r],
-            "last_visit": {"circuit": tg >> 1, "target": "sink" if tg & 1 else "source"},
-            "learner": lrn.robot_state(r),
-            "traversal": None,
-        }
-        if not tg & 1:
-            # Its last visit was a source, so it is between pick-up and delivery of
-            # circuit circ[r]; a continued trial resumes that traversal.
-            entry["traversal"] = {"circuit": circ[r], "elapsed_s": horizon - tstart[r]}
-        end_robots.append(entry)
-    end_state = {
-        "backend": "queueing",
-        "time_s": horizon,
-        "circuits": list(names),
-        "values": list(values),
-        "learner_kind": spec.kind,
-        "next_robot": next_id,
-        "robots": end_robots,
-    }
-    meta = {
-        "backend": "queueing",
-        "scenario": scenario.name,
-        "seed": seed_record(seed),
-        "hours": horizon / 3600.0,
-        "convergence_hours": scenario.convergence_hours,
-        "circuits": list(names),
-        "values": [c.value for c in scenario.circuits],
-        "learner": spec.to_mapping(names),
-    }
-    return TrialLog(
-        robots=robots_df,
-        visits=visits_df,
-        traversals=_table("traversals", traversals),
-        q_snapshots=_table("q_snapshots", snapshots),
-        events=_table("events", events),
-        end_state=end_state,
-        meta=meta,
-    )
 
 
 def run_trials(

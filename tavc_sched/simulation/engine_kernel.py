@@ -11,7 +11,7 @@ same order -- so a trial log is bit-identical on both paths for the same seed
 What stays in Python, and why:
 
 * External events (``remove_robot``, ``add_robot``, ``set_value``). They are rare, need
-  strings, names and the shared rule :func:`~tavc_sched.simulation.engine.breakdown_candidates`,
+  strings, names and the shared rule :func:`~tavc_sched.simulation.trial.breakdown_candidates`,
   and they draw from the random streams in a different pattern (breakdown picks,
   fresh Q-tables). The kernel returns at each one; Python decides what happens and
   calls the kernel again with an action (remove robot ``r``, or let robot ``r`` decide).
@@ -22,7 +22,7 @@ What stays in Python, and why:
   drawn from each stream, so :class:`_Stream` may draw blocks *ahead* of the kernel; at
   an external event it rewinds the generator to the state just after the last block
   the kernel actually started, which is the state the Python loop has at that moment.
-* Building the trial log (``engine._build_log``), shared with the Python loop.
+* Building the trial log (``trial._build_log``), shared with the Python loop.
 * The learner object. The kernel copies in its Q-tables (``_q``) and its block of
   uniforms (``_u``), and writes them back at every external event and at the end, so
   the learner is then exactly what the Python loop leaves (``dedicated_circuit`` and
@@ -46,7 +46,6 @@ import numpy as np
 from numba import njit
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.engine import _BLOCK, _build_log, breakdown_candidates
 from tavc_sched.simulation.learners import (
     FixedLearner,
     RandomLearner,
@@ -54,6 +53,7 @@ from tavc_sched.simulation.learners import (
     non_finite_q,
 )
 from tavc_sched.simulation.log import TrialLog
+from tavc_sched.simulation.trial import _BLOCK, _build_log, breakdown_candidates
 
 __all__ = ["TrialSetup", "run_compiled"]
 
@@ -802,7 +802,7 @@ class _Trial:
         return ACT_DECIDE, rid
 
     def columns(self) -> dict[str, Any]:
-        """The kernel's logs and final robot state, as engine._build_log takes them."""
+        """The kernel's logs and final robot state, as trial._build_log takes them."""
         cnt = self.ctl[0]
         ri, rf, _ = self.robots
         n = len(self.s.robots["name"])

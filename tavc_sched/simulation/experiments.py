@@ -39,6 +39,7 @@ import pandas as pd
 
 from tavc_sched._errors import ModelError
 from tavc_sched._io import save_figure, write_text, write_with
+from tavc_sched._plot import pyplot
 from tavc_sched.simulation import metrics, policies, stats
 from tavc_sched.simulation.runner import run_trials, scenario_hash, shared_executor
 
@@ -1279,16 +1280,6 @@ def _differences(a: pd.DataFrame, r: pd.DataFrame) -> pd.DataFrame:
 # Figures
 
 
-def _pyplot():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "cairo"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def state_time_figure(
     summaries: Mapping[str, pd.DataFrame],
     *,
@@ -1310,7 +1301,7 @@ def state_time_figure(
     >>> len(fig.axes)
     1
     """
-    plt = _pyplot()
+    plt = pyplot()
     states: list[str] = []
     for s in summaries.values():
         states.extend(x for x in s["state"] if x not in states)
@@ -1354,7 +1345,7 @@ def performance_figure(
     >>> len(performance_figure(p).axes[0].lines)
     1
     """
-    plt = _pyplot()
+    plt = pyplot()
     styles = {"TAVC": {"lw": 2.5, "ls": "-"}, "Random": {"lw": 1.5, "ls": "--"},
               "Hand-coded": {"lw": 1.0, "ls": "-"}}
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -1383,7 +1374,7 @@ def difference_figure(main: pd.DataFrame, control: pd.DataFrame, *, title: str =
     >>> len(difference_figure(a, r).axes)
     2
     """
-    plt = _pyplot()
+    plt = pyplot()
     d = _differences(main, control)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     x = np.arange(len(d))

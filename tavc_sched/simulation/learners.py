@@ -13,17 +13,21 @@ k", the last row is the initial state ``-1``.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, as_generator
-from tavc_sched.simulation.scenario import LearnerSpec
+from tavc_sched.simulation._validate import _number, _string
 
 __all__ = [
+    "EXPLORATIONS",
+    "LearnerSpec",
     "Learner",
     "dedicated_circuit",
     "QLearner",
@@ -38,6 +42,76 @@ __all__ = [
     "non_finite_q",
     "observe_in",
 ]
+
+
+#: The two readings of the paper's ε-greedy sentence (``docs/learning.md``): ``uniform``
+#: explores with probability ε, drawing the circuit uniformly from all circuits (Sutton and
+#: Barto); ``per-task`` gives *each* non-greedy circuit probability ε.
+EXPLORATIONS = ("uniform", "per-task")
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """How robots choose circuits; see ``docs/learning.md``.
+
+    ``counts`` (kind ``fixed`` only) gives the hand-coded number of robots per circuit,
+    in circuit order. ``params`` holds options of plug-in learners (and of ``wolf-phc``).
+    """
+
+    kind: str = "q"
+    selection: str = "epsilon"
+    epsilon: float = 0.1
+    exploration: str = "uniform"
+    tau: float = 0.005
+    alpha: float = 0.1
+    gamma: float = 0.95
+    q_init: tuple[float, float] = (-0.1, 0.1)
+    reward_scale: float = 1e-3
+    counts: tuple[int, ...] | None = None
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        key = "learner"
+        _string(self.kind, file=None, key=f"{key}.kind")
+        if self.selection not in ("epsilon", "softmax"):
+            raise ModelError(
+                f"expected 'epsilon' or 'softmax', got {self.selection!r}", key=f"{key}.selection"
+            )
+        if self.exploration not in EXPLORATIONS:
+            raise ModelError(f"expected one of {', '.join(EXPLORATIONS)}, got {self.exploration!r}",
+                             key=f"{key}.exploration")
+        _number(self.epsilon, file=None, key=f"{key}.epsilon", minimum=0.0, maximum=1.0)
+        _number(self.tau, file=None, key=f"{key}.tau", minimum=0.0, strict=True)
+        _number(self.alpha, file=None, key=f"{key}.alpha", minimum=0.0, maximum=1.0)
+        _number(self.gamma, file=None, key=f"{key}.gamma", minimum=0.0, maximum=1.0)
+        _number(self.reward_scale, file=None, key=f"{key}.reward_scale", minimum=0.0, strict=True)
+        lo, hi = self.q_init
+        if _number(lo, file=None, key=f"{key}.q_init[0]") > _number(
+            hi, file=None, key=f"{key}.q_init[1]"
+        ):
+            raise ModelError("expected [low, high] with low <= high", key=f"{key}.q_init")
+
+    def to_mapping(self, circuit_names: Sequence[str] | None = None) -> dict[str, Any]:
+        """The ``[learner]`` table (``counts`` keyed by circuit name when names are given)."""
+        out: dict[str, Any] = {
+            "kind": self.kind,
+            "selection": self.selection,
+            "epsilon": self.epsilon,
+            **({} if self.exploration == "uniform" else {"exploration": self.exploration}),
+            "tau": self.tau,
+            "alpha": self.alpha,
+            "gamma": self.gamma,
+            "q_init": list(self.q_init),
+            "reward_scale": self.reward_scale,
+        }
+        if self.counts is not None:
+            if circuit_names is None:
+                out["counts"] = list(self.counts)
+            else:
+                out["counts"] = dict(zip(circuit_names, self.counts, strict=True))
+        if self.params:
+            out["params"] = copy.deepcopy(dict(self.params))
+        return out
 
 
 @runtime_checkable

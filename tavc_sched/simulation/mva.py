@@ -44,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 from tavc_sched._errors import ModelError, SolverError, TooLargeError
-from tavc_sched.simulation.scenario import read_toml
+from tavc_sched.model.kinds import read_toml
 
 KINDS = ("delay", "fcfs", "ld")
 METHODS = ("auto", "exact", "load-dependent", "schweitzer")

@@ -266,9 +266,9 @@ def q_trajectory_figure(log: Any, robots: Sequence[int], *, title: str = "") -> 
     >>> len(q_trajectory_figure(log, [0]).axes)
     1
     """
-    from tavc_sched.simulation.experiments import _pyplot
+    from tavc_sched._plot import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     names = _names(log)
     traj = q_trajectories(log, robots)
     fig, axes = plt.subplots(1, len(robots), figsize=(4.2 * len(robots), 3.4), squeeze=False)
@@ -297,9 +297,9 @@ def census_figure(census: dict[str, pd.DataFrame], *, title: str = "") -> Any:
     >>> len(census_figure({"base": c}).axes)
     1
     """
-    from tavc_sched.simulation.experiments import _pyplot
+    from tavc_sched._plot import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     bars, labels = [], []
     for run, frame in census.items():
         for at, sub in frame.groupby("time_h", sort=True):

@@ -15,13 +15,20 @@ from __future__ import annotations
 import copy
 import functools
 import importlib
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation._validate import (
+    _check_keys,
+    _integer,
+    _number,
+    _string,
+    _table,
+)
+from tavc_sched.simulation.learners import EXPLORATIONS, LearnerSpec, learner_kinds, validate_params
 from tavc_sched.simulation.limits import (
     MAX_ARENA_M,
     MAX_HOURS,
@@ -45,11 +52,6 @@ __all__ = [
     "EXPLORATIONS",
 ]
 
-#: The two readings of the paper's ε-greedy sentence (``docs/learning.md``): ``uniform``
-#: explores with probability ε, drawing the circuit uniformly from all circuits (Sutton and
-#: Barto); ``per-task`` gives *each* non-greedy circuit probability ε.
-EXPLORATIONS = ("uniform", "per-task")
-
 #: The kinds of events a scenario may schedule during a trial.
 EVENT_KINDS = ("remove_robot", "add_robot", "set_value")
 
@@ -61,65 +63,8 @@ _TOP_KEYS = frozenset(
 # --------------------------------------------------------------------------- validation helpers
 
 
-def _is_number(value: Any) -> bool:
-    # bool is an int subclass; a TOML `true` is never a speed.
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _number(
-    value: Any,
-    *,
-    file: str | None,
-    key: str,
-    minimum: float | None = None,
-    strict: bool = False,
-    maximum: float | None = None,
-) -> float:
-    """A finite float, optionally bounded below (``strict``: exclusive) and above."""
-    if not _is_number(value) or not math.isfinite(value):
-        raise ModelError(f"expected a finite number, got {value!r}", file=file, key=key)
-    value = float(value)
-    if minimum is not None:
-        if strict and value <= minimum:
-            raise ModelError(f"expected a number > {minimum:g}, got {value:g}", file=file, key=key)
-        if not strict and value < minimum:
-            raise ModelError(f"expected a number >= {minimum:g}, got {value:g}", file=file, key=key)
-    if maximum is not None and value > maximum:
-        raise ModelError(f"expected a number <= {maximum:g}, got {value:g}", file=file, key=key)
-    return value
-
-
-def _integer(value: Any, *, file: str | None, key: str, minimum: int = 0) -> int:
-    if not isinstance(value, int) or isinstance(value, bool):
-        raise ModelError(f"expected an integer, got {value!r}", file=file, key=key)
-    if value < minimum:
-        raise ModelError(f"expected an integer >= {minimum}, got {value}", file=file, key=key)
-    return int(value)
-
-
 def _speed(value: Any, *, file: str | None, key: str) -> float:
     return _number(value, file=file, key=key, minimum=SPEED_RANGE[0], maximum=SPEED_RANGE[1])
-
-
-def _string(value: Any, *, file: str | None, key: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise ModelError(f"expected a non-empty string, got {value!r}", file=file, key=key)
-    return value
-
-
-def _table(value: Any, *, file: str | None, key: str) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise ModelError(f"expected a table, got {type(value).__name__}", file=file, key=key)
-    return value
-
-
-def _check_keys(data: Mapping[str, Any], allowed: Sequence[str] | frozenset, *, file, key) -> None:
-    for name in data:
-        if name not in allowed:
-            where = f"{key}.{name}" if key else str(name)
-            raise ModelError(
-                f"unknown key; expected one of {', '.join(sorted(allowed))}", file=file, key=where
-            )
 
 
 def _point(value: Any, *, file: str | None, key: str, arena: Arena) -> tuple[float, float]:
@@ -177,70 +122,6 @@ class RobotSpec:
     def __post_init__(self) -> None:
         _string(self.name, file=None, key="robots.name")
         _speed(self.speed, file=None, key=f"robots.{self.name}.speed")
-
-
-@dataclass(frozen=True)
-class LearnerSpec:
-    """How robots choose circuits; see ``docs/learning.md``.
-
-    ``counts`` (kind ``fixed`` only) gives the hand-coded number of robots per circuit,
-    in circuit order. ``params`` holds options of plug-in learners (and of ``wolf-phc``).
-    """
-
-    kind: str = "q"
-    selection: str = "epsilon"
-    epsilon: float = 0.1
-    exploration: str = "uniform"
-    tau: float = 0.005
-    alpha: float = 0.1
-    gamma: float = 0.95
-    q_init: tuple[float, float] = (-0.1, 0.1)
-    reward_scale: float = 1e-3
-    counts: tuple[int, ...] | None = None
-    params: Mapping[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        key = "learner"
-        _string(self.kind, file=None, key=f"{key}.kind")
-        if self.selection not in ("epsilon", "softmax"):
-            raise ModelError(
-                f"expected 'epsilon' or 'softmax', got {self.selection!r}", key=f"{key}.selection"
-            )
-        if self.exploration not in EXPLORATIONS:
-            raise ModelError(f"expected one of {', '.join(EXPLORATIONS)}, got {self.exploration!r}",
-                             key=f"{key}.exploration")
-        _number(self.epsilon, file=None, key=f"{key}.epsilon", minimum=0.0, maximum=1.0)
-        _number(self.tau, file=None, key=f"{key}.tau", minimum=0.0, strict=True)
-        _number(self.alpha, file=None, key=f"{key}.alpha", minimum=0.0, maximum=1.0)
-        _number(self.gamma, file=None, key=f"{key}.gamma", minimum=0.0, maximum=1.0)
-        _number(self.reward_scale, file=None, key=f"{key}.reward_scale", minimum=0.0, strict=True)
-        lo, hi = self.q_init
-        if _number(lo, file=None, key=f"{key}.q_init[0]") > _number(
-            hi, file=None, key=f"{key}.q_init[1]"
-        ):
-            raise ModelError("expected [low, high] with low <= high", key=f"{key}.q_init")
-
-    def to_mapping(self, circuit_names: Sequence[str] | None = None) -> dict[str, Any]:
-        """The ``[learner]`` table (``counts`` keyed by circuit name when names are given)."""
-        out: dict[str, Any] = {
-            "kind": self.kind,
-            "selection": self.selection,
-            "epsilon": self.epsilon,
-            **({} if self.exploration == "uniform" else {"exploration": self.exploration}),
-            "tau": self.tau,
-            "alpha": self.alpha,
-            "gamma": self.gamma,
-            "q_init": list(self.q_init),
-            "reward_scale": self.reward_scale,
-        }
-        if self.counts is not None:
-            if circuit_names is None:
-                out["counts"] = list(self.counts)
-            else:
-                out["counts"] = dict(zip(circuit_names, self.counts, strict=True))
-        if self.params:
-            out["params"] = copy.deepcopy(dict(self.params))
-        return out
 
 
 @dataclass(frozen=True)
@@ -782,8 +663,6 @@ def _build_learner(raw: Any, *, file: str | None, circuits: Sequence[str]) -> Le
     _check_keys(raw, _LEARNER_KEYS, file=file, key="learner")
     d = LearnerSpec()
     kind = _string(raw.get("kind", d.kind), file=file, key="learner.kind")
-    from tavc_sched.simulation.learners import learner_kinds
-
     if kind not in learner_kinds():
         raise ModelError(
             f"unknown learner {kind!r}; expected one of {', '.join(learner_kinds())}",
@@ -835,8 +714,6 @@ def _build_learner(raw: Any, *, file: str | None, circuits: Sequence[str]) -> Le
         counts=counts,
         params=params,
     )
-    from tavc_sched.simulation.learners import validate_params
-
     validate_params(spec, file=file)
     return spec
 

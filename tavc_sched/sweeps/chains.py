@@ -36,13 +36,10 @@ import pandas as pd
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_text
 from tavc_sched._rng import child_seeds
+from tavc_sched.sweeps.spec import CHAIN_RUNS_OF, HORIZON_KEY, load_sweep
 
 __all__ = ["chain_runs", "chain_trial", "chain_table", "select_working_set", "chain_heatmaps",
            "working_set", "write_working_set", "CHAIN_RUNS_OF", "CENSUS_AT_H", "WORKING_SET_RULE"]
-
-#: The learning runs whose outcomes a chain records, by experiment.
-CHAIN_RUNS_OF = {"base": ("base",), "vacancy": ("base", "vacancy"),
-                 "no-vacancy": ("base", "vacancy", "no-vacancy")}
 
 #: When the dedicated-policy share is read (hours into the run).
 CENSUS_AT_H = 10.0
@@ -106,8 +103,6 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
     from tavc_sched.simulation.backends import get_backend
     from tavc_sched.simulation.experiments import RUNS, SCENARIO_DIR, run_seed, stable_window
     from tavc_sched.simulation.scenario import load_scenario
-    from tavc_sched.sweeps.spec import HORIZON_KEY
-
     run_backend = get_backend(backend)
     row: dict[str, Any] = {}
     ends: dict[str, Any] = {}
@@ -317,9 +312,9 @@ def chain_heatmaps(table: pd.DataFrame, x: str, y: str, facets: Sequence[str], *
     >>> len(chain_heatmaps(t, "g", "e", ["f"]).axes) >= 2
     True
     """
-    from tavc_sched.simulation.experiments import _pyplot
+    from tavc_sched._plot import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     panels = []
     if "base_predicted_pct" in table:
         panels.append(("base: 3:3 share (%)", "base_predicted_pct", "base_effect",
@@ -373,8 +368,6 @@ def chain_heatmaps(table: pd.DataFrame, x: str, y: str, facets: Sequence[str], *
 def _paper_value(scenario: Any, key: str) -> Any:
     """The base scenario's value of a dotted sweep key (learner keys from the spec; the
     training-horizon axis ``hours``: the scenario's own length, the paper's 10 h)."""
-    from tavc_sched.sweeps.spec import HORIZON_KEY
-
     if key == HORIZON_KEY:
         return float(scenario.hours)
     head, _, name = key.partition(".")
@@ -400,7 +393,6 @@ def working_set(sweep_file: str | Path, store: str | Path) -> dict[str, Any]:
     --------
     >>> working_set("models/sweeps/vacancy_chains.toml", "no-such-store")  # doctest: +SKIP
     """
-    from tavc_sched.sweeps.spec import load_sweep
     from tavc_sched.sweeps.store import ResultStore
 
     spec = load_sweep(sweep_file)
@@ -415,8 +407,6 @@ def working_set(sweep_file: str | Path, store: str | Path) -> dict[str, Any]:
     if row is None:
         raise ModelError(f"no point of {len(table)} has every claim and learning effect holding",
                          file=str(sweep_file))
-    from tavc_sched.sweeps.spec import HORIZON_KEY
-
     changed = {p: _plain_value(row[p]) for p in spec.parameters if row[p] != paper[p]}
     horizon = changed.pop(HORIZON_KEY, None)
     measured = {c: _plain_value(row[c]) for c in table.columns

@@ -75,6 +75,11 @@ __all__ = [
     "canonical_json",
 ]
 
+#: The learning runs whose outcomes an experiment sweep's chain records, by experiment
+#: (``[sweep] experiment``; :mod:`.chains` runs them).
+CHAIN_RUNS_OF = {"base": ("base",), "vacancy": ("base", "vacancy"),
+                 "no-vacancy": ("base", "vacancy", "no-vacancy")}
+
 #: What a sweep can record per trial (see :mod:`tavc_sched.sweeps.outcomes`).
 OUTCOMES = ("modal_state", "predicted_share", "state_time", "performance", "convergence")
 
@@ -497,8 +502,6 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
                           key="sweep.backend")
     experiment = head.get("experiment")
     if experiment is not None:
-        from tavc_sched.sweeps.chains import CHAIN_RUNS_OF
-
         if experiment not in CHAIN_RUNS_OF:
             raise _type_error(f"one of {', '.join(CHAIN_RUNS_OF)}", experiment, file=file,
                               key="sweep.experiment")

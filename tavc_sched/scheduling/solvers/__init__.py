@@ -163,7 +163,7 @@ def solve(
     >>> solve(model_path("teaching/idling.toml")).objective
     3.0
     """
-    from tavc_sched.model._check import as_problem
+    from tavc_sched.model.io import as_problem
 
     problem = as_problem(problem)
     if not isinstance(solver, str):

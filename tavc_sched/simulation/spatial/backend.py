@@ -27,7 +27,6 @@ import numpy as np
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, seed_record
 from tavc_sched.simulation._validate import check_seeds
-from tavc_sched.simulation.engine import breakdown_candidates, check_starts, trial_streams
 from tavc_sched.simulation.learners import Learner, dedicated_circuit, make_learner, observe_in
 from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import TrialLog, frame
@@ -36,6 +35,7 @@ from tavc_sched.simulation.spatial import kernel as K
 from tavc_sched.simulation.spatial.params import SpatialParams
 from tavc_sched.simulation.spatial.sensing import min_clearance
 from tavc_sched.simulation.spatial.world import World, place_robots
+from tavc_sched.simulation.trial import breakdown_candidates, check_starts, trial_streams
 
 __all__ = ["run_trials", "simulate", "SpatialTrial"]
 
