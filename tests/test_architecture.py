@@ -65,3 +65,11 @@ def test_no_import_circle():
     graph = import_graph()
     circles = [sorted(c) for c in nx.strongly_connected_components(graph) if len(c) > 1]
     assert circles == [], "import circles: " + "; ".join(" <-> ".join(c) for c in circles)
+
+
+def test_one_toml_reader():
+    # Every TOML file is read by model.kinds.read_toml, so a missing file, a directory,
+    # non-UTF-8 bytes and a syntax error get the same error naming the file everywhere.
+    readers = sorted(str(p.relative_to(ROOT.parent)) for p in ROOT.rglob("*.py")
+                     if "tomllib" in p.read_text(encoding="utf-8"))
+    assert readers == ["tavc_sched/model/kinds.py"]

@@ -445,14 +445,14 @@ def write_working_set(sweep_file: str | Path, store: str | Path, out: str | Path
     --------
     >>> write_working_set("models/sweeps/vacancy_chains.toml", "store", "w.toml")  # doctest: +SKIP
     """
-    import tomllib
-
     import tomli_w
+
+    from tavc_sched.model.kinds import read_toml
 
     data = working_set(sweep_file, store)
     out = Path(out)
     if out.is_file():
-        old = tomllib.loads(out.read_text(encoding="utf-8"))
+        old = read_toml(out)  # the one TOML reader: a damaged file is an error naming it
         if "softmax" in old:
             data["softmax"] = old["softmax"]
             data["parameters"]["softmax"] = old.get("parameters", {}).get("softmax", {})
