@@ -181,8 +181,10 @@ def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
     the run's shared pool while this process runs the others, whose trials take the
     remaining workers: a core that would wait for this process's analysis works on them.
     Their numbers do not depend on where they run (each check seeds its own streams).
+    If the worker is lost (a check here stopped the shared pool, which ends it too), the
+    checks it had not finished run here.
     """
-    from tavc_sched.simulation.runner import _abandon, _jobs, shared_executor
+    from tavc_sched.simulation.runner import _jobs, shared_executor
 
     results: dict[str, CheckResult] = {}
     for name in names:
@@ -194,41 +196,87 @@ def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
     aside = [n for n in pending if n in INDEPENDENT]
     if not aside or len(aside) == len(pending) or _jobs(ctx.jobs) < 2:
         aside = []
-    pool = shared_executor(ctx.jobs) if aside else None
-    future = None
+    worker = _Aside(ctx, aside, shared_executor(ctx.jobs) if aside else None, results, log)
     try:
-        if pool is not None:
-            # One process, its trials in it (jobs=1): the pool's other workers stay free
-            # for this process's trials.
-            future = pool.submit(_run_in_worker, replace(ctx, _cache={}, jobs=1), aside)
-            log(f"[{', '.join(n.removeprefix('check_') for n in aside)}] running in a worker ...")
-
-        def collect() -> None:
-            nonlocal future
-            if future is not None:
-                for name, result in zip(aside, _result(future), strict=True):
-                    results[name] = result
-                    log(_ended(result))
-                future = None
-
+        worker.start()
         for name in pending:
             if name in aside:
                 continue
             if set(WAITS_FOR.get(name, ())) & set(aside):
-                collect()
-            module = importlib.import_module(f"paper_checks.{name}")
-            log(f"[{module.NAME}] {module.TITLE} ...")
-            results[name] = _run_one(ctx, name)
-            log(_ended(results[name]))
-        collect()
+                worker.collect()
+            results[name] = _run_here(ctx, name, log)
+        worker.collect()
     except BaseException:
-        if future is not None and not future.done():
-            from tavc_sched.simulation._interrupt import sigint_ignored
-
-            with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
-                _abandon(pool, {future})
+        worker.abandon()
         raise
     return [results[n] for n in names]
+
+
+def _run_here(ctx: Context, name: str, log: Callable[[str], None]) -> CheckResult:
+    module = importlib.import_module(f"paper_checks.{name}")
+    log(f"[{module.NAME}] {module.TITLE} ...")
+    result = _run_one(ctx, name)
+    log(_ended(result))
+    return result
+
+
+class _Aside:
+    """The checks :func:`run_checks` runs in a worker: started, collected, or abandoned."""
+
+    def __init__(self, ctx: Context, names: Sequence[str], pool: Any,
+                 results: dict[str, CheckResult], log: Callable[[str], None]) -> None:
+        self.ctx, self.names, self.pool, self.results, self.log = ctx, list(names), pool, results, log
+        self.future: Any = None
+        self.pending = bool(self.names)  # submitted (or being submitted), not collected
+        self.since = time.time()
+
+    def start(self) -> None:
+        if not self.pending:
+            return
+        # One process, its trials in it (jobs=1): the pool's other workers stay free for
+        # this process's trials.
+        self.since = time.time()
+        self.future = self.pool.submit(_run_in_worker, replace(self.ctx, _cache={}, jobs=1),
+                                       self.names)
+        self.log(f"[{', '.join(n.removeprefix('check_') for n in self.names)}] running in a "
+                 "worker ...")
+
+    def collect(self) -> None:
+        """Wait for the worker's results; if the worker was lost, finish its checks here
+        (those it stored are loaded)."""
+        if not self.pending:
+            return
+        try:
+            done = _result(self.future)
+        except Exception:  # BrokenProcessPool: a check here stopped the shared pool
+            done = [self._finished(name) or _run_here(self.ctx, name, self.log)
+                    for name in self.names]
+        else:
+            for result in done:
+                self.log(_ended(result))
+        self.pending = False
+        self.results.update(zip(self.names, done, strict=True))
+
+    def _finished(self, name: str) -> CheckResult | None:
+        """The result the lost worker stored for ``name`` (``None``: it did not get there;
+        a result stored before it started, which ``--fresh`` set aside, does not count)."""
+        path = self.ctx.out / "checks" / name.removeprefix("check_") / "result.json"
+        if not path.is_file() or path.stat().st_mtime < self.since:
+            return None
+        return _stored(self.ctx, name, False)
+
+    def abandon(self) -> None:
+        """Stop the worker (interrupted or failed: its checks would run on for nobody)."""
+        if not self.pending:
+            return
+        from tavc_sched.simulation._interrupt import sigint_ignored
+        from tavc_sched.simulation.runner import _abandon
+
+        self.pending = False
+        with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
+            # Also when the future was never handed back: a Ctrl-C held back while the
+            # submission ran is raised as it ends, after the work was queued.
+            _abandon(self.pool, set() if self.future is None else {self.future})
 
 
 def _result(future: Any) -> Any:

@@ -103,9 +103,9 @@ def test_repeated_ctrl_c_at_random_moments_never_hangs_or_prints_a_traceback(tmp
 @pytest.mark.slow
 def test_reproduce_ctrl_c_keeps_finished_trials_and_the_rerun_resumes(tmp_path):
     out = tmp_path / "out"
-    # tables5_6 runs in a worker beside table1 (paper_checks.report.INDEPENDENT): the
-    # Ctrl-C reaches it mid-check, and it must end with the rest.
-    argv = ("reproduce", "--only", "table1", "tables5_6", "--quick", "--out", str(out),
+    # table4 runs in a worker beside table1 (paper_checks.report.INDEPENDENT), for about
+    # ten seconds: the Ctrl-C reaches it mid-check, and it must end with the rest.
+    argv = ("reproduce", "--only", "table1", "table4", "--quick", "--out", str(out),
             "--jobs", "2", "--quiet")
     within = "trials/*/*/"  # OUT/trials/<backend>/<settings>/runs/<run>/trial_NNNN
     cmd = Command(*argv)

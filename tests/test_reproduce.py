@@ -170,3 +170,62 @@ def test_a_check_that_waits_for_the_worker_runs_after_it(tmp_path, monkeypatch):
     assert [r.name for r in results] == names
     assert order == [("here", "check_table1"), ("worker", ("check_table4", "check_errata")),
                      ("here", "check_baselines")]
+
+
+def _fake_pool(monkeypatch, future):
+    class Pool:
+        def submit(self, fn, ctx, names):
+            return future(names) if callable(future) else future
+
+    pool = Pool()
+    monkeypatch.setattr("tavc_sched.simulation.runner.shared_executor", lambda jobs: pool)
+    return pool
+
+
+def test_a_lost_worker_s_checks_run_here(tmp_path, monkeypatch):
+    # A check here that stops the shared pool (run_trials does on any failure) ends the
+    # worker too: its checks must still be reported, not crash the reproduce.
+    from concurrent.futures.process import BrokenProcessPool
+
+    from paper_checks import report
+    from paper_checks._framework import CheckResult, Context
+
+    class Lost:
+        def done(self):
+            return True
+
+        def result(self):
+            raise BrokenProcessPool("a process in the pool was terminated abruptly")
+
+    _fake_pool(monkeypatch, Lost())
+    ran = []
+
+    def run_one(ctx, name):
+        ran.append(name)
+        return CheckResult(name, name, [])
+
+    monkeypatch.setattr(report, "_run_one", run_one)
+    ctx = Context(out=tmp_path, jobs=2, quiet=True)
+    names = ["check_table1", "check_table4", "check_errata"]
+    results = report.run_checks(ctx, names, log=lambda s: None)
+    assert [r.name for r in results] == names
+    assert ran == ["check_table1", "check_table4", "check_errata"]
+
+
+def test_a_ctrl_c_while_the_worker_is_handed_its_checks_stops_the_pool(tmp_path, monkeypatch):
+    # The pool holds Ctrl-C back while it starts a worker and raises it as submit ends,
+    # after the work was queued: the pool must be stopped even with no future in hand.
+    from paper_checks import report
+    from paper_checks._framework import Context
+
+    def interrupted(names):
+        raise KeyboardInterrupt
+
+    pool = _fake_pool(monkeypatch, interrupted)
+    stopped = []
+    monkeypatch.setattr("tavc_sched.simulation.runner._abandon",
+                        lambda p, futures: stopped.append(p))
+    ctx = Context(out=tmp_path, jobs=2, quiet=True)
+    with pytest.raises(KeyboardInterrupt):
+        report.run_checks(ctx, ["check_table1", "check_errata"], log=lambda s: None)
+    assert stopped == [pool]

@@ -205,16 +205,19 @@ class TrialLog:
             events=_until(self.events, "time_s", end),
             end_state={}, meta=meta)
 
-    def save(self, directory: str | os.PathLike[str]) -> None:
-        """Write the log to ``directory`` atomically (replacing an existing log there).
+    def save(self, directory: str | os.PathLike[str], *, replace: bool = True) -> None:
+        """Write the log to ``directory`` atomically.
 
-        The temporary directory is named ``.<name>.<pid>.*`` (:func:`temporary_owner`),
-        so a run cleaning up after a killed one leaves another live process's alone. Two
-        processes saving the same trial at once (two runs sharing a store) both succeed:
-        the later one finds the trial in place and drops its own copy.
+        An existing log there is replaced, or with ``replace=False`` kept (this copy is
+        dropped): what the trial runner does, so that two processes saving the same trial
+        at once (two runs sharing a store) leave one whole copy in place all along. The
+        temporary directory is named ``.<name>.<pid>.*`` (:func:`temporary_owner`), so a
+        run cleaning up after a killed one leaves another live process's alone.
         """
         target = Path(directory)
         target.parent.mkdir(parents=True, exist_ok=True)
+        if not replace and target.is_dir():
+            return
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.", dir=target.parent))
         try:
             import pyarrow.feather as feather
@@ -229,7 +232,7 @@ class TrialLog:
                     # Compact: json's C encoder (an indent takes the pure Python one).
                     json.dump(getattr(self, name), fh, default=_json_default,
                               separators=(",", ":"))
-            if target.exists():
+            if replace and target.exists():
                 # os.replace cannot overwrite a non-empty directory: move the old one
                 # aside first, so there is never a moment with a partial log at target.
                 old = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.old.",
@@ -296,9 +299,12 @@ def _to_arrow(df: pd.DataFrame, table: str) -> Any:
     import pyarrow as pa
 
     arrays = []
-    for col, dtype in COLUMNS[table].items():
+    extra = [c for c in df.columns if c not in COLUMNS[table]]
+    for col, dtype in [*COLUMNS[table].items(), *((c, None) for c in extra)]:
         values = df[col].to_numpy()
-        if dtype == "object":
+        if dtype is None:  # a column a caller added: kept, typed by Arrow
+            arrays.append(pa.array(values, from_pandas=True))
+        elif dtype == "object":
             # pandas' hash table codes text twice as fast as Arrow's dictionary_encode,
             # in the same order (first appearance); missing text is a null code.
             codes, uniques = pd.factorize(values)
@@ -307,7 +313,7 @@ def _to_arrow(df: pd.DataFrame, table: str) -> Any:
                 pa.array(uniques, type=pa.string(), from_pandas=True)))
         else:
             arrays.append(pa.array(np.asarray(values, dtype=dtype)))
-    return pa.Table.from_arrays(arrays, names=list(COLUMNS[table]))
+    return pa.Table.from_arrays(arrays, names=[*COLUMNS[table], *extra])
 
 
 def _text(column: Any) -> np.ndarray:
@@ -328,10 +334,14 @@ def _from_arrow(arrow: Any, table: str, path: Path) -> pd.DataFrame:
     data = {}
     for col, dtype in COLUMNS[table].items():
         column = arrow.column(col)
+        # A copy: Arrow's buffers are read-only, and a loaded log is the caller's to edit.
         values = (_text(column) if dtype == "object"
-                  else column.to_numpy().astype(dtype, copy=False))
+                  else np.array(column.to_numpy(), dtype=dtype))
         # An explicit dtype: pandas 3 would read an object array of text as ``str``.
         data[col] = pd.Series(values, dtype=dtype, copy=False)
+    for col in arrow.column_names:
+        if col not in COLUMNS[table]:  # a column a caller added
+            data[col] = arrow.column(col).to_pandas()
     return pd.DataFrame(data, copy=False)
 
 

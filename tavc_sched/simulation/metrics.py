@@ -621,8 +621,9 @@ def _summed_by_trial(windows: Sequence[_WindowKeys | None]) -> dict[int, tuple[n
 
     One pandas sum grouped by (trial, key) for every trial: a group holds the rows of
     one trial's key in the order that trial's own sum (:func:`_state_durations`) takes
-    them, so every total is the same, bit for bit (``tests/simulation/test_metrics.py``
-    checks it), and pandas' per-call cost is paid once instead of once per trial.
+    them, so every total is the same, bit for bit (``tests/simulation/
+    test_analysis_speed.py`` checks the distribution against each trial's own
+    state_time), and pandas' per-call cost is paid once instead of once per trial.
     """
     used = [(i, w) for i, w in enumerate(windows) if w is not None and len(w.keys)]
     if not used:

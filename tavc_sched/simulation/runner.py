@@ -226,7 +226,8 @@ def _run_task(task: _Task) -> tuple[int, Any]:
         kwargs["learner"] = task.learner
     [log] = backend.run_trials(task.scenario, [task.seed], **kwargs)
     if task.out is not None:
-        log.save(_trial_dir(task.out, task.index))  # atomic: temp dir + os.replace
+        # Atomic (temp dir + os.replace); a copy another run has just put there is kept.
+        log.save(_trial_dir(task.out, task.index), replace=False)
     return task.index, log
 
 
@@ -556,6 +557,11 @@ def run_trials(
                     f"trial {i} was run from a different start state; use another output "
                     "directory or delete it", file=str(path), key="starts")
             results[i] = TrialLog.load(path)
+            if record is None:
+                # Finished by a run killed before it wrote the record (the manifest is
+                # written at most every MANIFEST_EVERY_S): it ran in this directory, whose
+                # head matched, so from these starts; recorded now, checked from now on.
+                manifest["trials"][str(i)] = {"seed": seed_record(seeds[i]), "start_hash": want}
         _write_json_atomic(out_path / MANIFEST, manifest)
 
     pending = [

@@ -144,3 +144,23 @@ def test_a_trial_saved_by_two_processes_at_once_keeps_one_whole_copy(log, tmp_pa
     _move_in(late, target)
     assert {p.name: p.read_bytes() for p in target.iterdir()} == before
     assert sorted(os.listdir(tmp_path)) == ["trial_0000"]
+
+
+def test_a_loaded_log_is_the_caller_s_to_edit_and_keeps_added_columns(log, tmp_path):
+    # Arrow's buffers are read-only; a loaded log must not be. A column a caller added
+    # is kept, as the Parquet format kept it.
+    visits = log.visits.assign(extra=np.arange(len(log.visits), dtype=float))
+    TrialLog(log.robots, visits, log.traversals, log.q_snapshots, log.events,
+             end_state=log.end_state, meta=log.meta).save(tmp_path / "t")
+    back = TrialLog.load(tmp_path / "t")
+    back.traversals.loc[0, "reward"] = 0.0
+    back.visits.iloc[0, 0] = -1.0
+    assert back.traversals.loc[0, "reward"] == 0.0
+    assert back.visits["extra"].tolist() == list(range(len(log.visits)))
+
+
+def test_save_without_replace_keeps_the_log_in_place(log, tmp_path):
+    TrialLog.empty(meta={"n": 1}).save(tmp_path / "t")
+    log.save(tmp_path / "t", replace=False)
+    assert TrialLog.load(tmp_path / "t").meta == {"n": 1}
+    assert os.listdir(tmp_path) == ["t"]

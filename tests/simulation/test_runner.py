@@ -205,3 +205,17 @@ def test_cleaning_up_leaves_a_live_process_s_temporary_trial_alone(tmp_path, sce
         d.mkdir()
     runner.run_trials(scenario, trials=1, jobs=1, out=out, progress=False)
     assert live.is_dir() and not stale.exists() and not old_style.exists()
+
+
+def test_a_trial_whose_record_a_killed_run_never_wrote_is_recorded_on_resume(tmp_path, scenario):
+    # The manifest is written at most every MANIFEST_EVERY_S: a run killed in between
+    # leaves finished trials without a record. The resume loads them and records them,
+    # so the start-state check covers them from then on.
+    out = tmp_path / "run"
+    runner.run_trials(scenario, trials=2, jobs=1, out=out, progress=False)
+    manifest = json.loads((out / runner.MANIFEST).read_text())
+    recorded = dict(manifest["trials"])
+    del manifest["trials"]["1"]
+    (out / runner.MANIFEST).write_text(json.dumps(manifest))
+    runner.run_trials(scenario, trials=2, jobs=1, out=out, progress=False)
+    assert json.loads((out / runner.MANIFEST).read_text())["trials"] == recorded
