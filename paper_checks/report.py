@@ -382,7 +382,7 @@ def _anchor(title: str) -> str:
 
 def _header(ctx: Context, results: Sequence[CheckResult], total_s: float) -> list[str]:
     import tavc_sched
-    from tavc_sched.simulation.runner import git_output
+    from tavc_sched._provenance import git_output
 
     commit = git_output("rev-parse", "--short", "HEAD", cwd=Path(__file__).parent) or "none"
     dirty = " (with uncommitted changes)" if git_output(

@@ -19,12 +19,10 @@ the same index ``i``.
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata
 import json
 import multiprocessing
 import os
 import shutil
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -35,9 +33,9 @@ from typing import Any, TextIO
 
 import numpy as np
 
-import tavc_sched
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_json
+from tavc_sched._provenance import code_version
 from tavc_sched._rng import as_seed_sequence, child_seeds, seed_record
 from tavc_sched.simulation._interrupt import (
     ignore_sigint,
@@ -100,34 +98,6 @@ def _state_hash(start: Any) -> str | None:
     if start is None:
         return None
     return hashlib.sha256(_canonical(start).encode()).hexdigest()[:16]
-
-
-def package_version() -> str:
-    """The installed ``tavc-sched`` distribution's version (``"unknown"`` if none)."""
-    try:
-        return importlib.metadata.version("tavc-sched")
-    except importlib.metadata.PackageNotFoundError:
-        return "unknown"
-
-
-def git_output(*args: str, cwd: Path) -> str:
-    """Stripped output of ``git args...`` run in ``cwd`` (``""`` if git fails)."""
-    try:
-        return subprocess.run(
-            ["git", *args], cwd=cwd, capture_output=True, text=True, timeout=5, check=False,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return ""
-
-
-def _code_version() -> str:
-    # A stale editable install can import the package as a namespace (no __version__);
-    # the installed distribution's metadata still knows the version.
-    version = getattr(tavc_sched, "__version__", None)
-    if version is None:
-        version = package_version()
-    rev = git_output("rev-parse", "--short", "HEAD", cwd=Path(__file__).parent)
-    return f"{version}+{rev}" if rev else version
 
 
 # --------------------------------------------------------------------------------------
@@ -404,7 +374,7 @@ def _open_manifest(out: Path, head: dict[str, Any]) -> dict[str, Any]:
                 )
         old.setdefault("trials", {})
         return old
-    return {**head, "code_version": _code_version(), "trials": {}}
+    return {**head, "code_version": code_version(), "trials": {}}
 
 
 def _clean_temporaries(out: Path) -> None:

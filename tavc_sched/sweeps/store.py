@@ -38,8 +38,8 @@ import pyarrow.parquet as pq
 
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_json
-from tavc_sched.simulation.runner import git_output, scenario_hash
-from tavc_sched.simulation.runner import package_version as _package_version
+from tavc_sched._provenance import code_version
+from tavc_sched.simulation.runner import scenario_hash
 from tavc_sched.sweeps.spec import SweepSpec, canonical_json
 
 __all__ = ["ResultStore", "MANIFEST", "TIMING_COLUMNS", "code_version", "load_results",
@@ -52,21 +52,6 @@ MANIFEST = "manifest.json"
 TIMING_COLUMNS = ("elapsed_s", "worker", "finished_at")
 _FORMAT = 1
 _KIND = "tavc-sweep"
-
-
-def code_version() -> str:
-    """Package version plus the git commit (``+dirty`` with uncommitted changes), if any.
-
-    Examples
-    --------
-    >>> code_version().startswith(_package_version())
-    True
-    """
-    # The package's own directory, not the working directory: the commit of the code.
-    rev = git_output("describe", "--always", "--dirty", "--abbrev=12",
-                     cwd=Path(__file__).resolve().parent)
-    version = _package_version()
-    return f"{version}+{rev}" if rev else version
 
 
 def _now() -> str:
