@@ -61,14 +61,13 @@ def test_building_a_commands_parser_imports_nothing_heavy(command):
 
 
 def test_spelled_out_choices_match_the_libraries():
-    # The parsers spell these out so as not to import the libraries that define them.
-    from tavc_sched.cli import _args
+    # The mva parser spells its methods out so as not to import numpy's MVA module. (The
+    # backend names come from the library's registry itself, which the parser-building
+    # tests above keep light.)
     from tavc_sched.cli.mva import METHODS as CLI_METHODS
-    from tavc_sched.simulation.backends import BACKENDS
     from tavc_sched.simulation.mva import METHODS
 
     assert CLI_METHODS == METHODS
-    assert _args.BACKEND_NAMES == tuple(BACKENDS)
 
 
 def test_the_benchmark_script_runs():

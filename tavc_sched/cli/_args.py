@@ -24,6 +24,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+from tavc_sched.simulation.backends import BACKENDS
+
 __all__ = [
     "BACKEND_NAMES",
     "IMAGE_EXTENSIONS",
@@ -56,9 +58,9 @@ IMAGE_EXTENSIONS = (
     "tiff", "webp",
 )
 
-#: Simulation backends (``tavc_sched.simulation.backends.BACKENDS``, spelled out so that
-#: building the parser does not import the simulator; tests/test_cli_startup.py checks).
-BACKEND_NAMES = ("queueing", "spatial")
+#: Simulation backends, from the library's registry (which imports no simulator:
+#: tests/test_cli_startup.py checks that building a parser stays light).
+BACKEND_NAMES = tuple(BACKENDS)
 
 #: The one rule for ``--jobs`` in every command, quoted in each command's help.
 JOBS_HELP = ("worker processes, a positive integer (default: one per core; 1 runs in "

@@ -12,12 +12,15 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from tavc_sched._errors import ModelError, SolverError
-from tavc_sched._rng import RngLike
-from tavc_sched.simulation.log import TrialLog
-from tavc_sched.simulation.scenario import LearnerSpec, Scenario
+
+if TYPE_CHECKING:  # the protocol's types only: the registry itself imports no simulator,
+    # so the command line reads its names (cli._args.BACKEND_NAMES) for free.
+    from tavc_sched._rng import RngLike
+    from tavc_sched.simulation.log import TrialLog
+    from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 
 __all__ = ["Backend", "BACKENDS", "get_backend"]
 
