@@ -19,11 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import pandas as pd
-
 from tavc_sched.model import model_path
 from tavc_sched.simulation.engine import simulate
-from tavc_sched.simulation.log import _TABLES, TrialLog, _normalise
+from tavc_sched.simulation.log import _TABLES, TrialLog
 from tavc_sched.simulation.scenario import load_scenario
 
 
@@ -33,13 +31,6 @@ def _save_parquet(log: TrialLog, d: Path) -> None:
         getattr(log, name).to_parquet(d / f"{name}.parquet", index=False)
     for name in ("end_state", "meta"):
         (d / f"{name}.json").write_text(json.dumps(getattr(log, name)), encoding="utf-8")
-
-
-def _load_parquet(d: Path) -> None:
-    for name in _TABLES:
-        _normalise(pd.read_parquet(d / f"{name}.parquet"), name)
-    for name in ("end_state", "meta"):
-        json.loads((d / f"{name}.json").read_text(encoding="utf-8"))
 
 
 def _median_ms(fn, repeat: int) -> float:
@@ -56,7 +47,7 @@ def _row(log: TrialLog, hours: float, root: Path, repeat: int) -> None:
     sa = _median_ms(lambda i: log.save(root / f"a{i}"), repeat)
     sp = _median_ms(lambda i: _save_parquet(log, root / f"p{i}"), repeat)
     la = _median_ms(lambda i: TrialLog.load(root / f"a{i}"), repeat)
-    lp = _median_ms(lambda i: _load_parquet(root / f"p{i}"), repeat)
+    lp = _median_ms(lambda i: TrialLog.load(root / f"p{i}"), repeat)  # its Parquet path
     print(f"{hours:>6g} {rows:>7} {sa:>9.1f}ms {sp:>11.1f}ms {sp / sa:>5.1f}x "
           f"{la:>9.1f}ms {lp:>11.1f}ms {lp / la:>5.1f}x")
 

@@ -228,7 +228,7 @@ class _Aside:
         self.ctx, self.names, self.pool, self.results, self.log = ctx, list(names), pool, results, log
         self.future: Any = None
         self.pending = bool(self.names)  # submitted (or being submitted), not collected
-        self.since = time.time()
+        self.since = 0.0  # when the worker was handed its checks
 
     def start(self) -> None:
         if not self.pending:

@@ -33,7 +33,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -237,10 +237,7 @@ class TrialLog:
                 # aside first, so there is never a moment with a partial log at target.
                 old = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.old.",
                                             dir=target.parent))
-                try:
-                    os.replace(target, old / "log")
-                except FileNotFoundError:  # another process moved it aside meanwhile
-                    pass
+                os.replace(target, old / "log")
                 _move_in(tmp, target)
                 shutil.rmtree(old, ignore_errors=True)
             else:
@@ -327,10 +324,14 @@ def _text(column: Any) -> np.ndarray:
     return np.array(array.to_pylist(), dtype=object)
 
 
-def _from_arrow(arrow: Any, table: str, path: Path) -> pd.DataFrame:
-    missing = [c for c in COLUMNS[table] if c not in arrow.column_names]
+def _require_columns(names: Sequence[str], table: str, path: Path) -> None:
+    missing = [c for c in COLUMNS[table] if c not in names]
     if missing:
         raise ModelError(f"missing columns {missing}", file=str(path))
+
+
+def _from_arrow(arrow: Any, table: str, path: Path) -> pd.DataFrame:
+    _require_columns(arrow.column_names, table, path)
     data = {}
     for col, dtype in COLUMNS[table].items():
         column = arrow.column(col)
@@ -357,9 +358,7 @@ def _read_table(src: Path, table: str) -> pd.DataFrame:
             df = pd.read_parquet(legacy)
         except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
             raise _unreadable(legacy, src, exc) from None
-        missing = [c for c in COLUMNS[table] if c not in df.columns]
-        if missing:
-            raise ModelError(f"missing columns {missing}", file=str(legacy))
+        _require_columns(list(df.columns), table, legacy)
         return _normalise(df, table)
     if not path.is_file():
         raise ModelError("missing table of a trial log", file=str(path))

@@ -690,6 +690,17 @@ def possible_states(presents: Iterable[str], space: StateSpace,
                                        [int(x) for x in s.split(":")]))
 
 
+def _state_shares(times: Mapping[str, float], presents: Sequence[str], space: StateSpace
+                  ) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Every state possible for ``presents``, its seconds (``times``, label -> s) and its
+    share of the window in percent (NaN when the window holds no defined time)."""
+    labels = possible_states(presents, space, observed=times.keys())
+    time_s = np.array([float(times.get(label, 0.0)) for label in labels])
+    total = time_s.sum()
+    share = 100.0 * time_s / total if total > 0 else np.full(len(labels), np.nan)
+    return labels, time_s, share
+
+
 def state_time(
     log: Any,
     *,
@@ -724,10 +735,7 @@ def state_time(
     """
     space = state_space(log, by, circuit)
     times, undefined_s, presents = _state_durations(log, space, start_h, end_h)
-    labels = possible_states(presents, space, observed=times.index)
-    time_s = np.array([float(times.get(label, 0.0)) for label in labels])
-    total = time_s.sum()
-    share = 100.0 * time_s / total if total > 0 else np.full(len(labels), np.nan)
+    labels, time_s, share = _state_shares(times, presents, space)
     out = pd.DataFrame({"state": labels, "time_s": time_s, "share_pct": share})
     out.attrs["undefined_s"] = undefined_s
     out.attrs["by"] = space.by
@@ -779,11 +787,8 @@ def state_time_distribution(
         times = {} if w is None else dict(zip(_digits(keys, w.base, w.width), seconds.tolist(),
                                               strict=True))
         presents = [] if w is None else _digits(w.present, w.base, w.present_width)
-        labels = possible_states(presents, space, observed=list(times))
-        time_s = np.array([float(times.get(label, 0.0)) for label in labels])
-        total = time_s.sum()
-        share = 100.0 * time_s / total if total > 0 else np.full(len(labels), np.nan)
-        trials.append((labels, time_s, share, w.undefined_s if w is not None else 0.0))
+        trials.append((*_state_shares(times, presents, space),
+                       w.undefined_s if w is not None else 0.0))
     order = list(dict.fromkeys(label for labels, *_ in trials for label in labels))
 
     def key(label: str) -> tuple:

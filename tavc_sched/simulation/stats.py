@@ -187,6 +187,15 @@ def _wide(distribution: pd.DataFrame) -> pd.DataFrame:
     return wide.reindex(columns=order)
 
 
+def _aligned(a: pd.DataFrame, b: pd.DataFrame) -> tuple[list[str], pd.DataFrame, pd.DataFrame]:
+    """Both distributions wide (trial x state) over the union of their states, a state
+    missing from one side at 0 %."""
+    wa, wb = _wide(a), _wide(b)
+    states = list(wa.columns) + [s for s in wb.columns if s not in wa.columns]
+    return (states, wa.reindex(columns=states, fill_value=0.0).fillna(0.0),
+            wb.reindex(columns=states, fill_value=0.0).fillna(0.0))
+
+
 def compare_states(
     a: pd.DataFrame,
     b: pd.DataFrame,
@@ -211,10 +220,7 @@ def compare_states(
     >>> compare_states(a, b)["verdict"].tolist()
     ['a < b', 'a > b']
     """
-    wa, wb = _wide(a), _wide(b)
-    states = list(wa.columns) + [s for s in wb.columns if s not in wa.columns]
-    wa = wa.reindex(columns=states, fill_value=0.0).fillna(0.0)
-    wb = wb.reindex(columns=states, fill_value=0.0).fillna(0.0)
+    states, wa, wb = _aligned(a, b)
     frames = [
         two_sample_test(wa[s], wb[s], equal_var=equal_var, alternative=alternative,
                         alpha=alpha, names=names, state=s)
@@ -257,12 +263,9 @@ def compare_states_paired(
     [0.125, 1.0]
     """
     _check(alpha, alternative)
-    wa, wb = _wide(a), _wide(b)
+    states, wa, wb = _aligned(a, b)
     if list(wa.index) != list(wb.index):
         raise ModelError(f"paired distributions need the same trials ({len(wa)} vs {len(wb)})")
-    states = list(wa.columns) + [s for s in wb.columns if s not in wa.columns]
-    wa = wa.reindex(columns=states, fill_value=0.0).fillna(0.0)
-    wb = wb.reindex(columns=states, fill_value=0.0).fillna(0.0)
     rows = []
     for s in states:
         x, y = wa[s].to_numpy(float), wb[s].to_numpy(float)
