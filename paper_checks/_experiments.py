@@ -91,16 +91,14 @@ def _horizon_ratio(parameters: str, name: str) -> float:
     """
     from tavc_sched.simulation.experiments import (
         EXPERIMENTS,
-        RUNS,
-        SCENARIO_DIR,
         _load,
         parameter_overrides,
     )
 
     spec = EXPERIMENTS[name]
-    if not RUNS[spec.main].learns:
+    if not spec.run(spec.main).learns:
         return 1.0
-    scenario = _load(spec.main, SCENARIO_DIR, {})
+    scenario = _load(spec, spec.main, {})
     h = parameter_overrides(parameters)["horizon"].get(scenario.learner.selection)
     return 1.0 if h is None else float(h) / float(scenario.hours)
 
@@ -202,13 +200,12 @@ def curve_horizons(ctx: Context, name: str) -> tuple[float, ...]:
     from tavc_sched.simulation.curves import DEFAULT_HORIZONS
     from tavc_sched.simulation.experiments import (
         EXPERIMENTS,
-        SCENARIO_DIR,
         _load,
         parameter_overrides,
     )
 
     spec = EXPERIMENTS[name]
-    scenario = _load(spec.main, SCENARIO_DIR, {})
+    scenario = _load(spec, spec.main, {})
     extra = {float(scenario.hours)}
     try:
         horizon = parameter_overrides("paper-horizon")["horizon"]
@@ -395,9 +392,10 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
         tables["base_end_structure"] = c.structure
     tables["convergence_fixed_vs_measured"] = c.convergence
     claims += curve_claims(source, c)
-    from tavc_sched.simulation.experiments import EXPERIMENTS, SCENARIO_DIR, _load
+    from tavc_sched.simulation.experiments import EXPERIMENTS, _load
 
-    selection = _load(EXPERIMENTS[experiment_name].main, SCENARIO_DIR, {}).learner.selection
+    spec = EXPERIMENTS[experiment_name]
+    selection = _load(spec, spec.main, {}).learner.selection
     chosen = parameter_sets(ctx, extra_seeds, sets, calibration=selection == "softmax",
                             selection=selection)
     for skipped in sorted(set(sets) - {p for _, p, _ in chosen}):

@@ -46,6 +46,7 @@ COUNT_BASED = [f for f in PROBLEMS if LOADED[f].interaction.kind == "count"]
 SCENARIOS = _of_kind("scenario")
 NETWORKS = _of_kind("network")
 SWEEPS = _of_kind("sweep")
+EXPERIMENT_FILES = _of_kind("experiment")
 
 
 def _run(argv: list[str], capsys) -> None:
@@ -58,9 +59,9 @@ def _run(argv: list[str], capsys) -> None:
 def test_the_matrix_covers_every_shipped_file():
     # Every file is read by at least one command besides validate; kinds are not empty.
     covered = set(PROBLEMS) | set(SCENARIOS) | set(NETWORKS) | set(SWEEPS) | set(
-        _of_kind("parameters"))
+        _of_kind("parameters")) | set(EXPERIMENT_FILES)
     assert covered == set(FILES)
-    assert SCHEDULES and COUNT_BASED and SCENARIOS and NETWORKS and SWEEPS
+    assert SCHEDULES and COUNT_BASED and SCENARIOS and NETWORKS and SWEEPS and EXPERIMENT_FILES
 
 
 @pytest.mark.parametrize("path", FILES, ids=_rel)
@@ -125,6 +126,11 @@ def test_calibrate(path, capsys):
 @pytest.mark.parametrize("name", experiment_names())
 def test_experiment(name, capsys):
     _run(["experiment", name, "--trials", "2", "--hours", "0.2"], capsys)
+
+
+@pytest.mark.parametrize("path", EXPERIMENT_FILES, ids=_rel)
+def test_experiment_file(path, capsys):
+    _run(["experiment", str(path), "--trials", "2", "--hours", "0.2"], capsys)
 
 
 @pytest.mark.slow

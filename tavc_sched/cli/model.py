@@ -92,9 +92,21 @@ def _parameters_summary(path: str) -> dict[str, Any]:
     return {"overrides": sets, "_text": f"parameter set: {text}"}
 
 
+def _experiment_summary(path: str) -> dict[str, Any]:
+    from tavc_sched.simulation.experiment_spec import load_experiment
+
+    spec = load_experiment(path)
+    return {"name": spec.name, "runs": list(spec.runs), "main": spec.main,
+            "control": spec.control, "trials": spec.trials, "predicted": spec.predicted,
+            "claims": [c.kind for c in spec.claims],
+            "_text": f"experiment {spec.name!r}: {_n(len(spec.own_runs), 'run')} (and "
+                     f"{_n(len(spec.runs) - len(spec.own_runs), 'frozen twin')}), "
+                     f"{_n(spec.trials, 'trial')}, {_n(len(spec.claims), 'claim')}"}
+
+
 _SUMMARY = {"problem": _problem_summary, "scenario": _scenario_summary,
             "network": _network_summary, "sweep": _sweep_summary,
-            "parameters": _parameters_summary}
+            "parameters": _parameters_summary, "experiment": _experiment_summary}
 
 
 def _validate(args: argparse.Namespace) -> int:

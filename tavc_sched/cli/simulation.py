@@ -57,7 +57,8 @@ def register(subparsers: Any) -> None:
         "experiment", help="run one of the paper's experiments",
         description="Run one of the paper's experiments with its controls and statistics; "
                     "NAME 'list' lists them.")
-    e.add_argument("name", help="experiment name, or 'list'")
+    e.add_argument("name", help="experiment name, an experiment file (models/experiments/"
+                                "*.toml is the format), or 'list'")
     _common(e)
     e.add_argument("--parameters", choices=PARAMETER_SETS, default="paper",
                    help="the learners' parameters: the paper's as printed (default), "
@@ -127,6 +128,7 @@ def _footer(summary: dict[str, Any]) -> str:
 
 @interruptible(_kept)
 def _experiment(args: argparse.Namespace) -> int:
+    from tavc_sched.simulation.experiment_spec import experiment_spec
     from tavc_sched.simulation.experiments import EXPERIMENTS, run_experiment
 
     if args.name == "list":
@@ -145,12 +147,13 @@ def _experiment(args: argparse.Namespace) -> int:
         from tavc_sched._errors import ModelError
 
         raise ModelError("--horizons goes with --curve", key="--horizons")
-    result = run_experiment(args.name, backend=args.backend, trials=args.trials,
+    spec = experiment_spec(args.name)  # a name or a file: errors name the file and key
+    result = run_experiment(spec, backend=args.backend, trials=args.trials,
                             hours=args.hours, jobs=args.jobs, out=args.out,
                             progress=_progress(args), parameters=args.parameters,
                             seed=args.seed)
     if args.out is not None:
-        result.save(Path(args.out) / args.name)
+        result.save(Path(args.out) / spec.name)
     else:
         print("tavc experiment: results not stored: add --out DIR to keep them and to resume",
               file=sys.stderr)
@@ -188,7 +191,7 @@ def _experiment(args: argparse.Namespace) -> int:
     checks["holds"] = checks["holds"].map({True: "yes", False: "NO"})
     print(checks.to_string(index=False))
     if args.out is not None:
-        print(f"\ntables and figures in {Path(args.out) / args.name}", file=sys.stderr)
+        print(f"\ntables and figures in {Path(args.out) / spec.name}", file=sys.stderr)
     return 0
 
 
@@ -196,17 +199,19 @@ def _curve(args: argparse.Namespace) -> int:
     """``tavc experiment NAME --curve``: the learning curve, printed and (with --out) written."""
     from tavc_sched._errors import ModelError
     from tavc_sched.simulation.curves import learning_curve
+    from tavc_sched.simulation.experiment_spec import experiment_spec
 
+    spec = experiment_spec(args.name)
     if args.hours is not None:
         raise ModelError("--curve runs several horizons: give them with --horizons, not --hours",
                          key="--hours")
     curve = learning_curve(
-        args.name, horizons=args.horizons, parameters=args.parameters, seed=args.seed,
+        spec, horizons=args.horizons, parameters=args.parameters, seed=args.seed,
         trials=args.trials, backend=args.backend, jobs=args.jobs,
-        out=None if args.out is None else Path(args.out) / "curve-runs" / args.name,
+        out=None if args.out is None else Path(args.out) / "curve-runs" / spec.name,
         progress=_progress(args))
     if args.out is not None:
-        written = curve.save(Path(args.out) / args.name / "curve")
+        written = curve.save(Path(args.out) / spec.name / "curve")
         print(f"tavc experiment: curve tables and figure in {written[0].parent}", file=sys.stderr)
     else:
         print("tavc experiment: curve not stored: add --out DIR to write its CSV, JSON and "

@@ -20,10 +20,11 @@ from tavc_sched._errors import ModelError
 
 __all__ = ["KINDS", "FileKind", "file_kind", "kind_of_mapping", "read_toml", "problem_uses"]
 
-FileKind = Literal["problem", "scenario", "network", "sweep", "parameters"]
+FileKind = Literal["problem", "scenario", "network", "sweep", "parameters", "experiment"]
 
 #: The kinds of file, and the top-level tables that mark each (first match wins).
 KINDS: dict[str, tuple[str, ...]] = {
+    "experiment": ("experiment", "claims"),
     "parameters": ("parameters", "epsilon", "softmax"),
     "sweep": ("sweep", "grid", "sample", "set", "convergence"),
     "network": ("network", "stations"),

@@ -231,31 +231,32 @@ def _breakdown_rules(logs: Sequence[Any]) -> dict[str, int]:
 
 def _control_logs(spec: Any, *, horizons: Sequence[float], trials: int, backend: str,
                   seed: int | None, jobs: int | None, out: Path | None, progress: Any,
-                  executor: Any, scenario_dir: Path,
+                  executor: Any, scenario_dir: Path | None,
                   cache: dict[tuple, list[Any]]) -> dict[str, list[Any]]:
     """The controls (random, hand-coded) run once at the longest horizon (module docstring).
 
     ``cache`` shares them between the curves of one process (the vacancy and no-vacancy
     curves have base-random in common).
     """
-    from tavc_sched.simulation.experiments import RUNS, _load, run_seed
+    from tavc_sched.simulation.experiments import _load, run_seed
     from tavc_sched.simulation.runner import run_trials
 
     short, long_h = min(horizons), max(horizons)
-    controls = [r for r in spec.runs if RUNS[r].role in ("random", "hand-coded")]
+    controls = [r for r in spec.runs if spec.run(r).role in ("random", "hand-coded")]
     done: dict[str, list[Any]] = {}      # each control at the longest horizon
     ends: dict[str, list[Any]] = {}      # dependencies at the shortest horizon
     for run in controls:
-        key = ("curve-control", run, short, long_h, trials, backend, seed, str(scenario_dir))
+        key = ("curve-control", run, short, long_h, trials, backend, seed,
+               str(spec.scenario_path(run, scenario_dir)))
         if key in cache:
             done[run] = cache[key]
             continue
-        scenario = _load(run, scenario_dir, {})
-        dep = RUNS[run].depends_on
+        scenario = _load(spec, run, {}, scenario_dir)
+        dep = spec.run(run).depends_on
         starts = None
         if dep is not None:
             if dep not in ends:
-                dep_sc = _load(dep, scenario_dir, {})
+                dep_sc = _load(spec, dep, {}, scenario_dir)
                 ends[dep] = run_trials(
                     dep_sc, trials=trials, seed=run_seed(dep_sc, seed), backend=backend,
                     hours=short, jobs=jobs, progress=progress, label=f"{dep} ({short:g} h)",
@@ -272,7 +273,7 @@ def _control_logs(spec: Any, *, horizons: Sequence[float], trials: int, backend:
 
 
 def learning_curve(
-    name: str,
+    name: str | os.PathLike[str] | Any,
     *,
     horizons: Sequence[float] | None = None,
     parameters: str | Mapping[str, Mapping[str, Any]] = "paper",
@@ -291,7 +292,8 @@ def learning_curve(
     Parameters
     ----------
     name
-        An experiment (:func:`experiments.experiment_names`) whose main run learns.
+        An experiment whose main run learns: a name (:func:`experiments.experiment_names`),
+        an experiment file or an :class:`~.experiment_spec.ExperimentSpec`.
     horizons
         Trial lengths in hours (default :data:`DEFAULT_HORIZONS`).
     parameters, seed, trials, backend, jobs, progress, cache, executor, scenario_dir
@@ -307,28 +309,23 @@ def learning_curve(
     ([0.5, 1.0], ['claim', 'onset_h', 'holds_at_h'])
     """
     from tavc_sched.simulation.convergence import measured_convergence
+    from tavc_sched.simulation.experiment_spec import experiment_spec
     from tavc_sched.simulation.experiments import (
         EXPERIMENTS,
-        RUNS,
-        SCENARIO_DIR,
         _load,
         _perf,
         _share,
-        experiment_names,
         frozen_name,
         run_experiment,
     )
     from tavc_sched.simulation.stats import modal_margin
 
-    if name not in EXPERIMENTS:
-        raise ModelError(f"unknown experiment {name!r}; expected one of "
-                         f"{', '.join(experiment_names())}", key="experiment")
-    spec = EXPERIMENTS[name]
-    if not RUNS[spec.main].learns:
-        raise ModelError(f"experiment {name!r} has no learning run to draw a curve of",
+    spec = experiment_spec(name)
+    if not spec.run(spec.main).learns:
+        raise ModelError(f"experiment {spec.name!r} has no learning run to draw a curve of",
                          key="experiment")
-    sdir = SCENARIO_DIR if scenario_dir is None else Path(scenario_dir)
-    main_scenario = _load(spec.main, sdir, {})
+    sdir = None if scenario_dir is None else Path(scenario_dir)
+    main_scenario = _load(spec, spec.main, {}, sdir)
     if horizons is None:
         horizons = sorted({*DEFAULT_HORIZONS, float(main_scenario.hours)})
     hs = _check_horizons(horizons)
@@ -344,7 +341,7 @@ def learning_curve(
     for h in hs:
         premade = {run: [log.truncated(h) for log in logs] for run, logs in controls.items()}
         result = run_experiment(
-            name, backend=backend, trials=n_trials,
+            spec, backend=backend, trials=n_trials,
             hours=None if h == float(main_scenario.hours) else h, jobs=jobs,
             out=None if out_path is None else out_path / f"h{h:g}", progress=progress,
             scenario_dir=sdir, cache=cache, executor=executor, parameters=parameters,
@@ -352,7 +349,7 @@ def learning_curve(
         results[h] = result
         dists = {run: result.state_time[result.state_time["run"] == run] for run in result.logs}
         for run in (spec.main, twin, spec.control):
-            role = RUNS[run].role
+            role = spec.run(run).role
             quantities = {"performance": _perf(result.performance, run)}
             if spec.predicted is not None:
                 quantities["predicted_share"] = _share(dists[run], spec.predicted)
@@ -377,9 +374,11 @@ def learning_curve(
                                "quantity": "predicted_share", "mean": mean, "sd": sd,
                                "n": n_trials, "lo": lo, "hi": hi, "state": m["runner_up"]})
         claims.append(result.checks.assign(horizon_h=h))
-        dep = RUNS[spec.main].depends_on
+        dep = spec.run(spec.main).depends_on
         if dep is not None:
-            base_spec = next((e for e in EXPERIMENTS.values() if e.main == dep), None)
+            # The predicted state of the experiment whose main run this one continues.
+            base_spec = next((e for e in EXPERIMENTS.values() if e.main == dep
+                              and e.scenario_path(dep) == spec.scenario_path(dep)), None)
             if base_spec is not None and base_spec.predicted is not None:
                 s = end_structure(result.logs[dep], base_spec.predicted,
                                   at_h=result.windows[dep][1])
@@ -398,7 +397,7 @@ def learning_curve(
     claims_frame = claims_frame[["horizon_h", *[c for c in claims_frame.columns
                                                  if c != "horizon_h"]]]
     return LearningCurve(
-        experiment=name, predicted=spec.predicted, horizons=tuple(hs),
+        experiment=spec.name, predicted=spec.predicted, horizons=tuple(hs),
         parameters=results[hs[0]].parameters, seed=seed,
         points=pd.DataFrame(points), effects=pd.DataFrame(effects), modal=pd.DataFrame(modal),
         claims=claims_frame, onset=onsets(claims_frame), structure=pd.DataFrame(structure),

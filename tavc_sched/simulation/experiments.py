@@ -41,6 +41,15 @@ from tavc_sched._errors import ModelError
 from tavc_sched._io import save_figure, write_text, write_with
 from tavc_sched._plot import pyplot
 from tavc_sched.simulation import metrics, policies, stats
+from tavc_sched.simulation.experiment_spec import (
+    ClaimSpec,
+    ExperimentSpec,
+    RunSpec,
+    experiment_spec,
+    frozen_name,
+    shipped_experiments,
+    shipped_runs,
+)
 from tavc_sched.simulation.runner import run_trials, scenario_hash, shared_executor
 
 __all__ = [
@@ -64,174 +73,12 @@ __all__ = [
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "models" / "scenarios"
 
 
-@dataclass(frozen=True)
-class RunSpec:
-    """One run: a scenario file, its role, and the run whose end states it continues.
-
-    Examples
-    --------
-    >>> RunSpec("vacancy", "vacancy.toml", "tavc", depends_on="base").depends_on
-    'base'
-    """
-
-    name: str
-    scenario: str
-    role: str
-    depends_on: str | None = None
-    twin_of: str | None = None
-
-    def __post_init__(self) -> None:
-        if self.role not in ROLES:
-            raise ModelError(f"unknown run role {self.role!r}", key=f"runs.{self.name}.role")
-        if (self.role == "frozen") != (self.twin_of is not None):
-            raise ModelError("a frozen run names the learning run it mirrors (twin_of), "
-                             "and only a frozen run does", key=f"runs.{self.name}.twin_of")
-
-    @property
-    def learns(self) -> bool:
-        """Whether this run's robots learn (TAVC runs; not their frozen twins or controls)."""
-        return self.role == "tavc"
-
-
-#: Run roles: learning runs, their frozen twins, and the paper's two controls.
-ROLES = ("tavc", "frozen", "random", "hand-coded")
-
-
-def frozen_name(run: str) -> str:
-    """The name of the frozen twin of learning run ``run``.
-
-    Examples
-    --------
-    >>> frozen_name("vacancy")
-    'vacancy-frozen'
-    """
-    return f"{run}-frozen"
-
-
-def _with_twins(runs: Sequence[RunSpec]) -> dict[str, RunSpec]:
-    """``runs`` plus the frozen twin of every learning run (DESIGN.md, "Controls").
-
-    A twin runs the same scenario with the same seeds and learning rate 0; the twin of a
-    continuation continues from the twin of its dependency, so a frozen chain never
-    learns anywhere.
-    """
-    out = {r.name: r for r in runs}
-    for r in runs:
-        if r.learns:
-            dep = None if r.depends_on is None else frozen_name(r.depends_on)
-            out[frozen_name(r.name)] = RunSpec(frozen_name(r.name), r.scenario, "frozen", dep,
-                                               twin_of=r.name)
-    return out
-
-
-@dataclass(frozen=True)
-class ExperimentSpec:
-    """A named experiment: runs, the main run and its random control, figure lines.
-
-    ``lines`` maps a legend label to a chain of runs drawn one after the other in the
-    performance figure (``("base", "vacancy")``: the base trial, then its continuation).
-    """
-
-    name: str
-    title: str
-    trials: int
-    main: str
-    control: str
-    lines: tuple[tuple[str, tuple[str, ...]], ...]
-    extra: tuple[str, ...] = ()
-    paper: str = ""
-    predicted: str | None = None
-    #: Whether the stable period starts where the paper's stability rule puts it
-    #: (:func:`convergence.measured_convergence` on the main run) instead of at the
-    #: scenario's fixed convergence period: where the paper says it measured it (Table 4).
-    measured_convergence: bool = False
-
-    def __post_init__(self) -> None:
-        if self.trials < 1:
-            raise ModelError(f"an experiment needs at least one trial, got {self.trials}")
-        for run in self.runs:
-            if run not in RUNS:
-                raise ModelError(f"experiment {self.name!r} names an unknown run {run!r}")
-
-    @property
-    def runs(self) -> tuple[str, ...]:
-        """Every run needed, dependencies first."""
-        wanted = [self.main, self.control, *self.extra]
-        for _, chain in self.lines:
-            wanted.extend(chain)
-        order: list[str] = []
-
-        def visit(name: str) -> None:
-            dep = RUNS[name].depends_on if name in RUNS else None
-            if dep is not None:
-                visit(dep)
-            if name not in order:
-                order.append(name)
-
-        for name in list(wanted):
-            if name in RUNS and RUNS[name].learns:
-                wanted.append(frozen_name(name))
-        for name in wanted:
-            visit(name)
-        return tuple(order)
-
+#: The paper's experiments, read from ``models/experiments/*.toml`` (see
+#: :mod:`.experiment_spec` for the format; ``tavc experiment FILE`` runs any other file).
+EXPERIMENTS: dict[str, ExperimentSpec] = shipped_experiments()
 
 #: Every run of the paper's experiments, and the frozen twin of every learning run.
-RUNS: dict[str, RunSpec] = _with_twins(
-    (
-        RunSpec("base", "base.toml", "tavc"),
-        RunSpec("base-random", "base_random.toml", "random"),
-        RunSpec("vacancy", "vacancy.toml", "tavc", "base"),
-        RunSpec("vacancy-random", "vacancy_random.toml", "random", "base-random"),
-        RunSpec("no-vacancy", "no_vacancy.toml", "tavc", "base"),
-        RunSpec("no-vacancy-random", "no_vacancy_random.toml", "random", "base-random"),
-        RunSpec("hand-coded", "hand_coded.toml", "hand-coded"),
-        RunSpec("hand-coded-breakdown", "hand_coded_breakdown.toml", "hand-coded", "hand-coded"),
-        RunSpec("heterogeneous", "heterogeneous.toml", "tavc"),
-        RunSpec("heterogeneous-random", "heterogeneous_random.toml", "random"),
-    )
-)
-
-#: The paper's experiments with the paper's trial counts.
-EXPERIMENTS: dict[str, ExperimentSpec] = {
-    e.name: e
-    for e in (
-        ExperimentSpec(
-            "base", "Base distribution: six robots", 20, "base", "base-random",
-            (("TAVC", ("base",)), ("Random", ("base-random",))),
-            paper="Table 1, Figs. 4-5",
-            predicted="3:3",
-        ),
-        ExperimentSpec(
-            "vacancy", "Filling a vacancy: high-circuit breakdown", 20, "vacancy",
-            "vacancy-random",
-            (("TAVC", ("base", "vacancy")), ("Random", ("base-random", "vacancy-random")),
-             ("Hand-coded", ("hand-coded", "hand-coded-breakdown"))),
-            paper="Table 2, Figs. 6-7", predicted="3:2",
-        ),
-        ExperimentSpec(
-            "no-vacancy", "Breakdown without vacancy: low-circuit breakdown", 20, "no-vacancy",
-            "no-vacancy-random",
-            (("TAVC", ("base", "no-vacancy")),
-             ("Random", ("base-random", "no-vacancy-random"))),
-            extra=("vacancy",),
-            paper="Table 3, Fig. 8", predicted="3:2",
-        ),
-        ExperimentSpec(
-            "hand-coded", "Hand-coded 3:3 allocation and a high-circuit breakdown", 20,
-            "hand-coded-breakdown", "vacancy-random",
-            (("Hand-coded", ("hand-coded", "hand-coded-breakdown")),
-             ("Random", ("base-random", "vacancy-random"))),
-            paper="Fig. 7 (thin line)", predicted="2:3",
-        ),
-        ExperimentSpec(
-            "heterogeneous", "Heterogeneous robots: 3 fast + 3 slow, softmax", 15,
-            "heterogeneous", "heterogeneous-random",
-            (("TAVC", ("heterogeneous",)), ("Random", ("heterogeneous-random",))),
-            paper="Table 4, Fig. 9", predicted="3:0", measured_convergence=True,
-        ),
-    )
-}
+RUNS: dict[str, RunSpec] = shipped_runs()
 
 
 def experiment_names() -> list[str]:
@@ -416,10 +263,11 @@ class ExperimentResult:
         """Matplotlib figures: ``state_time`` (Figs. 4, 6; ``paper`` maps states to the
         paper's TAVC means, drawn as markers), ``performance`` (Figs. 5, 7, 8), for group
         states ``difference`` (Fig. 9), and ``policy_census``."""
-        bars = {_label(self.spec.main): self.run_table(self.spec.main)}
-        if frozen_name(self.spec.main) in self.logs:
-            bars[_label(frozen_name(self.spec.main))] = self.run_table(frozen_name(self.spec.main))
-        bars[_label(self.spec.control)] = self.run_table(self.spec.control)
+        spec = self.spec
+        bars = {_label(spec, spec.main): self.run_table(spec.main)}
+        if frozen_name(spec.main) in self.logs:
+            bars[_label(spec, frozen_name(spec.main))] = self.run_table(frozen_name(spec.main))
+        bars[_label(spec, spec.control)] = self.run_table(spec.control)
         figs = {
             "state_time": state_time_figure(
                 bars, baseline=self.baseline.set_index("state")["binomial_pct"],
@@ -471,9 +319,9 @@ def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
     return out
 
 
-def _label(run: str) -> str:
+def _label(spec: ExperimentSpec, run: str) -> str:
     return {"tavc": "TAVC", "frozen": "Frozen (α = 0)", "random": "Random",
-            "hand-coded": "Hand-coded"}[RUNS[run].role]
+            "hand-coded": "Hand-coded"}[spec.run(run).role]
 
 
 def _breaks(result: ExperimentResult) -> list[float]:
@@ -490,11 +338,13 @@ def _breaks(result: ExperimentResult) -> list[float]:
 # Running
 
 
-def _load(run: str, scenario_dir: Path, overrides: Mapping[str, Mapping[str, Any]]) -> Any:
+def _load(spec: ExperimentSpec, run: str, overrides: Mapping[str, Mapping[str, Any]],
+          scenario_dir: Path | None = None) -> Any:
+    """The scenario of ``run`` (a learning run's with the parameter set's overrides)."""
     from tavc_sched.simulation.scenario import load_scenario
 
-    scenario = load_scenario(scenario_dir / RUNS[run].scenario)
-    if RUNS[run].role in ("tavc", "frozen"):
+    scenario = load_scenario(spec.scenario_path(run, scenario_dir))
+    if spec.run(run).role in ("tavc", "frozen"):
         changes = overrides.get(scenario.learner.selection, {})
         if changes:
             scenario = scenario.with_overrides(changes)
@@ -697,14 +547,11 @@ def run_experiment(
     >>> r.summary.columns.tolist()
     ['run', 'state', 'mean', 'sd', 'n_trials']
     """
-    if name not in EXPERIMENTS:
-        raise ModelError(f"unknown experiment {name!r}; expected one of "
-                         f"{', '.join(experiment_names())}", key="experiment")
-    spec = EXPERIMENTS[name]
+    spec = experiment_spec(name)
     n_trials = spec.trials if trials is None else int(trials)
     if n_trials < 2:
         raise ModelError(f"the statistics need at least 2 trials, got {n_trials}", key="trials")
-    sdir = SCENARIO_DIR if scenario_dir is None else Path(scenario_dir)
+    sdir = None if scenario_dir is None else Path(scenario_dir)
     if isinstance(parameters, Mapping):
         # An ad-hoc set (a calibration procedure's candidate): named by its hash.
         overrides = {k: dict(parameters.get(k, {})) for k in ("epsilon", "softmax", "horizon")}
@@ -713,9 +560,9 @@ def run_experiment(
     else:
         overrides = parameter_overrides(parameters)
     tag = _store_tag(parameters, seed)
-    if hours is None and RUNS[spec.main].learns and overrides.get("horizon"):
+    if hours is None and spec.run(spec.main).learns and overrides.get("horizon"):
         # The set's training horizon for this experiment's learners (their selection rule).
-        selection = _load(spec.main, sdir, {}).learner.selection
+        selection = _load(spec, spec.main, {}, sdir).learner.selection
         hours = overrides["horizon"].get(selection)
     premade = {} if premade is None else dict(premade)
     cache = {} if cache is None else cache
@@ -724,9 +571,9 @@ def run_experiment(
     windows: dict[str, tuple[float, float]] = {}
     runtimes: dict[str, float] = {}
     for run in spec.runs:
-        scenario = _load(run, sdir, overrides)
+        scenario = _load(spec, run, overrides, sdir)
         windows[run] = stable_window(scenario, hours)
-        role = RUNS[run].role
+        role = spec.run(run).role
         if run in premade:
             logs[run] = list(premade[run])[:n_trials]
             if len(logs[run]) < n_trials:
@@ -742,7 +589,7 @@ def run_experiment(
             logs[run] = cache[key]
             runtimes[run] = 0.0
             continue
-        dep = RUNS[run].depends_on
+        dep = spec.run(run).depends_on
         starts = None if dep is None else [log.end_state for log in logs[dep]]
         learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
         store = None
@@ -881,25 +728,22 @@ def analyse(
     traversal_times = _run_first(pd.concat(travs, ignore_index=True)) if travs else pd.DataFrame()
     eq9_table = _run_first(pd.concat(eq9, ignore_index=True)) if eq9 else pd.DataFrame()
     take_census = not lean if census is None else census
-    census = {run: _census(run, logs, windows) for run in logs
-              if RUNS[run].learns} if take_census else {}
+    census = {run: _census(spec, run, logs, windows) for run in logs
+              if spec.run(run).learns} if take_census else {}
     return ExperimentResult(spec, dict(logs), dict(windows), state_time, summary, baseline,
                             performance, performance_over_time, statistics, checks,
                             traversal_times, eq9_table, learning_effect=effects, census=census)
 
 
-#: When the policy census is taken (hours into each run), besides the run's end.
-CENSUS_HOURS = (2.5, 10.0)
-
-
-def _census(run: str, logs: Mapping[str, list[Any]], windows: Mapping[str, tuple[float, float]]
-            ) -> pd.DataFrame:
-    """The policy census of a learning run, against the tables its chain started from."""
+def _census(spec: ExperimentSpec, run: str, logs: Mapping[str, list[Any]],
+            windows: Mapping[str, tuple[float, float]]) -> pd.DataFrame:
+    """The policy census of a learning run at the experiment's census hours and at its
+    end, against the tables its chain started from."""
     first = run
-    while RUNS[first].depends_on is not None and RUNS[first].depends_on in logs:
-        first = RUNS[first].depends_on
+    while spec.run(first).depends_on is not None and spec.run(first).depends_on in logs:
+        first = spec.run(first).depends_on
     end = windows[run][1]
-    times = sorted({t for t in CENSUS_HOURS if t <= end} | {end})
+    times = sorted({t for t in spec.census_hours if t <= end} | {end})
     return _memo(("census", tuple(times)), logs[run], lambda: policies.policy_census(
         logs[run], times, initial=logs[first]), logs[first]).copy()
 
@@ -990,7 +834,7 @@ def _lines_with_twins(spec: ExperimentSpec) -> list[tuple[str, tuple[str, ...]]]
     """The figure lines, plus a frozen line beside every all-learning TAVC line."""
     lines = list(spec.lines)
     for label, chain in spec.lines:
-        if label == "TAVC" and all(RUNS[r].learns for r in chain):
+        if label == "TAVC" and all(spec.run(r).learns for r in chain):
             lines.append(("Frozen (α = 0)", tuple(frozen_name(r) for r in chain)))
     return lines
 
@@ -1056,10 +900,12 @@ def learning_effects(spec: ExperimentSpec, dists: Mapping[str, pd.DataFrame],
     """Learning effects of the main run: its predicted state's share and its performance.
 
     Each is :func:`stats.learning_effect` of the main run against its frozen twin
-    (one-sided: learning above frozen). Empty when the main run does not learn.
+    (one-sided: learning above frozen). Empty when the main run does not learn. A
+    ``group_gap`` claim of groups ``(a, b)`` adds ``a_minus_b_gap``: the per-trial gap
+    of :func:`_trial_gaps`.
     """
     main = spec.main
-    if not RUNS[main].learns:
+    if not spec.run(main).learns:
         return {}
     twin = frozen_name(main)
     out: dict[str, dict[str, Any]] = {}
@@ -1068,25 +914,33 @@ def learning_effects(spec: ExperimentSpec, dists: Mapping[str, pd.DataFrame],
         out["predicted_share"] = {"state": spec.predicted, **stats.learning_effect(
             _share(dists[main], spec.predicted), _share(dists[twin], spec.predicted))}
     out["performance"] = stats.learning_effect(_perf(performance, main), _perf(performance, twin))
-    gap = _trial_gaps(logs[main]), _trial_gaps(logs[twin])
-    if all(len(g) >= 2 for g in gap):
-        out["fast_minus_slow_gap"] = stats.learning_effect(*gap)
+    for claim in spec.claims:
+        if claim.kind == "group_gap" and claim.groups is not None:
+            gap = _trial_gaps(logs[main], claim.groups), _trial_gaps(logs[twin], claim.groups)
+            if all(len(g) >= 2 for g in gap):
+                out[_gap_effect(claim.groups)] = stats.learning_effect(*gap)
     return out
 
 
-def _trial_gaps(logs: Sequence[Any]) -> np.ndarray:
-    """Per trial: the fast robots' mean Q(high) - Q(low) minus the slow robots' (§6.2).
+def _gap_effect(groups: Sequence[str]) -> str:
+    return f"{groups[0]}_minus_{groups[1]}_gap"
+
+
+def _trial_gaps(logs: Sequence[Any], groups: Sequence[str]) -> np.ndarray:
+    """Per trial: group ``a``'s mean Q(high) - Q(low) minus group ``b``'s (§6.2 compares
+    fast robots with slow ones).
 
     Circuit-state rows only (the initial-state row is used once per robot); empty
-    unless the trials have ``fast`` and ``slow`` groups.
+    unless the trials have both groups.
     """
     # What metrics.q_summary([log], states="circuits") gives per log, for every log at
     # once: the same per-robot gaps (metrics.q_per_robot), averaged per trial and group.
+    a, b = groups
     if not logs:
         return np.asarray([])
     first = logs[0].robots
-    if "group" not in first.columns or not {"fast", "slow"} <= set(first["group"].dropna()):
-        return np.array([])  # (the first log's summary has no fast and slow rows)
+    if "group" not in first.columns or not {a, b} <= set(first["group"].dropna()):
+        return np.array([])  # (the first log's summary has no rows of the two groups)
     _, diff = metrics.q_per_robot(logs, states="circuits")
     if diff.empty:
         return np.array([])
@@ -1094,27 +948,36 @@ def _trial_gaps(logs: Sequence[Any]) -> np.ndarray:
                       strict=True))
     gaps = []
     for trial in range(len(logs)):
-        if not {("fast", trial), ("slow", trial)} <= present:
+        if not {(a, trial), (b, trial)} <= present:
             return np.array([])
-        fast = diff.loc[("fast", trial)].mean()
-        slow = diff.loc[("slow", trial)].mean()
-        gaps.append(float(fast - slow))
+        gaps.append(float(diff.loc[(a, trial)].mean() - diff.loc[(b, trial)].mean()))
     return np.asarray(gaps)
 
 
-def _claims(spec, dists, performance, baseline, logs, windows, effects):
-    main, control = spec.main, spec.control
-    rows: list[pd.DataFrame] = []
-    checks: list[dict[str, Any]] = []
-    learns = RUNS[main].learns
+@dataclass
+class _Judged:
+    """What an experiment's claims are judged on, and the rows they add: the tests
+    (``statistics``) and the verdicts (``checks``)."""
 
-    def add(claim: str, frame: pd.DataFrame) -> pd.DataFrame:
+    spec: ExperimentSpec
+    dists: Mapping[str, pd.DataFrame]
+    performance: pd.DataFrame
+    baseline: pd.DataFrame
+    logs: Mapping[str, list[Any]]
+    windows: Mapping[str, tuple[float, float]]
+    effects: Mapping[str, dict[str, Any]]
+    rows: list[pd.DataFrame] = field(default_factory=list)
+    checks: list[dict[str, Any]] = field(default_factory=list)
+    #: The standard tests every claim may use (:func:`_standard_tests`).
+    standard: dict[str, pd.DataFrame] = field(default_factory=dict)
+
+    def add(self, claim: str, frame: pd.DataFrame) -> pd.DataFrame:
         frame = frame.copy()
         frame.insert(0, "claim", claim)
-        rows.append(frame)
+        self.rows.append(frame)
         return frame
 
-    def check(claim: str, expected: str, observed: str, holds: bool,
+    def check(self, claim: str, expected: str, observed: str, holds: bool,
               effect: Mapping[str, Any] | None = None, unit: str = " %",
               p: float | None = None) -> None:
         # A claim about the learners needs its learning effect too (LEARNING_CRITERION).
@@ -1130,120 +993,188 @@ def _claims(spec, dists, performance, baseline, logs, windows, effects):
             row["learning_effect"] = bool(effect["significant"])
             row["holds"] = bool(holds) and bool(effect["significant"])
             row["effect_p"] = effect["p"]
-            row["effect"] = next((k for k, v in effects.items() if v is effect), None)
-        checks.append(row)
+            row["effect"] = next((k for k, v in self.effects.items() if v is effect), None)
+        self.checks.append(row)
 
-    d_main, d_ctrl = dists[main], dists[control]
-    summ_main = metrics.summarize_state_time(d_main)
-    modal = metrics.modal_state(summ_main)
-    share_effect = effects.get("predicted_share")
-    perf_effect = effects.get("performance")
+    def perf(self, run: str) -> np.ndarray:
+        return _perf(self.performance, run)
 
-    add("state shares: main vs random (Student)",
-        stats.compare_states(d_main, d_ctrl, names=(main, control)))
-    if learns:
+
+def _standard_tests(j: _Judged) -> None:
+    """The tests of every experiment, whichever claims it makes: states and performance
+    against the control, against the frozen twin (paired, per state), the modal state
+    against every other, and the control against the binomial baseline."""
+    main, control = j.spec.main, j.spec.control
+    d_main, d_ctrl = j.dists[main], j.dists[control]
+    j.add("state shares: main vs random (Student)",
+          stats.compare_states(d_main, d_ctrl, names=(main, control)))
+    if j.spec.run(main).learns:
         # Trial i and its twin are a pair: per state, the paired test in each direction.
         for claim, alternative in TWIN_STATE_TESTS.items():
-            add(claim, stats.compare_states_paired(d_main, dists[frozen_name(main)],
-                                                   names=(main, frozen_name(main)),
-                                                   alternative=alternative))
-    modal_rows = add("modal state above every other state (paired)",
-                     stats.modal_state_test(d_main, name=main))
-    base_rows = add("random vs binomial (one-sample)",
-                    stats.compare_to_baseline(d_ctrl, baseline.set_index("state")["binomial_pct"],
-                                              name=control))
-    perf_student = add("performance: main > random (Student)", stats.two_sample_test(
-        _perf(performance, main), _perf(performance, control), alternative="greater",
+            j.add(claim, stats.compare_states_paired(d_main, j.dists[frozen_name(main)],
+                                                     names=(main, frozen_name(main)),
+                                                     alternative=alternative))
+    j.standard["modal"] = j.add("modal state above every other state (paired)",
+                                stats.modal_state_test(d_main, name=main))
+    j.standard["baseline"] = j.add(
+        "random vs binomial (one-sample)",
+        stats.compare_to_baseline(d_ctrl, j.baseline.set_index("state")["binomial_pct"],
+                                  name=control))
+    j.standard["performance"] = j.add("performance: main > random (Student)",
+                                      stats.two_sample_test(j.perf(main), j.perf(control),
+                                                            alternative="greater",
+                                                            names=(main, control)))
+    j.add("performance: main > random (Welch)", stats.two_sample_test(
+        j.perf(main), j.perf(control), equal_var=False, alternative="greater",
         names=(main, control)))
-    add("performance: main > random (Welch)", stats.two_sample_test(
-        _perf(performance, main), _perf(performance, control), equal_var=False,
-        alternative="greater", names=(main, control)))
 
-    predicted = spec.predicted
-    if predicted is not None and spec.name != "heterogeneous":
-        margin = stats.modal_margin(d_main, predicted)
-        check("modal state", f"{predicted}; {MODAL_CRITERION}",
-              f"largest mean {modal}; {_modal_text(margin)}", margin["holds"], share_effect,
-              p=margin["p"] if margin["largest"] else 1.0)
-        t = add(f"{predicted}: main > random (Student)", stats.two_sample_test(
-            _share(d_main, predicted), _share(d_ctrl, predicted),
-            alternative="greater", names=(main, control), state=predicted))
-        check(f"{predicted} share above random (90 %)", "p < 0.10",
-              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]), share_effect,
-              p=float(t["p"].iloc[0]))
-    if spec.name != "hand-coded":
-        n_sig = int(modal_rows["significant"].sum())
-        # Every comparison must hold, so the claim's p is the largest of them.
-        check("modal state significantly above every other state", f"all {len(modal_rows)}",
-              f"{n_sig} of {len(modal_rows)}", n_sig == len(modal_rows), share_effect,
-              p=float(modal_rows["p"].max()) if len(modal_rows) else None)
-    check("performance above random (90 %)", "p < 0.10",
-          f"{perf_student['mean_a'].iloc[0]:.0f} vs {perf_student['mean_b'].iloc[0]:.0f} "
-          f"value/h, p = {perf_student['p'].iloc[0]:.3g}",
-          bool(perf_student["significant"].iloc[0]), perf_effect, unit=" value/h",
-          p=float(perf_student["p"].iloc[0]))
 
-    ctrl_mean = metrics.summarize_state_time(d_ctrl).set_index("state")["mean"]
+def _judge_modal(j: _Judged, c: ClaimSpec) -> None:
+    predicted = j.spec.predicted
+    margin = stats.modal_margin(j.dists[j.spec.main], predicted)
+    modal = metrics.modal_state(metrics.summarize_state_time(j.dists[j.spec.main]))
+    j.check(c.claim or "modal state", f"{predicted}; {MODAL_CRITERION}",
+            f"largest mean {modal}; {_modal_text(margin)}", margin["holds"],
+            j.effects.get("predicted_share"), p=margin["p"] if margin["largest"] else 1.0)
+
+
+def _judge_share_above_control(j: _Judged, c: ClaimSpec) -> None:
+    main, control, predicted = j.spec.main, j.spec.control, j.spec.predicted
+    t = j.add(c.statistic or f"{predicted}: main > random (Student)", stats.two_sample_test(
+        _share(j.dists[main], predicted), _share(j.dists[control], predicted),
+        alternative="greater", names=(main, control), state=predicted))
+    j.check(c.claim or f"{predicted} share above random (90 %)", "p < 0.10",
+            f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]),
+            j.effects.get("predicted_share"), p=float(t["p"].iloc[0]))
+
+
+def _judge_modal_above_all(j: _Judged, c: ClaimSpec) -> None:
+    modal_rows = j.standard["modal"]
+    n_sig = int(modal_rows["significant"].sum())
+    # Every comparison must hold, so the claim's p is the largest of them.
+    j.check(c.claim or "modal state significantly above every other state",
+            f"all {len(modal_rows)}", f"{n_sig} of {len(modal_rows)}", n_sig == len(modal_rows),
+            j.effects.get("predicted_share"),
+            p=float(modal_rows["p"].max()) if len(modal_rows) else None)
+
+
+def _judge_performance_above_control(j: _Judged, c: ClaimSpec) -> None:
+    t = j.standard["performance"]
+    j.check(c.claim or "performance above random (90 %)", "p < 0.10",
+            f"{t['mean_a'].iloc[0]:.0f} vs {t['mean_b'].iloc[0]:.0f} value/h, "
+            f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]),
+            j.effects.get("performance"), unit=" value/h", p=float(t["p"].iloc[0]))
+
+
+def _judge_control_matches_baseline(j: _Judged, c: ClaimSpec) -> None:
+    ctrl_mean = metrics.summarize_state_time(j.dists[j.spec.control]).set_index("state")["mean"]
     tv = metrics.total_variation(ctrl_mean.to_dict(),
-                                 baseline.set_index("state")["binomial_pct"].to_dict())
+                                 j.baseline.set_index("state")["binomial_pct"].to_dict())
+    base_rows = j.standard["baseline"]
     n_diff = int(base_rows["significant"].sum())
-    check("random matches the binomial baseline", "total-variation distance < 5 points",
-          f"TV = {tv:.2f} points; {n_diff} of {len(base_rows)} states differ at 90 %", tv < 5.0)
+    j.check(c.claim or "random matches the binomial baseline",
+            f"total-variation distance < {c.tv_below:g} points",
+            f"TV = {tv:.2f} points; {n_diff} of {len(base_rows)} states differ at 90 %",
+            tv < c.tv_below)
 
-    for run in logs:
-        if RUNS[run].depends_on is None:
+
+def _judge_breakdown_removed(j: _Judged, c: ClaimSpec) -> None:
+    for run in j.logs:
+        if j.spec.run(run).depends_on is None:
             continue
-        removed = [int(log.robots["removed_s"].notna().sum()) for log in logs[run]]
+        removed = [int(log.robots["removed_s"].notna().sum()) for log in j.logs[run]]
         missed = sum(1 for n in removed if n == 0)
-        check(f"breakdown removed a robot in every trial of {run}", "0 trials without removal",
-              f"{missed} of {len(removed)} trials without removal", missed == 0)
+        j.check(f"breakdown removed a robot in every trial of {run}", "0 trials without removal",
+                f"{missed} of {len(removed)} trials without removal", missed == 0)
 
-    if spec.name == "vacancy":
-        hc = "hand-coded-breakdown"
-        t = add("performance: vacancy > hand-coded (Student)", stats.two_sample_test(
-            _perf(performance, main), _perf(performance, hc), alternative="greater",
-            names=(main, hc)))
-        check("performance above hand-coded (90 %)", "p < 0.10",
-              f"{t['mean_a'].iloc[0]:.0f} vs {t['mean_b'].iloc[0]:.0f} value/h, "
-              f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]), perf_effect,
-              unit=" value/h", p=float(t["p"].iloc[0]))
-        drop = _period_perf(logs["vacancy"], 0.0, windows["vacancy"][0])
-        t = add("performance drop: vacancy convergence < base stable (Student)",
-                stats.two_sample_test(drop, _perf(performance, "base"), alternative="less",
-                                      names=("vacancy-convergence", "base")))
-        check("performance drops after the breakdown", "p < 0.10",
-              f"{t['mean_a'].iloc[0]:.0f} vs {t['mean_b'].iloc[0]:.0f} value/h",
-              bool(t["significant"].iloc[0]))
-    if spec.name == "no-vacancy":
-        t = add("state shares: no-vacancy vs vacancy (Student)",
-                stats.compare_states(d_main, dists["vacancy"], names=(main, "vacancy")))
-        n_sig = int(t["significant"].sum())
-        check("state distribution not different from vacancy", "0 states differ at 90 %",
-              f"{n_sig} of {len(t)} states differ", n_sig == 0)
-        t = add("performance: no-vacancy vs vacancy (Student)", stats.two_sample_test(
-            _perf(performance, main), _perf(performance, "vacancy"), names=(main, "vacancy")))
-        check("performance not different from vacancy", "p >= 0.10",
-              f"p = {t['p'].iloc[0]:.3g}", not bool(t["significant"].iloc[0]))
-        conv = _period_perf(logs[main], 0.0, windows[main][0])
-        t = add("performance: no-vacancy convergence vs stable (paired)", stats.paired_test(
-            conv, _perf(performance, main), names=("convergence", "stable")))
-        check("performance same in convergence and stable periods", "p >= 0.10",
-              f"p = {t['p'].iloc[0]:.3g}", not bool(t["significant"].iloc[0]))
-    if spec.name == "heterogeneous" and predicted is not None:
-        t = add(f"{predicted}: main > random (Student)", stats.two_sample_test(
-            _share(d_main, predicted), _share(d_ctrl, predicted), alternative="greater",
-            names=(main, control), state=predicted))
-        check(f"{predicted} share above random (90 %)", "p < 0.10", f"p = {t['p'].iloc[0]:.3g}",
-              bool(t["significant"].iloc[0]), share_effect, p=float(t["p"].iloc[0]))
-        q = metrics.q_summary(logs[main], states="circuits")
-        if len(q):
-            gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
-            if {"fast", "slow"} <= set(gap.index):
-                check("fast robots value the high-value task more than slow robots",
-                      "Q(high) - Q(low) over the circuit states: fast > slow",
-                      f"fast {gap['fast']:.4g}, slow {gap['slow']:.4g}",
-                      gap["fast"] > gap["slow"], effects.get("fast_minus_slow_gap"), unit="")
-    return pd.concat(rows, ignore_index=True), pd.DataFrame(checks)
+
+def _judge_performance_above(j: _Judged, c: ClaimSpec) -> None:
+    main, other = j.spec.main, c.against
+    t = j.add(c.statistic or f"performance: {main} > {other} (Student)", stats.two_sample_test(
+        j.perf(main), j.perf(other), alternative="greater", names=(main, other)))
+    j.check(c.claim or f"performance above {other} (90 %)", "p < 0.10",
+            f"{t['mean_a'].iloc[0]:.0f} vs {t['mean_b'].iloc[0]:.0f} value/h, "
+            f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]),
+            j.effects.get("performance"), unit=" value/h", p=float(t["p"].iloc[0]))
+
+
+def _judge_performance_drop(j: _Judged, c: ClaimSpec) -> None:
+    main, ref = j.spec.main, c.reference
+    drop = _period_perf(j.logs[main], 0.0, j.windows[main][0])
+    t = j.add(c.statistic or f"performance drop: {main} convergence < {ref} stable (Student)",
+              stats.two_sample_test(drop, j.perf(ref), alternative="less",
+                                    names=(f"{main}-convergence", ref)))
+    j.check(c.claim or "performance drops after the breakdown", "p < 0.10",
+            f"{t['mean_a'].iloc[0]:.0f} vs {t['mean_b'].iloc[0]:.0f} value/h",
+            bool(t["significant"].iloc[0]))
+
+
+def _judge_states_not_different(j: _Judged, c: ClaimSpec) -> None:
+    main, other = j.spec.main, c.against
+    t = j.add(c.statistic or f"state shares: {main} vs {other} (Student)",
+              stats.compare_states(j.dists[main], j.dists[other], names=(main, other)))
+    n_sig = int(t["significant"].sum())
+    j.check(c.claim or f"state distribution not different from {other}",
+            "0 states differ at 90 %", f"{n_sig} of {len(t)} states differ", n_sig == 0)
+
+
+def _judge_performance_not_different(j: _Judged, c: ClaimSpec) -> None:
+    main, other = j.spec.main, c.against
+    t = j.add(c.statistic or f"performance: {main} vs {other} (Student)",
+              stats.two_sample_test(j.perf(main), j.perf(other), names=(main, other)))
+    j.check(c.claim or f"performance not different from {other}", "p >= 0.10",
+            f"p = {t['p'].iloc[0]:.3g}", not bool(t["significant"].iloc[0]))
+
+
+def _judge_performance_stable(j: _Judged, c: ClaimSpec) -> None:
+    main = j.spec.main
+    conv = _period_perf(j.logs[main], 0.0, j.windows[main][0])
+    t = j.add(c.statistic or f"performance: {main} convergence vs stable (paired)",
+              stats.paired_test(conv, j.perf(main), names=("convergence", "stable")))
+    j.check(c.claim or "performance same in convergence and stable periods", "p >= 0.10",
+            f"p = {t['p'].iloc[0]:.3g}", not bool(t["significant"].iloc[0]))
+
+
+def _judge_group_gap(j: _Judged, c: ClaimSpec) -> None:
+    a, b = c.groups
+    q = metrics.q_summary(j.logs[j.spec.main], states="circuits")
+    if not len(q):
+        return
+    gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
+    if {a, b} <= set(gap.index):
+        j.check(c.claim or f"{a} robots value the high-value task more than {b} robots",
+                f"Q(high) - Q(low) over the circuit states: {a} > {b}",
+                f"{a} {gap[a]:.4g}, {b} {gap[b]:.4g}", gap[a] > gap[b],
+                j.effects.get(_gap_effect(c.groups)), unit="")
+
+
+#: How each claim kind of :data:`experiment_spec.CLAIM_KINDS` is judged.
+_JUDGES = {
+    "modal": _judge_modal,
+    "share_above_control": _judge_share_above_control,
+    "modal_above_all": _judge_modal_above_all,
+    "performance_above_control": _judge_performance_above_control,
+    "control_matches_baseline": _judge_control_matches_baseline,
+    "breakdown_removed": _judge_breakdown_removed,
+    "performance_above": _judge_performance_above,
+    "performance_drop": _judge_performance_drop,
+    "states_not_different": _judge_states_not_different,
+    "performance_not_different": _judge_performance_not_different,
+    "performance_stable": _judge_performance_stable,
+    "group_gap": _judge_group_gap,
+}
+
+
+def _claims(spec: ExperimentSpec, dists: Mapping[str, pd.DataFrame], performance: pd.DataFrame,
+            baseline: pd.DataFrame, logs: Mapping[str, list[Any]],
+            windows: Mapping[str, tuple[float, float]], effects: Mapping[str, dict[str, Any]]
+            ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``(statistics, checks)``: the standard tests, then each claim of the spec in order."""
+    judged = _Judged(spec, dists, performance, baseline, logs, windows, effects)
+    _standard_tests(judged)
+    for claim in spec.claims:
+        _JUDGES[claim.kind](judged, claim)
+    return pd.concat(judged.rows, ignore_index=True), pd.DataFrame(judged.checks)
 
 
 def largest_relative_increase(main: pd.DataFrame, control: pd.DataFrame) -> tuple[str, float]:

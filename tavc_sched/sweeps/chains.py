@@ -36,10 +36,11 @@ import pandas as pd
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_text
 from tavc_sched._rng import child_seeds
-from tavc_sched.sweeps.spec import CHAIN_RUNS_OF, HORIZON_KEY, load_sweep
+from tavc_sched.simulation.experiment_spec import frozen_name, shipped_experiments
+from tavc_sched.sweeps.spec import HORIZON_KEY, chain_experiments, load_sweep
 
 __all__ = ["chain_runs", "chain_trial", "chain_table", "select_working_set", "chain_heatmaps",
-           "working_set", "write_working_set", "CHAIN_RUNS_OF", "CENSUS_AT_H", "WORKING_SET_RULE"]
+           "working_set", "write_working_set", "CENSUS_AT_H", "WORKING_SET_RULE"]
 
 #: When the dedicated-policy share is read (hours into the run).
 CENSUS_AT_H = 10.0
@@ -53,18 +54,15 @@ def chain_runs(experiment: str) -> tuple[str, ...]:
     >>> chain_runs("vacancy")
     ('base', 'base-frozen', 'vacancy', 'vacancy-frozen')
     """
-    if experiment not in CHAIN_RUNS_OF:
-        raise ModelError(f"expected one of {', '.join(CHAIN_RUNS_OF)}, got {experiment!r}",
+    chains = chain_experiments()
+    if experiment not in chains:
+        raise ModelError(f"expected one of {', '.join(chains)}, got {experiment!r}",
                          key="sweep.experiment")
-    from tavc_sched.simulation.experiments import frozen_name
-
-    return tuple(r for run in CHAIN_RUNS_OF[experiment] for r in (run, frozen_name(run)))
+    return tuple(r for run in chains[experiment] for r in (run, frozen_name(run)))
 
 
 def _predicted(run: str) -> str | None:
-    from tavc_sched.simulation.experiments import EXPERIMENTS
-
-    for spec in EXPERIMENTS.values():
+    for spec in shipped_experiments().values():
         if spec.main == run:
             return spec.predicted
     return None
@@ -101,15 +99,17 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
 
     from tavc_sched.simulation import metrics, policies
     from tavc_sched.simulation.backends import get_backend
-    from tavc_sched.simulation.experiments import RUNS, SCENARIO_DIR, run_seed, stable_window
+    from tavc_sched.simulation.experiments import run_seed, stable_window
     from tavc_sched.simulation.scenario import load_scenario
     run_backend = get_backend(backend)
+    experiment_spec = shipped_experiments()[experiment]
+    runs = experiment_spec.run_specs
     row: dict[str, Any] = {}
     ends: dict[str, Any] = {}
     for run in chain_runs(experiment):
-        spec = RUNS[run]
+        spec = runs[run]
         learning = spec.twin_of or run
-        scenario = load_scenario(SCENARIO_DIR / spec.scenario)
+        scenario = load_scenario(experiment_spec.scenario_path(run))
         # The training-horizon axis is not a scenario key: it arrives as ``hours``.
         changes = {k: v for k, v in overrides.items() if k != HORIZON_KEY}
         if changes:
@@ -126,7 +126,8 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
         dist = metrics.state_time_distribution([log], start_h=a, end_h=b)
         share = dict(zip(dist["state"], dist["share_pct"], strict=True))
         predicted = _predicted(learning)
-        base_predicted = _predicted(RUNS[learning].depends_on) if RUNS[learning].depends_on else None
+        base = runs[learning].depends_on
+        base_predicted = _predicted(base) if base else None
         left = _left_state(base_predicted, scenario) if base_predicted else predicted
         modal = max(share, key=share.get) if share else ""
         row[f"{run}__modal"] = modal

@@ -59,6 +59,7 @@ import numpy as np
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.backends import BACKENDS
+from tavc_sched.simulation.experiment_spec import shipped_experiments
 from tavc_sched.simulation.scenario import Scenario, load_scenario, read_toml
 
 __all__ = [
@@ -73,12 +74,23 @@ __all__ = [
     "point_id",
     "trial_seed",
     "canonical_json",
+    "chain_experiments",
 ]
 
-#: The learning runs whose outcomes an experiment sweep's chain records, by experiment
-#: (``[sweep] experiment``; :mod:`.chains` runs them).
-CHAIN_RUNS_OF = {"base": ("base",), "vacancy": ("base", "vacancy"),
-                 "no-vacancy": ("base", "vacancy", "no-vacancy")}
+
+
+def chain_experiments() -> dict[str, tuple[str, ...]]:
+    """The experiments a sweep can record (``[sweep] experiment``), each with the learning
+    runs its chain records (:attr:`ExperimentSpec.learning_chain`; :mod:`.chains` runs
+    them): every shipped experiment with a learning run.
+
+    Examples
+    --------
+    >>> chain_experiments()["vacancy"]
+    ('base', 'vacancy')
+    """
+    return {name: spec.learning_chain for name, spec in shipped_experiments().items()
+            if spec.learning_chain}
 
 #: What a sweep can record per trial (see :mod:`tavc_sched.sweeps.outcomes`).
 OUTCOMES = ("modal_state", "predicted_share", "state_time", "performance", "convergence")
@@ -502,9 +514,9 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
                           key="sweep.backend")
     experiment = head.get("experiment")
     if experiment is not None:
-        if experiment not in CHAIN_RUNS_OF:
-            raise _type_error(f"one of {', '.join(CHAIN_RUNS_OF)}", experiment, file=file,
-                              key="sweep.experiment")
+        if experiment not in chain_experiments():
+            raise _type_error(f"one of {', '.join(chain_experiments())}", experiment,
+                              file=file, key="sweep.experiment")
         if "outcomes" in head:
             raise ModelError("an experiment sweep records its chain's outcomes; drop outcomes",
                              file=file, key="sweep.outcomes")

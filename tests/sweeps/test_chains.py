@@ -77,5 +77,10 @@ def test_chain_table_aggregates_the_trials_of_a_point():
 
 
 def test_an_unknown_experiment_is_refused():
-    with pytest.raises(ModelError, match="expected one of base, vacancy, no-vacancy"):
-        chain_runs("heterogeneous")
+    # The chains are the shipped experiments' learning runs (models/experiments/*.toml):
+    # hand-coded has none, so it records nothing and is refused like an unknown name.
+    for name in ("nonesuch", "hand-coded"):
+        with pytest.raises(ModelError, match="expected one of base, vacancy, no-vacancy, "
+                                             "heterogeneous, got"):
+            chain_runs(name)
+    assert chain_runs("heterogeneous") == ("heterogeneous", "heterogeneous-frozen")
