@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,7 @@ from tavc_sched.cli import main
 from tavc_sched.simulation.experiment_spec import (
     CLAIM_KINDS,
     EXPERIMENTS_DIR,
+    experiment_from_mapping,
     experiment_spec,
     load_experiment,
     shipped_experiments,
@@ -205,3 +207,14 @@ def test_a_missing_scenario_and_an_unknown_name_are_refused(tmp_path, capsys):
         experiment_spec("nonesuch")
     assert main(["experiment", "nonesuch"]) == 2
     assert "or an experiment file" in capsys.readouterr().err
+
+
+def test_the_documented_example_is_a_valid_file():
+    # docs/experiments.md, "An experiment of your own": the file a reader copies.
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "experiments.md").read_text("utf-8")
+    section = doc.split("## An experiment of your own", 1)[1]
+    block = section.split("```toml\n", 1)[1].split("```", 1)[0]
+    spec = experiment_from_mapping(tomllib.loads(block), folder=EXPERIMENTS_DIR)
+    assert spec.name == "my-study" and spec.run("after").depends_on == "before"
+    assert all(spec.scenario_path(r).is_file() for r in spec.own_runs)
+    assert [c.kind for c in spec.claims] == ["modal", "performance_not_different"]
