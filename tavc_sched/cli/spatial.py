@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from tavc_sched._errors import ModelError
 from tavc_sched.cli import _args
@@ -56,7 +57,9 @@ def register(subparsers) -> None:
                      help="first choose [spatial] dwell and avoid_margin (see docs/spatial.md)")
     cal.add_argument("--target-traversal", type=_args.seconds, default=None,
                      help="with --tune-layout (refused without it): t[k,3] in seconds "
-                          "(default 72, the paper's)")
+                          "(default: the scenario's [spatial.calibration] target_t3_s, "
+                          "72 s in spatial_base.toml: the paper's ~3000 traversals by six "
+                          "robots in 10 h)")
     cal.add_argument("--target-ratio", type=_args.positive_float, default=None,
                      help="with --tune-layout (refused without it): t[k,4]/t[k,3] "
                           f"(default {DEFAULT_TARGET_RATIO:g})")
@@ -87,6 +90,18 @@ def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def _recorded_target(scenario: Any) -> float:
+    """The t[k,3] a scenario's layout was tuned to (``[spatial.calibration]
+    target_t3_s``): what a rerun of the tuning aims at unless told otherwise."""
+    recorded = (scenario.spatial or {}).get("calibration", {}).get("target_t3_s")
+    if recorded is None:
+        raise ModelError("--tune-layout needs a target: this scenario records none "
+                         "([spatial.calibration] target_t3_s); give --target-traversal "
+                         "SECONDS (the paper's layout: 72)", file=scenario.file,
+                         key="spatial.calibration.target_t3_s")
+    return float(recorded)
+
+
 @interruptible(_nothing)
 def _calibrate(args: argparse.Namespace) -> int:
     import tomli_w
@@ -94,7 +109,6 @@ def _calibrate(args: argparse.Namespace) -> int:
     from tavc_sched.simulation.queueing_model import check_eq10_eq11
     from tavc_sched.simulation.scenario import Scenario, load_scenario
     from tavc_sched.simulation.spatial.calibrate import (
-        PAPER_TRAVERSAL_S,
         fit_queueing,
         measure_circuits,
         tune_layout,
@@ -112,7 +126,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     seed = args.seed if args.seed is not None else scenario.seed
     if args.tune_layout:
-        target = args.target_traversal or PAPER_TRAVERSAL_S
+        target = args.target_traversal or _recorded_target(scenario)
         _say(f"tuning [spatial] dwell and avoid_margin: t3 = {target:g} s, "
              f"t4/t3 = {args.target_ratio:g}")
         tuned = tune_layout(scenario, target_s=target, target_ratio=args.target_ratio,

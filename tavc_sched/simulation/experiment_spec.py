@@ -235,6 +235,8 @@ class ExperimentSpec:
     census_hours: tuple[float, ...] = ()
     folder: Path = EXPERIMENTS_DIR
     file: str | None = None
+    #: Where ``tavc experiment list`` names it among the shipped experiments.
+    order: int | None = None
 
     def __post_init__(self) -> None:
         if self.trials < 1:
@@ -336,7 +338,7 @@ class ExperimentSpec:
 # Reading files
 
 _EXPERIMENT_KEYS = ("name", "title", "paper", "trials", "main", "control", "predicted",
-                    "extra", "measured_convergence", "census_hours", "description")
+                    "extra", "measured_convergence", "census_hours", "order")
 _RUN_KEYS = ("name", "scenario", "role", "depends_on")
 _TOP_KEYS = ("experiment", "runs", "lines", "claims")
 
@@ -463,7 +465,9 @@ def experiment_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
                      for i, c in enumerate(_entries(data, "claims", file=file))),
         census_hours=tuple(_number(h, file=file, key=f"experiment.census_hours[{i}]",
                                    minimum=0.0, strict=True) for i, h in enumerate(census)),
-        folder=EXPERIMENTS_DIR if folder is None else Path(folder), file=file)
+        folder=EXPERIMENTS_DIR if folder is None else Path(folder), file=file,
+        order=None if "order" not in head else _integer(head["order"], file=file,
+                                                        key="experiment.order", minimum=0))
 
 
 def load_experiment(path: str | Path) -> ExperimentSpec:
@@ -486,16 +490,12 @@ def load_experiment(path: str | Path) -> ExperimentSpec:
 
 @functools.cache
 def shipped_experiments() -> dict[str, ExperimentSpec]:
-    """The paper's experiments, read once from ``models/experiments/`` (in the order
-    of :data:`ORDER`, then any other shipped file by name)."""
-    files = sorted(EXPERIMENTS_DIR.glob("*.toml"),
-                   key=lambda p: (ORDER.index(p.stem) if p.stem in ORDER else len(ORDER), p.stem))
-    specs = [load_experiment(p) for p in files]
+    """The paper's experiments, read once from ``models/experiments/``, in the order
+    their files give (``[experiment] order``; files without one follow, by name)."""
+    specs = [load_experiment(p) for p in sorted(EXPERIMENTS_DIR.glob("*.toml"))]
+    last = max((s.order for s in specs if s.order is not None), default=0) + 1
+    specs.sort(key=lambda s: last if s.order is None else s.order)
     return {s.name: s for s in specs}
-
-
-#: The order in which ``tavc experiment list`` names the shipped experiments.
-ORDER = ("base", "vacancy", "no-vacancy", "hand-coded", "heterogeneous")
 
 
 @functools.cache

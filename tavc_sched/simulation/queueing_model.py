@@ -616,19 +616,24 @@ def target_service_time(physics: RobotPhysics | None = None, *, extra: float = 0
     return stop_start + turn + clear + extra
 
 
-#: The paper's scenario layout (12 m x 8 m arena, paper Fig. 3 and section 5.1): each
-#: source close to its sink, the two sinks far apart. Coordinates are ours (the paper
-#: gives none): each circuit runs along the short side, 2 m in from a side wall so a
-#: robot can turn round beyond a target, the two mirrored about x = 6 m.
-PAPER_CIRCUITS = (
-    CircuitGeometry("high", (2.0, 6.0), (2.5, 1.5), value=2200.0),
-    CircuitGeometry("low", (10.0, 6.0), (9.5, 1.5), value=2000.0),
-)
+def circuit_geometries(circuits: Sequence[Any]) -> tuple[CircuitGeometry, ...]:
+    """The geometry of a scenario's circuits (anything with ``name``, ``source``,
+    ``sink`` and ``value``, such as :attr:`Scenario.circuits`).
+
+    Examples
+    --------
+    >>> from tavc_sched.simulation.experiments import SCENARIO_DIR
+    >>> from tavc_sched.simulation.scenario import load_scenario
+    >>> sc = load_scenario(SCENARIO_DIR / "paper_base.toml")   # the paper's layout
+    >>> [(c.name, c.value) for c in circuit_geometries(sc.circuits)]
+    [('high', 2200.0), ('low', 2000.0)]
+    """
+    return tuple(CircuitGeometry(c.name, c.source, c.sink, c.value) for c in circuits)
 
 
-def first_principles_params(circuits: Sequence[CircuitGeometry] = PAPER_CIRCUITS, *,
+def first_principles_params(circuits: Sequence[CircuitGeometry], *,
                             physics: RobotPhysics | None = None, reach: float = 1.0,
-                            target_traversal_s: float | None = 72.0,
+                            target_traversal_s: float | None = None,
                             robots_per_circuit: int = 3,
                             distribution: str = "exponential", cv: float = 1.0,
                             congestion: float = 0.0) -> QueueingParams:
@@ -648,7 +653,12 @@ def first_principles_params(circuits: Sequence[CircuitGeometry] = PAPER_CIRCUITS
 
     Examples
     --------
-    >>> p = first_principles_params()
+    The paper's layout, fitted to its ~3000 traversals by six robots in 10 h (72 s):
+
+    >>> from tavc_sched.simulation.experiments import SCENARIO_DIR
+    >>> from tavc_sched.simulation.scenario import load_scenario
+    >>> sc = load_scenario(SCENARIO_DIR / "paper_base.toml")
+    >>> p = first_principles_params(circuit_geometries(sc.circuits), target_traversal_s=72.0)
     >>> round(p.calibration["extra_s"], 2), round(p.calibration["t3_s"], 1)
     (5.78, 72.0)
     """
@@ -691,7 +701,7 @@ def first_principles_params(circuits: Sequence[CircuitGeometry] = PAPER_CIRCUITS
         "t3_s": t3, "t4_s": t4, "t4_over_t3": t4 / t3,
     }
     fitted = (f"extra manoeuvring {extra:.2f} s per target fitted so that t[k,{n}] = "
-              f"{target_traversal_s:g} s (paper: ~3000 traversals by 6 robots in 10 h)"
+              f"{target_traversal_s:g} s"
               if extra > 0 else "nothing fitted")
     provenance = (
         "first_principles_params (tavc_sched.simulation.queueing_model, docs/mva.md): "

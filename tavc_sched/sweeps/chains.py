@@ -40,10 +40,20 @@ from tavc_sched.simulation.experiment_spec import frozen_name, shipped_experimen
 from tavc_sched.sweeps.spec import HORIZON_KEY, chain_experiments, load_sweep
 
 __all__ = ["chain_runs", "chain_trial", "chain_table", "select_working_set", "chain_heatmaps",
-           "working_set", "write_working_set", "CENSUS_AT_H", "WORKING_SET_RULE"]
+           "working_set", "write_working_set", "census_at_h", "WORKING_SET_RULE"]
 
-#: When the dedicated-policy share is read (hours into the run).
-CENSUS_AT_H = 10.0
+def census_at_h(experiment: str) -> float:
+    """When a sweep reads a run's dedicated-policy share: the experiment file's last
+    census hour (``[experiment] census_hours``; 10 h in the paper's files), or the
+    run's end if the file names none (capped at the run's end in any case).
+
+    Examples
+    --------
+    >>> census_at_h("vacancy")
+    10.0
+    """
+    hours = shipped_experiments()[experiment].census_hours
+    return max(hours) if hours else math.inf
 
 
 def chain_runs(experiment: str) -> tuple[str, ...]:
@@ -136,7 +146,7 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
         row[f"{run}__value_per_hour"] = float(
             metrics.performance([log], start_h=a, end_h=b)["value_per_hour"].iloc[0])
         row[f"{run}__state_time_json"] = json.dumps({s: float(v) for s, v in share.items()})
-        census = policies.greedy_policies([log], min(CENSUS_AT_H, b))
+        census = policies.greedy_policies([log], min(census_at_h(experiment), b))
         dedicated = census["policy"].str.startswith("dedicated-").mean() if len(census) else math.nan
         row[f"{run}__dedicated_pct"] = 100.0 * float(dedicated)
     return row

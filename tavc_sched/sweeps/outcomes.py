@@ -130,12 +130,13 @@ def predict(scenario: Any, *, at_hours: float | None = None) -> Prediction:
     Two identical circuits worth 2200 and 2000, six robots of one speed:
 
     >>> from tavc_sched.simulation.scenario import Scenario
-    >>> from tavc_sched.simulation.queueing_model import first_principles_params
-    >>> sc = Scenario.from_mapping({
-    ...     "circuits": [{"name": "high", "value": 2200.0, "source": [2, 6], "sink": [2.5, 1.5]},
-    ...                  {"name": "low", "value": 2000.0, "source": [10, 6], "sink": [9.5, 1.5]}],
-    ...     "robots": {"count": 6, "speed": 0.25},
-    ...     "queueing": first_principles_params(congestion=0.3).to_mapping()})
+    >>> from tavc_sched.simulation.queueing_model import CircuitGeometry, first_principles_params
+    >>> circuits = [{"name": "high", "value": 2200.0, "source": [2, 6], "sink": [2.5, 1.5]},
+    ...             {"name": "low", "value": 2000.0, "source": [10, 6], "sink": [9.5, 1.5]}]
+    >>> model = first_principles_params([CircuitGeometry(**c) for c in circuits],
+    ...                                 target_traversal_s=72.0, congestion=0.3)
+    >>> sc = Scenario.from_mapping({"circuits": circuits, "robots": {"count": 6, "speed": 0.25},
+    ...                             "queueing": model.to_mapping()})
     >>> p = predict(sc)
     >>> p.optimal, p.equilibria
     ('3:3', ('3:3',))

@@ -248,4 +248,4 @@ def test_trial_gaps_are_the_per_trial_q_summary():
         q = metrics.q_summary([log], states="circuits")
         gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
         want.append(gap["fast"] - gap["slow"])
-    np.testing.assert_allclose(ex._trial_gaps(logs), want, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ex._trial_gaps(logs, ("fast", "slow")), want, rtol=0, atol=1e-15)

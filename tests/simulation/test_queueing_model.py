@@ -17,12 +17,12 @@ import pytest
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.queueing_model import (
-    PAPER_CIRCUITS,
     CircuitGeometry,
     CircuitLayout,
     QueueingParams,
     as_layout,
     check_eq10_eq11,
+    circuit_geometries,
     circuit_network,
     completion_frequencies,
     first_principles_params,
@@ -196,21 +196,28 @@ def test_target_service_time_by_hand():
     assert target_service_time(extra=2.0) == pytest.approx(10.3)
 
 
+def _paper_circuits():
+    from tavc_sched.simulation.scenario import load_scenario
+
+    return circuit_geometries(load_scenario(PAPER_BASE).circuits)
+
+
 def test_calibration_hits_its_target_and_reports_the_prediction():
-    p = first_principles_params()
+    paper = _paper_circuits()
+    p = first_principles_params(paper, target_traversal_s=72.0)
     cal = p.calibration
     # The target: 3000 traversals in 10 h by six robots, 6 x 36000 s / 3000 = 72 s.
     assert cal["t3_s"] == pytest.approx(72.0, abs=1e-6)
     assert cal["extra_s"] > 0
-    lay = CircuitLayout(PAPER_CIRCUITS, p, (0.25,))
+    lay = CircuitLayout(paper, p, (0.25,))
     t = traversal_times(lay, 6)
-    out = check_eq10_eq11(t, [c.value for c in PAPER_CIRCUITS])
+    out = check_eq10_eq11(t, [c.value for c in paper])
     # The returned parameters give the recorded prediction in a layout of their own.
     assert out["t4_over_t3"][0] == pytest.approx(cal["t4_over_t3"])
     assert cal["t4_over_t3"] > 1.1
     assert out["eq10"]
     assert out["eq11"]
-    raw = first_principles_params(target_traversal_s=None)
+    raw = first_principles_params(paper)   # no target: nothing fitted
     assert raw.calibration["extra_s"] == 0.0
     assert raw.calibration["t3_s"] == pytest.approx(cal["t_fit_physics_s"])
     assert cal["fit_robots"] == 3

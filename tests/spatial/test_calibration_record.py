@@ -15,7 +15,11 @@ import pandas as pd
 import pytest
 
 from tavc_sched.model import model_path
-from tavc_sched.simulation.queueing_model import QueueingParams, first_principles_params
+from tavc_sched.simulation.queueing_model import (
+    QueueingParams,
+    circuit_geometries,
+    first_principles_params,
+)
 from tavc_sched.simulation.scenario import Scenario, load_scenario
 from tavc_sched.simulation.spatial.calibrate import (
     CircuitMeasurement,
@@ -72,7 +76,8 @@ def test_first_principles_and_spatial_calibrations_nearly_agree():
     # t4/t3 and both aim at t3 = 72 s), but a change to either calibration that moves
     # the target service by more than 5 % is a change the docs must explain.
     spatial = load_scenario(PAPER_BASE).queueing_params
-    physics = first_principles_params()
+    physics = first_principles_params(circuit_geometries(load_scenario(PAPER_BASE).circuits),
+                                      target_traversal_s=72.0)
     for name in ("high", "low"):
         assert spatial.service[name]["sink"] == pytest.approx(
             physics.service[name]["sink"], rel=0.05)

@@ -46,9 +46,9 @@ from tavc_sched._rng import RngLike, as_seed_sequence
 from tavc_sched.simulation.backends import get_backend
 from tavc_sched.simulation.engine import simulate
 from tavc_sched.simulation.queueing_model import (
-    CircuitGeometry,
     CircuitLayout,
     QueueingParams,
+    circuit_geometries,
     completion_frequencies,
 )
 from tavc_sched.simulation.scenario import Scenario
@@ -65,11 +65,7 @@ __all__ = [
     "with_queueing",
     "tune_dwell",
     "tune_layout",
-    "PAPER_TRAVERSAL_S",
 ]
-
-#: The paper's ~3000 traversals by six robots in 10 h: seconds per traversal per robot.
-PAPER_TRAVERSAL_S = 6 * 10 * 3600.0 / 3000.0
 
 
 def _version() -> str:
@@ -283,9 +279,8 @@ def _robot_speed(scenario: Scenario, params: QueueingParams) -> float:
 
 
 def _layout(scenario: Scenario, params: QueueingParams) -> CircuitLayout:
-    circuits = tuple(CircuitGeometry(c.name, c.source, c.sink, c.value)
-                     for c in scenario.circuits)
-    return CircuitLayout(circuits, params, (_robot_speed(scenario, params),))
+    return CircuitLayout(circuit_geometries(scenario.circuits), params,
+                         (_robot_speed(scenario, params),))
 
 
 def with_queueing(scenario: Scenario, params: QueueingParams) -> Scenario:
@@ -432,7 +427,7 @@ def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
                         "method": method}, validation)
 
 
-def tune_dwell(scenario: Scenario, *, target_s: float = PAPER_TRAVERSAL_S, n: int = 3,
+def tune_dwell(scenario: Scenario, *, target_s: float, n: int = 3,
                hours: float = 2.0, trials: int = 2, rng: int | None = 0,
                bounds: tuple[float, float] = (0.0, 30.0), xtol: float = 0.01,
                workers: int = 2, spatial: dict[str, Any] | None = None,
@@ -491,7 +486,7 @@ def tune_dwell(scenario: Scenario, *, target_s: float = PAPER_TRAVERSAL_S, n: in
             "seed": rng}
 
 
-def tune_layout(scenario: Scenario, *, target_s: float = PAPER_TRAVERSAL_S,
+def tune_layout(scenario: Scenario, *, target_s: float,
                 target_ratio: float = 1.14, n: int = 3, hours: float = 2.0, trials: int = 4,
                 rng: int | None = 0, margin_bounds: tuple[float, float] = (0.05, 0.35),
                 workers: int = 2,
