@@ -73,3 +73,61 @@ def test_one_toml_reader():
     readers = sorted(str(p.relative_to(ROOT.parent)) for p in ROOT.rglob("*.py")
                      if "tomllib" in p.read_text(encoding="utf-8"))
     assert readers == ["tavc_sched/model/kinds.py"]
+
+
+def _imported_modules(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            out.add(node.module)
+    return out
+
+
+def test_the_library_never_imports_the_papers_checks():
+    # tavc reproduce reaches the toolkit through the tavc_sched.commands entry point.
+    offenders = sorted(str(p.relative_to(ROOT.parent)) for p in ROOT.rglob("*.py")
+                       if any(m.split(".")[0] == "paper_checks" for m in _imported_modules(p)))
+    assert offenders == []
+
+
+#: The paper's figures and run names that belong in models/ or paper_checks/, not in
+#: library code: the circuit values, the 72-s traversal, and run names that are not also
+#: a word of the library's vocabulary (a role such as "hand-coded", the key "base" of a
+#: sweep file, the "vacancy" of a vacancy prediction).
+PAPER_NUMBERS = {2200, 2000.0, 72.0}
+PAPER_RUN_NAMES = {"hand-coded-breakdown", "no-vacancy", "base-random", "vacancy-random",
+                   "no-vacancy-random", "heterogeneous", "heterogeneous-random", "fast",
+                   "slow"}
+
+
+def _paper_literals(source: str) -> list[tuple[int, object]]:
+    """``(line, value)`` of every paper literal in code (docstrings are documentation)."""
+    tree = ast.parse(source)
+    docstrings = {id(n.body[0].value) for n in ast.walk(tree)
+                  if isinstance(n, ast.Module | ast.FunctionDef | ast.AsyncFunctionDef
+                                | ast.ClassDef)
+                  and n.body and isinstance(n.body[0], ast.Expr)
+                  and isinstance(n.body[0].value, ast.Constant)}
+    found = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Constant) or id(node) in docstrings:
+            continue
+        v = node.value
+        number = isinstance(v, int | float) and not isinstance(v, bool) and v in PAPER_NUMBERS
+        if number or (isinstance(v, str) and v in PAPER_RUN_NAMES):
+            found.append((node.lineno, v))
+    return found
+
+
+def test_the_scan_finds_a_paper_literal():
+    assert _paper_literals('"""72.0 in a docstring"""\nx = {"fast": 2200}\n') == [
+        (2, "fast"), (2, 2200)]
+
+
+def test_no_paper_literal_in_library_code():
+    hits = {str(p.relative_to(ROOT.parent)): found for p in ROOT.rglob("*.py")
+            if (found := _paper_literals(p.read_text(encoding="utf-8")))}
+    assert hits == {}

@@ -91,38 +91,7 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
         "price_of_anarchy": rep.price_of_anarchy,
         "price_of_stability": rep.price_of_stability,
     }
-    # mixed equilibria
-    mixed: list[dict] = []
-    out["degenerate"] = None
-    out["nash_sets"] = []
-    try:
-        if game.n_players == 2:
-            # exact=True: Fractions whatever the payoffs are (reward rates w/g are floats),
-            # so the report always carries exact probabilities; all_equilibria's default
-            # returns floats for non-integer payoffs.
-            res = all_equilibria(game, exact=True)
-            out["mixed_method"] = "exact vertex enumeration of the best-response polytopes (all extreme equilibria)"
-            out["degenerate"] = res.degenerate
-            for e in res.extreme:
-                mixed.append(_mixed(game, e))
-            out["nash_sets"] = [
-                {"row_vertices": [[_frac(v) for v in x] for x in s.row],
-                 "column_vertices": [[_frac(v) for v in y] for y in s.column],
-                 "continuum": s.is_continuum}
-                for s in res.nash_sets
-            ]
-            out["has_continuum"] = res.has_continuum
-        elif use_gambit:
-            from tavc_sched.games.gambit_backend import gambit_equilibria
-
-            out["mixed_method"] = "pygambit enumpoly (isolated equilibria), each verified by regret"
-            mixed = [_mixed(game, e) for e in gambit_equilibria(game, "enumpoly")]
-        else:
-            out["mixed_method"] = None
-            skipped.append("mixed_equilibria: more than two players (use --gambit)")
-    except (TooLargeError, SolverError) as exc:
-        out["mixed_method"] = None
-        skipped.append(f"mixed_equilibria: {exc}")
+    mixed = _mixed_section(game, out, skipped, use_gambit=use_gambit)
     if len(eqs) > MAX_LISTED:
         skipped.append(f"pure_equilibria: only the first {MAX_LISTED} of {len(eqs)} listed")
     out["mixed_equilibria"] = mixed
@@ -175,6 +144,45 @@ def analyse(game: Game, *, epsilon: float = 0.0, use_gambit: bool = False, name:
         skipped.append("stochastically_stable: game too large")
     out["skipped"] = skipped
     return out
+
+
+def _mixed_section(game: Game, out: dict, skipped: list[str], *,
+                   use_gambit: bool) -> list[dict]:
+    """The mixed equilibria, with what describes them put into ``out`` (``degenerate``,
+    ``nash_sets``, ``mixed_method`` and, for two players, ``has_continuum``), or why
+    they were skipped into ``skipped``."""
+    mixed: list[dict] = []
+    out["degenerate"] = None
+    out["nash_sets"] = []
+    try:
+        if game.n_players == 2:
+            # exact=True: Fractions whatever the payoffs are (reward rates w/g are floats),
+            # so the report always carries exact probabilities; all_equilibria's default
+            # returns floats for non-integer payoffs.
+            res = all_equilibria(game, exact=True)
+            out["mixed_method"] = "exact vertex enumeration of the best-response polytopes (all extreme equilibria)"
+            out["degenerate"] = res.degenerate
+            for e in res.extreme:
+                mixed.append(_mixed(game, e))
+            out["nash_sets"] = [
+                {"row_vertices": [[_frac(v) for v in x] for x in s.row],
+                 "column_vertices": [[_frac(v) for v in y] for y in s.column],
+                 "continuum": s.is_continuum}
+                for s in res.nash_sets
+            ]
+            out["has_continuum"] = res.has_continuum
+        elif use_gambit:
+            from tavc_sched.games.gambit_backend import gambit_equilibria
+
+            out["mixed_method"] = "pygambit enumpoly (isolated equilibria), each verified by regret"
+            mixed = [_mixed(game, e) for e in gambit_equilibria(game, "enumpoly")]
+        else:
+            out["mixed_method"] = None
+            skipped.append("mixed_equilibria: more than two players (use --gambit)")
+    except (TooLargeError, SolverError) as exc:
+        out["mixed_method"] = None
+        skipped.append(f"mixed_equilibria: {exc}")
+    return mixed
 
 
 def _mixed(game: Game, e) -> dict:

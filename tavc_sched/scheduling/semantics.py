@@ -138,6 +138,38 @@ class Evaluation:
         return plot_gantt(self, view=view)
 
 
+def _finish_times(problem: Any, alloc: tuple[int | None, ...], remaining: list[float],
+                  t: float) -> list[float]:
+    """When each running job would finish if ``alloc`` held on (``inf``: idle machine):
+    its remaining fraction of work at the rate ``g(A)`` gives it."""
+    finish = [math.inf] * len(alloc)
+    for j, i in enumerate(alloc):
+        if i is None:
+            continue
+        g = float(problem.time(i, j, alloc))
+        if not g > 0:
+            raise ModelError(
+                f"the interaction function gave time {g!r} for job {problem.jobs[i].name!r} on "
+                f"machine {problem.machines[j].name!r} under allocation {alloc}; expected > 0",
+                key="interaction",
+            )
+        finish[j] = t + remaining[j] * g
+    return finish
+
+
+def _deadlock(problem: Any, seqs: Any, pos: list[int], running: list[int | None],
+              t: float) -> ModelError:
+    stuck = [
+        f"{problem.machines[j].name} waits to start {problem.jobs[seqs[j][pos[j]].job].name}"
+        for j in range(problem.m)
+        if running[j] is None and pos[j] < len(seqs[j])
+    ]
+    return ModelError(
+        f"the schedule deadlocks at time {t:g}: {'; '.join(stuck)} (circular or impossible waits)",
+        key="schedule",
+    )
+
+
 def evaluate(problem: Any, schedule: Schedule) -> Evaluation:
     """Sweep ``schedule`` over ``problem`` event by event and return exact completion times.
 
@@ -214,18 +246,7 @@ def evaluate(problem: Any, schedule: Schedule) -> Evaluation:
         alloc = tuple(running)
         if all(r is None for r in running) and all(pos[j] == len(seqs[j]) for j in range(m)):
             break
-        finish = [math.inf] * m
-        for j, i in enumerate(running):
-            if i is None:
-                continue
-            g = float(problem.time(i, j, alloc))
-            if not g > 0:
-                raise ModelError(
-                    f"the interaction function gave time {g!r} for job {problem.jobs[i].name!r} on "
-                    f"machine {problem.machines[j].name!r} under allocation {alloc}; expected > 0",
-                    key="interaction",
-                )
-            finish[j] = t + remaining[j] * g
+        finish = _finish_times(problem, alloc, remaining, t)
         waits = [
             seqs[j][pos[j]].not_before
             for j in range(m)
@@ -233,15 +254,7 @@ def evaluate(problem: Any, schedule: Schedule) -> Evaluation:
         ]
         t_next = min([*finish, *waits])
         if math.isinf(t_next):
-            stuck = [
-                f"{problem.machines[j].name} waits to start {problem.jobs[seqs[j][pos[j]].job].name}"
-                for j in range(m)
-                if running[j] is None and pos[j] < len(seqs[j])
-            ]
-            raise ModelError(
-                f"the schedule deadlocks at time {t:g}: {'; '.join(stuck)} (circular or impossible waits)",
-                key="schedule",
-            )
+            raise _deadlock(problem, seqs, pos, running, t)
         if slices and slices[-1].allocation == alloc:
             slices[-1] = Slice(slices[-1].t0, t_next, alloc)
         else:

@@ -469,16 +469,7 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
     _check_keys(data, _TOP_KEYS, file=file, key="")
     head = _table(data.get("sweep", {}), file=file, key="sweep")
     _check_keys(head, _SWEEP_KEYS, file=file, key="sweep")
-    if "base" not in head:
-        raise ModelError("missing required key (the base scenario file)", file=file,
-                         key="sweep.base")
-    if not isinstance(head["base"], str) or not head["base"].strip():
-        raise _type_error("a path to a scenario file", head["base"], file=file, key="sweep.base")
-    if base_dir is None:
-        base_dir = Path(file).parent if file else Path.cwd()
-    base_path = (Path(base_dir) / head["base"]).resolve()
-    if not base_path.is_file():
-        raise ModelError(f"no such scenario file {str(base_path)!r}", file=file, key="sweep.base")
+    base_path = _base_path(head, file=file, base_dir=base_dir)
     base = load_scenario(base_path)
 
     name = head.get("name", Path(file).stem if file else base.name)
@@ -512,6 +503,54 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
     if backend not in BACKENDS:
         raise _type_error(f"one of {', '.join(BACKENDS)}", backend, file=file,
                           key="sweep.backend")
+    experiment, outcomes = _experiment_and_outcomes(head, file=file)
+    convergence = _convergence(data.get("convergence", {}), file=file)
+
+    fixed = dict(_table(data.get("set", {}), file=file, key="set"))
+    has_grid, has_sample = "grid" in data, "sample" in data
+    if has_grid and has_sample:
+        raise ModelError("give either [grid] or [sample], not both", file=file, key="sample")
+    if has_sample:
+        mode = "sample"
+        points = _sample(data["sample"], seed=seed, file=file)
+    else:
+        mode = "grid"
+        points = _grid(data.get("grid", {}), file=file)
+    parameters = tuple(points[0]) if points else ()
+    _check_axes(fixed, parameters, mode=mode, experiment=experiment, file=file)
+
+    expanded = tuple(
+        _point(base, fixed, params, hours=hours, conv=conv, file=file, mode=mode)
+        for params in points
+    )
+    return SweepSpec(
+        name=name, base=base, base_path=str(base_path), seed=seed, trials=trials, hours=hours,
+        convergence_hours=conv, backend=backend, outcomes=tuple(outcomes), fixed=fixed,
+        parameters=parameters, points=expanded, convergence=convergence, mode=mode,
+        description=description, file=file, source=copy.deepcopy(dict(data)),
+        experiment=experiment,
+    )
+
+
+def _base_path(head: Mapping[str, Any], *, file: str | None,
+               base_dir: str | Path | None) -> Path:
+    """The sweep's base scenario file (``[sweep] base``), resolved and checked."""
+    if "base" not in head:
+        raise ModelError("missing required key (the base scenario file)", file=file,
+                         key="sweep.base")
+    if not isinstance(head["base"], str) or not head["base"].strip():
+        raise _type_error("a path to a scenario file", head["base"], file=file, key="sweep.base")
+    if base_dir is None:
+        base_dir = Path(file).parent if file else Path.cwd()
+    base_path = (Path(base_dir) / head["base"]).resolve()
+    if not base_path.is_file():
+        raise ModelError(f"no such scenario file {str(base_path)!r}", file=file, key="sweep.base")
+    return base_path
+
+
+def _experiment_and_outcomes(head: Mapping[str, Any], *, file: str | None
+                             ) -> tuple[str | None, list[str]]:
+    """``[sweep] experiment`` (a chain to record, or none) and ``outcomes``."""
     experiment = head.get("experiment")
     if experiment is not None:
         if experiment not in chain_experiments():
@@ -528,19 +567,13 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
         if o not in OUTCOMES:
             raise _type_error(f"one of {', '.join(OUTCOMES)}", o, file=file,
                               key=f"sweep.outcomes[{i}]")
-    convergence = _convergence(data.get("convergence", {}), file=file)
+    return experiment, outcomes
 
-    fixed = dict(_table(data.get("set", {}), file=file, key="set"))
-    has_grid, has_sample = "grid" in data, "sample" in data
-    if has_grid and has_sample:
-        raise ModelError("give either [grid] or [sample], not both", file=file, key="sample")
-    if has_sample:
-        mode = "sample"
-        points = _sample(data["sample"], seed=seed, file=file)
-    else:
-        mode = "grid"
-        points = _grid(data.get("grid", {}), file=file)
-    parameters = tuple(points[0]) if points else ()
+
+def _check_axes(fixed: Mapping[str, Any], parameters: Sequence[str], *, mode: str,
+                experiment: str | None, file: str | None) -> None:
+    """No trial length among the scenario keys, the horizon only as an experiment
+    sweep's axis, and no key both fixed and varied."""
     for key in (*fixed, *parameters):
         if key in ("scenario.hours", "scenario.convergence_hours"):
             raise ModelError("set trial length in [sweep] hours / convergence_hours",
@@ -555,18 +588,6 @@ def sweep_from_mapping(data: Mapping[str, Any], *, file: str | None = None,
     if clash:
         raise ModelError("a key both fixed in [set] and varied", file=file,
                          key=f"set.{_value_key(sorted(clash)[0])}")
-
-    expanded = tuple(
-        _point(base, fixed, params, hours=hours, conv=conv, file=file, mode=mode)
-        for params in points
-    )
-    return SweepSpec(
-        name=name, base=base, base_path=str(base_path), seed=seed, trials=trials, hours=hours,
-        convergence_hours=conv, backend=backend, outcomes=tuple(outcomes), fixed=fixed,
-        parameters=parameters, points=expanded, convergence=convergence, mode=mode,
-        description=description, file=file, source=copy.deepcopy(dict(data)),
-        experiment=experiment,
-    )
 
 
 def _convergence(raw: Any, *, file: str | None) -> ConvergenceSpec:
