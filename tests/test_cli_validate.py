@@ -16,7 +16,8 @@ SHIPPED = sorted(MODELS.rglob("*.toml"))
 
 #: The folder each shipped file lives in says what it is: an oracle for the kind rule.
 FOLDER_KIND = {"paper": "problem", "teaching": "problem", "scenarios": "scenario",
-               "networks": "network", "sweeps": "sweep", "parameters": "parameters"}
+               "networks": "network", "sweeps": "sweep", "parameters": "parameters",
+               "experiments": "experiment"}
 
 
 def test_models_folder_has_every_kind():
@@ -46,7 +47,9 @@ def test_a_scenario_that_only_extends_a_base_validates(capsys):
 def test_text_output_of_each_kind(capsys):
     for rel, words in [("paper/table5.toml", "2 machines, 2 classes, 0 jobs"),
                        ("networks/two_class_batch.toml", "3 stations, 2 classes"),
-                       ("sweeps/discount_grid.toml", "points x 20 trials")]:
+                       ("sweeps/discount_grid.toml", "points x 20 trials"),
+                       ("experiments/vacancy.toml",
+                        "6 runs (and 2 frozen twins), 20 trials, 8 claims")]:
         assert main(["validate", str(model_path(rel))]) == 0
         assert words in capsys.readouterr().out
 

@@ -272,6 +272,41 @@ def _control_logs(spec: Any, *, horizons: Sequence[float], trials: int, backend:
     return done
 
 
+def _structure_rows(spec: Any, result: Any, h: float) -> list[dict[str, Any]]:
+    """The structure of the base end states a continuation started from, and which rule
+    picked each breakdown (none unless the main run continues the main run of a shipped
+    experiment with a predicted state)."""
+    from tavc_sched.simulation.experiments import EXPERIMENTS
+
+    dep = spec.run(spec.main).depends_on
+    if dep is None:
+        return []
+    # The predicted state of the experiment whose main run this one continues.
+    base_spec = next((e for e in EXPERIMENTS.values() if e.main == dep
+                      and e.scenario_path(dep) == spec.scenario_path(dep)), None)
+    if base_spec is None or base_spec.predicted is None:
+        return []
+    s = end_structure(result.logs[dep], base_spec.predicted, at_h=result.windows[dep][1])
+    return [{"horizon_h": h, "base": dep, "predicted": base_spec.predicted, **s,
+             **{f"rule_{k}": v for k, v in _breakdown_rules(result.logs[spec.main]).items()}}]
+
+
+def _convergence_rows(result: Any, runs: Sequence[str], h: float) -> list[dict[str, Any]]:
+    """Each run's fixed convergence period beside the measured one."""
+    from tavc_sched.simulation.convergence import measured_convergence
+
+    rows = []
+    for run in runs:
+        record = result.convergence.get(run, {})
+        measured = record.get("measured_h")
+        if measured is None:  # the window is the fixed one: measure beside it
+            measured = measured_convergence(result.logs[run], end_h=result.windows[run][1])
+        rows.append({"horizon_h": h, "run": run,
+                     "fixed_h": record.get("fixed_h", result.windows[run][0]),
+                     "measured_h": measured, "window_start_h": result.windows[run][0]})
+    return rows
+
+
 def learning_curve(
     name: str | os.PathLike[str] | Any,
     *,
@@ -308,10 +343,8 @@ def learning_curve(
     >>> sorted(c.points["horizon_h"].unique().tolist()), list(c.onset.columns)
     ([0.5, 1.0], ['claim', 'onset_h', 'holds_at_h'])
     """
-    from tavc_sched.simulation.convergence import measured_convergence
     from tavc_sched.simulation.experiment_spec import experiment_spec
     from tavc_sched.simulation.experiments import (
-        EXPERIMENTS,
         _load,
         _perf,
         _share,
@@ -363,8 +396,7 @@ def learning_curve(
                             **{k: eff.get(k) for k in ("learning_mean", "frozen_mean",
                                                        "difference", "p", "n_nonzero",
                                                        "n_positive", "significant", "test")}})
-        # The experiment's analysis decides whether it makes a modal-state claim.
-        if spec.predicted is not None and (result.checks["claim"] == "modal state").any():
+        if spec.predicted is not None and any(c.kind == "modal" for c in spec.claims):
             m = modal_margin(dists[spec.main], spec.predicted)
             modal.append({"horizon_h": h, **{k: m.get(k) for k in (
                 "state", "mean", "runner_up", "runner_up_mean", "margin", "p", "holds")}})
@@ -374,25 +406,8 @@ def learning_curve(
                                "quantity": "predicted_share", "mean": mean, "sd": sd,
                                "n": n_trials, "lo": lo, "hi": hi, "state": m["runner_up"]})
         claims.append(result.checks.assign(horizon_h=h))
-        dep = spec.run(spec.main).depends_on
-        if dep is not None:
-            # The predicted state of the experiment whose main run this one continues.
-            base_spec = next((e for e in EXPERIMENTS.values() if e.main == dep
-                              and e.scenario_path(dep) == spec.scenario_path(dep)), None)
-            if base_spec is not None and base_spec.predicted is not None:
-                s = end_structure(result.logs[dep], base_spec.predicted,
-                                  at_h=result.windows[dep][1])
-                structure.append({"horizon_h": h, "base": dep, "predicted": base_spec.predicted,
-                                  **s, **{f"rule_{k}": v for k, v in
-                                          _breakdown_rules(result.logs[spec.main]).items()}})
-        for run in (spec.main, twin):
-            record = result.convergence.get(run, {})
-            measured = record.get("measured_h")
-            if measured is None:  # the window is the fixed one: measure beside it
-                measured = measured_convergence(result.logs[run], end_h=result.windows[run][1])
-            conv.append({"horizon_h": h, "run": run,
-                         "fixed_h": record.get("fixed_h", result.windows[run][0]),
-                         "measured_h": measured, "window_start_h": result.windows[run][0]})
+        structure.extend(_structure_rows(spec, result, h))
+        conv.extend(_convergence_rows(result, (spec.main, twin), h))
     claims_frame = pd.concat(claims, ignore_index=True)
     claims_frame = claims_frame[["horizon_h", *[c for c in claims_frame.columns
                                                  if c != "horizon_h"]]]

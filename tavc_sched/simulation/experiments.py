@@ -552,14 +552,7 @@ def run_experiment(
     if n_trials < 2:
         raise ModelError(f"the statistics need at least 2 trials, got {n_trials}", key="trials")
     sdir = None if scenario_dir is None else Path(scenario_dir)
-    if isinstance(parameters, Mapping):
-        # An ad-hoc set (a calibration procedure's candidate): named by its hash.
-        overrides = {k: dict(parameters.get(k, {})) for k in ("epsilon", "softmax", "horizon")}
-        parameters = "custom-" + hashlib.sha256(
-            json.dumps(overrides, sort_keys=True).encode()).hexdigest()[:10]
-    else:
-        overrides = parameter_overrides(parameters)
-    tag = _store_tag(parameters, seed)
+    parameters, overrides = _parameter_set(parameters)
     if hours is None and spec.run(spec.main).learns and overrides.get("horizon"):
         # The set's training horizon for this experiment's learners (their selection rule).
         selection = _load(spec, spec.main, {}, sdir).learner.selection
@@ -575,11 +568,7 @@ def run_experiment(
         windows[run] = stable_window(scenario, hours)
         role = spec.run(run).role
         if run in premade:
-            logs[run] = list(premade[run])[:n_trials]
-            if len(logs[run]) < n_trials:
-                raise ModelError(f"premade run {run!r} has {len(logs[run])} trials, need "
-                                 f"{n_trials}", key="premade")
-            runtimes[run] = 0.0
+            logs[run], runtimes[run] = _premade(premade[run], run, n_trials), 0.0
             continue
         # Keyed by what the run is (its scenario after the set's overrides), not by the
         # set's name: controls are shared between parameter sets, and so are learning
@@ -592,15 +581,8 @@ def run_experiment(
         dep = spec.run(run).depends_on
         starts = None if dep is None else [log.end_state for log in logs[dep]]
         learner = replace(scenario.learner, alpha=0.0) if role == "frozen" else None
-        store = None
-        if out is not None:
-            # Controls are shared between parameter sets (runs/<seed tag>/); another set
-            # run at another length (its horizon, or reproduce --quick's scaled one) keeps
-            # its controls in a folder named by that length, so no store mixes lengths.
-            control_tag = _store_tag("paper", seed)
-            if hours is not None and parameters != "paper":
-                control_tag = "-".join(t for t in (control_tag, f"h{hours:g}") if t)
-            store = Path(out) / "runs" / (tag if role in ("tavc", "frozen") else control_tag) / run
+        store = None if out is None else _run_store(Path(out), run, role, parameters, seed,
+                                                    hours)
         t1 = time.perf_counter()
         logs[run] = run_trials(
             scenario, trials=n_trials, seed=run_seed(scenario, seed), backend=backend,
@@ -619,6 +601,43 @@ def run_experiment(
     result.run_runtime_s = runtimes
     result.parameters, result.seed = parameters, seed
     return result
+
+
+def _premade(logs: Sequence[Any], run: str, n_trials: int) -> list[Any]:
+    out = list(logs)[:n_trials]
+    if len(out) < n_trials:
+        raise ModelError(f"premade run {run!r} has {len(out)} trials, need {n_trials}",
+                         key="premade")
+    return out
+
+
+def _parameter_set(parameters: str | Mapping[str, Mapping[str, Any]]
+                   ) -> tuple[str, dict[str, dict[str, Any]]]:
+    """``(name, overrides)`` of a named parameter set, or of an ad-hoc mapping (a
+    calibration procedure's candidate), which is named by its hash."""
+    if isinstance(parameters, Mapping):
+        overrides = {k: dict(parameters.get(k, {})) for k in ("epsilon", "softmax", "horizon")}
+        name = "custom-" + hashlib.sha256(
+            json.dumps(overrides, sort_keys=True).encode()).hexdigest()[:10]
+        return name, overrides
+    return parameters, parameter_overrides(parameters)
+
+
+def _run_store(out: Path, run: str, role: str, parameters: str, seed: int | None,
+               hours: float | None) -> Path:
+    """Where a run's trials are stored under ``out``: ``runs/<tag>/<run>``.
+
+    Learning runs and their twins go under their set's tag. Controls are shared between
+    parameter sets (``runs/<seed tag>/``); another set run at another length (its
+    horizon, or reproduce --quick's scaled one) keeps its controls in a folder named by
+    that length, so no store mixes lengths.
+    """
+    if role in ("tavc", "frozen"):
+        return out / "runs" / _store_tag(parameters, seed) / run
+    control_tag = _store_tag("paper", seed)
+    if hours is not None and parameters != "paper":
+        control_tag = "-".join(t for t in (control_tag, f"h{hours:g}") if t)
+    return out / "runs" / control_tag / run
 
 
 def _measured_windows(spec: ExperimentSpec, logs: Mapping[str, list[Any]],

@@ -423,6 +423,115 @@ def load_run(out: str | os.PathLike[str], trials: int | None = None) -> list[Any
 # The runner
 
 
+def _checked_arguments(scenario: Any, trials: Any, seed: Any, hours: Any, jobs: Any,
+                       progress: Any, on_trial: Any, starts: Any) -> tuple[int, Any, Any]:
+    """:func:`run_trials`'s arguments checked before any trial starts: ``(trials, seed,
+    hours)``."""
+    trials = check_count(trials, "trials")
+    seed = check_seed(seed)
+    if hours is not None:
+        hours = trial_hours(hours)
+    if hasattr(scenario, "robots") and hasattr(scenario, "events"):
+        trial_horizon_s(scenario, hours)  # too large a trial is refused before any starts
+    if jobs is not None:
+        check_count(jobs, "jobs")
+    if not (isinstance(progress, bool) or callable(getattr(progress, "write", None))):
+        raise TypeError(f"progress: expected True, False or a text stream, got "
+                        f"{type(progress).__name__} {progress!r}")
+    if on_trial is not None and not callable(on_trial):
+        raise TypeError(f"on_trial: expected a function on_trial(index, log), got "
+                        f"{type(on_trial).__name__}")
+    if starts is not None and len(starts) < trials:
+        raise ModelError(f"need a start state for each of {trials} trials, got {len(starts)}",
+                         key="starts")
+    return trials, seed, hours
+
+
+def _stored_trials(out_path: Path, manifest: dict[str, Any], seeds: Sequence[Any],
+                   starts: Sequence[Any] | None) -> dict[int, Any]:
+    """The trials a store already holds (a resumed run), checked against their starts;
+    the manifest records any a killed run finished without recording."""
+    from tavc_sched.simulation.log import TrialLog
+
+    results: dict[int, Any] = {}
+    for i in range(len(seeds)):
+        path = _trial_dir(out_path, i)
+        if not path.is_dir():
+            continue
+        record = manifest["trials"].get(str(i))
+        want = _state_hash(None if starts is None else starts[i])
+        if record is not None and record.get("start_hash") != want:
+            raise ModelError(
+                f"trial {i} was run from a different start state; use another output "
+                "directory or delete it", file=str(path), key="starts")
+        results[i] = TrialLog.load(path)
+        if record is None:
+            # Finished by a run killed before it wrote the record (the manifest is
+            # written at most every MANIFEST_EVERY_S): it ran in this directory, whose
+            # head matched, so from these starts; recorded now, checked from now on.
+            manifest["trials"][str(i)] = {"seed": seed_record(seeds[i]), "start_hash": want}
+    _write_json_atomic(out_path / MANIFEST, manifest)
+    return results
+
+
+class _Finished:
+    """What :func:`run_trials` does with each finished trial: keep it, record it in the
+    manifest (written at most every :data:`MANIFEST_EVERY_S`), advance the bar, tell
+    ``on_trial``."""
+
+    def __init__(self, results: dict[int, Any], out_path: Path | None,
+                 manifest: dict[str, Any] | None, seeds: Sequence[Any],
+                 starts: Sequence[Any] | None, bar: Progress | None,
+                 on_trial: Callable[[int, Any], None] | None) -> None:
+        self.results, self.out_path, self.manifest = results, out_path, manifest
+        self.seeds, self.starts, self.bar, self.on_trial = seeds, starts, bar, on_trial
+        self.written_at, self.all_written = time.monotonic(), True
+
+    def save_manifest(self, *, now: bool) -> None:
+        if self.manifest is None or self.out_path is None or self.all_written:
+            return
+        if now or time.monotonic() - self.written_at >= MANIFEST_EVERY_S:
+            _write_json_atomic(self.out_path / MANIFEST, self.manifest)
+            self.written_at, self.all_written = time.monotonic(), True
+
+    def __call__(self, index: int, log: Any) -> None:
+        self.results[index] = log
+        if self.manifest is not None:
+            self.manifest["trials"][str(index)] = {
+                "seed": seed_record(self.seeds[index]),
+                "start_hash": _state_hash(None if self.starts is None else self.starts[index]),
+            }
+            self.all_written = False
+            self.save_manifest(now=False)
+        if self.bar is not None:
+            self.bar.advance()
+        if self.on_trial is not None:
+            self.on_trial(index, log)
+
+
+def _run_in_pool(pool: Executor, pending: Sequence[_Task],
+                 finished: Callable[[int, Any], None]) -> None:
+    """Run ``pending`` on ``pool``, handing each finished trial to ``finished`` (in
+    index order within each batch that completes together)."""
+    futures: set[Future] = set()
+    # Ctrl-C is taken between waits, never inside the pool's locks (see
+    # sigint_deferred: an interrupted wait can deadlock the pool's shutdown).
+    with sigint_deferred() as ctrl_c:
+        try:
+            for task in pending:
+                futures.add(pool.submit(_run_task, task))
+                ctrl_c.check()
+            while futures:
+                done, futures = wait(futures, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+                ctrl_c.check()
+                for fut in sorted(done, key=lambda f: f.result()[0]):
+                    finished(*fut.result())
+        except BaseException:
+            with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
+                _abandon(pool, futures)
+            raise
+
+
 def run_trials(
     scenario: Any,
     trials: int,
@@ -485,23 +594,8 @@ def run_trials(
     >>> [len(log.robots) for log in logs]
     [2, 2]
     """
-    trials = check_count(trials, "trials")
-    seed = check_seed(seed)
-    if hours is not None:
-        hours = trial_hours(hours)
-    if hasattr(scenario, "robots") and hasattr(scenario, "events"):
-        trial_horizon_s(scenario, hours)  # too large a trial is refused before any starts
-    if jobs is not None:
-        check_count(jobs, "jobs")
-    if not (isinstance(progress, bool) or callable(getattr(progress, "write", None))):
-        raise TypeError(f"progress: expected True, False or a text stream, got "
-                        f"{type(progress).__name__} {progress!r}")
-    if on_trial is not None and not callable(on_trial):
-        raise TypeError(f"on_trial: expected a function on_trial(index, log), got "
-                        f"{type(on_trial).__name__}")
-    if starts is not None and len(starts) < trials:
-        raise ModelError(f"need a start state for each of {trials} trials, got {len(starts)}",
-                         key="starts")
+    trials, seed, hours = _checked_arguments(scenario, trials, seed, hours, jobs, progress,
+                                             on_trial, starts)
     if seed is None:
         seed = getattr(scenario, "seed", None)
     seeds = trial_seeds(seed, trials)
@@ -514,25 +608,7 @@ def run_trials(
         head = _manifest_head(scenario, backend, hours, seed, depends_on, learner)
         manifest = _open_manifest(out_path, head)
         _clean_temporaries(out_path)
-        from tavc_sched.simulation.log import TrialLog
-
-        for i in range(trials):
-            path = _trial_dir(out_path, i)
-            if not path.is_dir():
-                continue
-            record = manifest["trials"].get(str(i))
-            want = _state_hash(None if starts is None else starts[i])
-            if record is not None and record.get("start_hash") != want:
-                raise ModelError(
-                    f"trial {i} was run from a different start state; use another output "
-                    "directory or delete it", file=str(path), key="starts")
-            results[i] = TrialLog.load(path)
-            if record is None:
-                # Finished by a run killed before it wrote the record (the manifest is
-                # written at most every MANIFEST_EVERY_S): it ran in this directory, whose
-                # head matched, so from these starts; recorded now, checked from now on.
-                manifest["trials"][str(i)] = {"seed": seed_record(seeds[i]), "start_hash": want}
-        _write_json_atomic(out_path / MANIFEST, manifest)
+        results = _stored_trials(out_path, manifest, seeds, starts)
 
     pending = [
         _Task(i, scenario, backend, seeds[i], hours, None if starts is None else starts[i],
@@ -546,29 +622,7 @@ def run_trials(
         if progress is not False and pending else None
     )
 
-    written = {"at": time.monotonic(), "all": True}
-
-    def save_manifest(*, now: bool) -> None:
-        if manifest is None or out_path is None or written["all"]:
-            return
-        if now or time.monotonic() - written["at"] >= MANIFEST_EVERY_S:
-            _write_json_atomic(out_path / MANIFEST, manifest)
-            written.update(at=time.monotonic(), all=True)
-
-    def finished(index: int, log: Any) -> None:
-        results[index] = log
-        if manifest is not None:
-            manifest["trials"][str(index)] = {
-                "seed": seed_record(seeds[index]),
-                "start_hash": _state_hash(None if starts is None else starts[index]),
-            }
-            written["all"] = False
-            save_manifest(now=False)
-        if bar is not None:
-            bar.advance()
-        if on_trial is not None:
-            on_trial(index, log)
-
+    finished = _Finished(results, out_path, manifest, seeds, starts, bar, on_trial)
     try:
         pool = executor
         if pool is None and len(pending) > 1 and not _in_process(jobs, backend, scenario, hours,
@@ -578,26 +632,9 @@ def run_trials(
             for task in pending:
                 finished(*_run_task(task))
         else:
-            futures: set[Future] = set()
-            # Ctrl-C is taken between waits, never inside the pool's locks (see
-            # sigint_deferred: an interrupted wait can deadlock the pool's shutdown).
-            with sigint_deferred() as ctrl_c:
-                try:
-                    for task in pending:
-                        futures.add(pool.submit(_run_task, task))
-                        ctrl_c.check()
-                    while futures:
-                        done, futures = wait(futures, timeout=_POLL_S,
-                                             return_when=FIRST_COMPLETED)
-                        ctrl_c.check()
-                        for fut in sorted(done, key=lambda f: f.result()[0]):
-                            finished(*fut.result())
-                except BaseException:
-                    with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
-                        _abandon(pool, futures)
-                    raise
+            _run_in_pool(pool, pending, finished)
     finally:
-        save_manifest(now=True)
+        finished.save_manifest(now=True)
         if bar is not None:
             bar.close()
     return [results[i] for i in range(trials)]
