@@ -290,6 +290,32 @@ def with_queueing(scenario: Scenario, params: QueueingParams) -> Scenario:
     return Scenario.from_mapping(data, file=scenario.file)
 
 
+def _calibration_record(names: Sequence[str], measurement: CircuitMeasurement,
+                        rel: np.ndarray, rms: float, validation: CircuitMeasurement | None,
+                        val_seed: int) -> dict[str, Any]:
+    """``[queueing.calibration]`` of a fit: its errors, the validation run's times and
+    the measurement itself, so that the record can be refitted from the file alone."""
+    n_circ, width = measurement.c.shape
+    cells = [(k, n) for k in range(n_circ) for n in range(1, width)]
+    calibration: dict[str, Any] = {"hours_per_n": measurement.hours,
+                                   "warmup_s": measurement.warmup_s,
+                                   "rms_relative_error": rms}
+    if measurement.seed is not None:
+        calibration["seed"] = int(measurement.seed)
+    for k, n in cells:
+        calibration[f"rel_error_{names[k]}_n{n}"] = float(rel[k, n])
+    if validation is not None:
+        calibration["validation_seed"] = val_seed
+        for k, n in cells:
+            calibration[f"model_t_{names[k]}_n{n}"] = float(validation.t[k, n])
+            calibration[f"model_sd_{names[k]}_n{n}"] = float(validation.sd[k, n])
+    for k, n in cells:
+        calibration[f"measured_t_{names[k]}_n{n}"] = float(measurement.t[k, n])
+        calibration[f"measured_c_{names[k]}_n{n}"] = float(measurement.c[k, n])
+        calibration[f"measured_sd_{names[k]}_n{n}"] = float(measurement.sd[k, n])
+    return calibration
+
+
 def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
                  distribution: str = "exponential", reach: float | None = None,
                  hours: float = 10.0, trials: int = 2, rng: int | None = 0,
@@ -389,30 +415,12 @@ def fit_queueing(scenario: Scenario, measurement: CircuitMeasurement, *,
     pred = meas * (1.0 + rel)
     rms = float(np.sqrt(np.mean(rel[:, 1:] ** 2)))
     validation = des(theta, val_seed) if validate else None
-    calibration: dict[str, Any] = {"hours_per_n": measurement.hours,
-                                   "warmup_s": measurement.warmup_s,
-                                   "rms_relative_error": rms}
-    if measurement.seed is not None:
-        calibration["seed"] = int(measurement.seed)
-    for k in range(n_circ):
-        for n in range(1, width):
-            calibration[f"rel_error_{names[k]}_n{n}"] = float(rel[k, n])
+    calibration = _calibration_record(names, measurement, rel, rms, validation, val_seed)
     check = ""
     if validation is not None:
-        calibration["validation_seed"] = val_seed
-        for k in range(n_circ):
-            for n in range(1, width):
-                calibration[f"model_t_{names[k]}_n{n}"] = float(validation.t[k, n])
-                calibration[f"model_sd_{names[k]}_n{n}"] = float(validation.sd[k, n])
         check = (f"; checked on the queueing backend ({trials} x {hours:g} h per n, fresh "
                  f"seed {val_seed}): rms relative error "
                  f"{float(np.sqrt(np.mean(relative(validation.c)**2))):.3f}")
-    # The measurement itself, so that the record can be refitted from the file alone.
-    for k in range(n_circ):
-        for n in range(1, width):
-            calibration[f"measured_t_{names[k]}_n{n}"] = float(measurement.t[k, n])
-            calibration[f"measured_c_{names[k]}_n{n}"] = float(measurement.c[k, n])
-            calibration[f"measured_sd_{names[k]}_n{n}"] = float(measurement.sd[k, n])
     provenance = (
         f"tavc calibrate (tavc-sched {_version()}): least-squares fit of per-circuit target "
         f"service{', leg congestion and cv' if free_cv else ' and leg congestion'} to "
