@@ -1,10 +1,13 @@
 """Benchmark: the queueing engine against a fair SimPy model of the same network.
 
-Three simulators run the same 10-h six-robot trials, interleaved seed by seed so that
-they share the machine's load: the engine's compiled kernel (``simulate``, the
-default), the engine's Python loop (``simulate(..., fast=False)``, the reference the
-kernel replaced) and ``simpy_circuits.simpy_trial`` (processes, ``simpy.Resource``
-servers, plain timeouts; see that module). For
+The same 10-h six-robot trials run several ways, interleaved batch by batch so that
+they share the machine's load: the engine with the built-in learner decided in its
+compiled kernel (``simulate``, the default); the same kernel loop with every decision
+made by the learner object in Python (``simulate(..., fast=False)``: the path of every
+plug-in learner); on the learning trial, a plug-in learner proper (WoLF-PHC, which the
+kernel does not know); the pure-Python loop the kernel replaced (the oracle in
+``tests/simulation/reference_engine.py``); and ``simpy_circuits.simpy_trial``
+(processes, ``simpy.Resource`` servers, plain timeouts; see that module). For
 
 * the bare simulation -- a fixed 3:3 allocation, no learner (``hand_coded.toml``;
   SimPy robots keep their circuit without calling a learner), exponential times and,
@@ -35,7 +38,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "simulation"))
 
+from reference_engine import reference_simulate  # noqa: E402
 from simpy_circuits import simpy_cycle_rate, simpy_trial  # noqa: E402
 
 from tavc_sched.simulation.engine import simulate  # noqa: E402
@@ -60,7 +65,8 @@ def _summary(events: int, durations: list[float], circuits: list[int], n_circ: i
 
 
 def _engine(sc, seed, hours, fast):
-    log = simulate(sc, seed, hours=hours, fast=fast)
+    log = (reference_simulate(sc, seed, hours=hours) if fast is None
+           else simulate(sc, seed, hours=hours, fast=fast))
     return _summary(2 * len(log.visits), log.traversals.duration_s.tolist(),
                     log.traversals.circuit.tolist(), len(sc.circuits))
 
@@ -73,7 +79,7 @@ def _simpy(sc, seed, hours, learner):
 
 def run_all(sc, trials: int, repeats: int, hours: float, *, learner: bool) -> dict[str, dict]:
     """Each simulator runs ``trials`` trials as one timed batch, ``repeats`` times,
-    interleaved (kernel, Python loop, SimPy, kernel, ...). A batch, not a single trial,
+    interleaved (kernel, Python decisions, reference, SimPy, kernel, ...). A batch, not a single trial,
     is timed so that a short kernel trial and a long SimPy trial see the same average
     share of a loaded machine. Returns per simulator the batch seconds per trial, the
     batch events per second and the per-trial summaries of the first batch."""
@@ -81,8 +87,12 @@ def run_all(sc, trials: int, repeats: int, hours: float, *, learner: bool) -> di
     run = {
         "kernel": lambda: [_engine(sc, s, hours, True) for s in seeds],
         "python": lambda: [_engine(sc, s, hours, False) for s in seeds],
+        "reference": lambda: [_engine(sc, s, hours, None) for s in seeds],
         "simpy": lambda: [_simpy(sc, s, hours, learner) for s in seeds],
     }
+    if learner:
+        plug_in = sc.with_overrides({"learner": {"kind": "wolf-phc", "epsilon": 0.1}})
+        run["plug-in"] = lambda: [_engine(plug_in, s, hours, True) for s in seeds]
     res = {k: {"s": [], "rate": [], "trials": None} for k in run}
     for _ in range(repeats):
         for key, fn in run.items():
@@ -97,16 +107,18 @@ def report(label: str, res: dict[str, dict]) -> tuple[float, float]:
     """Print one comparison; returns (kernel median s/trial, kernel/SimPy ratio)."""
     n, reps = len(res["kernel"]["trials"]), len(res["kernel"]["s"])
     print(f"\n== {label}: batches of {n} trials, {reps} repeats, interleaved; medians over repeats")
-    names = {"kernel": "engine, compiled kernel", "python": "engine, Python loop (reference)",
-             "simpy": "SimPy model"}
+    names = {"kernel": "engine, kernel decides", "python": "engine, Python decides",
+             "plug-in": "engine, plug-in (WoLF-PHC)",
+             "reference": "pure-Python loop (oracle)", "simpy": "SimPy model"}
     for key, r in res.items():
-        print(f"{names[key]:32s}: {np.median(r['s']):.4f} s/trial (min {min(r['s']):.4f}), "
+        print(f"{names[key]:28s}: {np.median(r['s']):.4f} s/trial (min {min(r['s']):.4f}), "
               f"{np.median(r['rate']):>11,.0f} events/s, "
               f"{np.mean([t['trav'] for t in r['trials']]):.0f} traversals/trial")
     rate = {k: float(np.median(r["rate"])) for k, r in res.items()}
     ratio = rate["kernel"] / rate["simpy"]
-    print(f"ratio of median events/s: kernel/SimPy {ratio:.1f}x, kernel/Python loop "
-          f"{rate['kernel'] / rate['python']:.1f}x")
+    print(f"ratio of median events/s: kernel/SimPy {ratio:.1f}x, kernel/Python decisions "
+          f"{rate['kernel'] / rate['python']:.1f}x, Python decisions/pure-Python loop "
+          f"{rate['python'] / rate['reference']:.1f}x")
     return float(np.median(res["kernel"]["s"])), ratio
 
 
@@ -180,7 +192,9 @@ def main() -> int:
     (_, _, bare_ratio), _, (learn_res, learn_s, learn_ratio) = results.values()
     print("\n== targets (all measured in this run)")
     print(f"learning trial <= {TARGET_S} s: {'met' if learn_s <= TARGET_S else 'NOT met'} (kernel median "
-          f"{learn_s:.4f} s; Python loop {np.median(learn_res['python']['s']):.4f} s)")
+          f"{learn_s:.4f} s; Python decisions {np.median(learn_res['python']['s']):.4f} s, "
+          f"plug-in {np.median(learn_res['plug-in']['s']):.4f} s, pure-Python loop "
+          f"{np.median(learn_res['reference']['s']):.4f} s)")
     for what, ratio in (("bare simulation", bare_ratio), ("full learning trial", learn_ratio)):
         print(f"{what} kernel/SimPy events/s >= {TARGET_RATIO:g}x: "
               f"{'met' if ratio >= TARGET_RATIO else 'NOT met'} ({ratio:.1f}x)")

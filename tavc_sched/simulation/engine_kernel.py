@@ -1,33 +1,41 @@
-"""Compiled fast path of the queueing engine: the whole event loop in one numba kernel.
+"""The queueing engine's event loop: one numba kernel, for every learner.
 
-:func:`tavc_sched.simulation.engine.simulate` hands a trial to :func:`run_compiled` when
-its learner is one of the built-in kinds the kernel knows (``q`` with ε-greedy, uniform
-or per-task exploration, or softmax; ``random``; ``fixed``). The kernel is the same
-simulation as the Python loop of ``engine.py`` -- the same heap order (time, then a
-global sequence number), the same virtual leg clocks, the same float operations in the
-same order -- so a trial log is bit-identical on both paths for the same seed
-(``tests/simulation/test_engine_identity.py`` pins both to hashes of the Python loop).
+:func:`tavc_sched.simulation.engine.simulate` prepares a trial and hands it to
+:func:`run_compiled`. The kernel is the simulation the pure-Python loop of
+``tests/simulation/reference_engine.py`` spells out -- the same heap order (time, then
+a global sequence number), the same virtual leg clocks, the same float operations in the
+same order -- so a trial log is bit-identical to that oracle's for the same seed
+(``tests/simulation/test_engine_identity.py`` pins both to hashes).
 
-What stays in Python, and why:
+Decisions. A learner that opts in (``kernel_kind()`` names one of
+``learners.KERNEL_KINDS``: ``q`` with ε-greedy, uniform or per-task exploration, or
+softmax; ``random``; ``fixed``) is decided in the kernel, draw for draw as its own
+``choose`` and ``observe`` would. Its state crosses through its public
+``to_arrays()`` / ``from_arrays()``: the kernel copies in the Q-tables and the block of
+uniforms and writes them back at every external event and at the end, so the learner is
+then exactly what its own methods would leave (``dedicated_circuit`` and
+``robot_state`` read it). Any other learner -- WoLF-PHC, a plug-in, a subclass that
+changes ``choose`` -- is ``K_PYTHON``: the kernel returns at each decision
+(``NEED_DECISION``) and at each Q-table snapshot, Python calls the learner's
+``observe`` and ``choose``, and the kernel goes on from there (``ACT_DISPATCH``). So
+every learner gets the same loop; ``simulate(..., fast=False)`` sends a built-in learner
+down the Python decision path too, which is how the pinned hashes prove the two agree.
+
+What else stays in Python, and why:
 
 * External events (``remove_robot``, ``add_robot``, ``set_value``). They are rare, need
   strings, names and the shared rule :func:`~tavc_sched.simulation.trial.breakdown_candidates`,
   and they draw from the random streams in a different pattern (breakdown picks,
   fresh Q-tables). The kernel returns at each one; Python decides what happens and
   calls the kernel again with an action (remove robot ``r``, or let robot ``r`` decide).
-* Random numbers. Both streams are drawn by NumPy exactly as the Python loop draws them
-  (``QueueingParams.sample(1.0, rng, size=4096)`` and ``rng.random(256)`` on the timing
-  stream; ``rng.random(1024)`` blocks and Q-table draws on the learner stream), so no
-  sampler is re-implemented. Between two external events only one kind of block is
-  drawn from each stream, so :class:`_Stream` may draw blocks *ahead* of the kernel; at
-  an external event it rewinds the generator to the state just after the last block
-  the kernel actually started, which is the state the Python loop has at that moment.
-* Building the trial log (``trial._build_log``), shared with the Python loop.
-* The learner object. The kernel copies in its Q-tables (``_q``) and its block of
-  uniforms (``_u``), and writes them back at every external event and at the end, so
-  the learner is then exactly what the Python loop leaves (``dedicated_circuit`` and
-  ``robot_state`` read it). This reaches into the learner classes, which is why only
-  the exact classes of ``engine._COMPILED_LEARNERS`` take this path.
+* Random numbers. Both streams are drawn by NumPy exactly as the reference loop draws
+  them (``QueueingParams.sample(1.0, rng, size=4096)`` and ``rng.random(256)`` on the
+  timing stream; ``rng.random(1024)`` blocks and Q-table draws on the learner stream),
+  so no sampler is re-implemented. Between two external events only one kind of block
+  is drawn from each stream, so :class:`_Stream` may draw blocks *ahead* of the kernel;
+  at an external event it rewinds the generator to the state just after the last block
+  the kernel actually started, which is the state the reference loop has then.
+* Building the trial log (``trial._build_log``).
 
 The kernel keeps its state in preallocated arrays (robots, global heap, per-leg heaps,
 queues, logs). When an array could overflow during the next event, the kernel returns
@@ -46,21 +54,30 @@ import numpy as np
 from numba import njit
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.learners import (
-    FixedLearner,
-    RandomLearner,
-    dedicated_circuit,
-    non_finite_q,
-)
+from tavc_sched.simulation.learners import dedicated_circuit, non_finite_q, observe_in
 from tavc_sched.simulation.log import TrialLog
-from tavc_sched.simulation.trial import _BLOCK, _build_log, breakdown_candidates
+from tavc_sched.simulation.trial import (
+    _BLOCK,
+    EXTERNAL,
+    FREE_LEG,
+    GONE,
+    IN_SERVICE,
+    LEG,
+    ON_LEG,
+    QUEUED,
+    SERVICE,
+    SNAPSHOT,
+    START,
+    _build_log,
+    breakdown_candidates,
+)
 
 __all__ = ["TrialSetup", "run_compiled"]
 
 
-# Event codes and robot phases: the same numbers as engine.py.
-_LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = 0, 1, 2, 3, 4, 5
-_ON_LEG, _QUEUED, _IN_SERVICE, _GONE = 0, 1, 2, 3
+# Event codes and robot phases: one definition (trial.py), shared with the oracle.
+_LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = LEG, SERVICE, EXTERNAL, START, SNAPSHOT, FREE_LEG
+_ON_LEG, _QUEUED, _IN_SERVICE, _GONE = ON_LEG, QUEUED, IN_SERVICE, GONE
 
 # Robot columns: ri (int64) and rf (float64).
 R_PHASE, R_WHERE, R_TOKEN, R_POS, R_STATE, R_CIRC, R_LAST, R_ALIVE, R_RESUME, R_FIXED = range(10)
@@ -76,12 +93,15 @@ F_NOW, F_SINCE = 0, 1
 # Parameters: par (float64) and ipar (int64).
 P_HORIZON, P_BETA, P_REF, P_ALPHA, P_GAMMA, P_SCALE, P_EPS, P_TAU = range(8)
 I_NCIRC, I_KIND, I_FREE, I_NTARGETS = range(4)
-# Learner kinds of the kernel.
-K_EPSILON, K_PER_TASK, K_SOFTMAX, K_RANDOM, K_FIXED = range(5)
+# Learner kinds of the kernel: the built-in rules it decides itself, and K_PYTHON, a
+# learner whose decisions Python makes (the kernel returns at each one).
+K_EPSILON, K_PER_TASK, K_SOFTMAX, K_RANDOM, K_FIXED, K_PYTHON = range(6)
+_KINDS = {"epsilon": K_EPSILON, "per-task": K_PER_TASK, "softmax": K_SOFTMAX,
+          "random": K_RANDOM, "fixed": K_FIXED}
 # Kernel return codes and entry actions.
-DONE, EXTERNAL, PENDING_REMOVED, ZERO_TRAVERSAL, NEED_UNITS, NEED_LEARNER, NEED_SPACE, NON_FINITE = \
-    range(8)
-ACT_NONE, ACT_REMOVE, ACT_DECIDE = range(3)
+(DONE, EXTERNAL, PENDING_REMOVED, ZERO_TRAVERSAL, NEED_UNITS, NEED_LEARNER, NEED_SPACE,
+ NON_FINITE, NEED_DECISION, NEED_SNAPSHOT) = range(10)
+ACT_NONE, ACT_REMOVE, ACT_DECIDE, ACT_DISPATCH = range(4)
 
 # cache=True: the compile (tens of seconds) is paid once, then loaded from __pycache__.
 # _nrt=False: the kernel allocates nothing, and without numba's runtime the arrays handed
@@ -351,12 +371,26 @@ def _snapshot(now, ri, q, logs, ctl):
 
 
 @_jit
-def _decide(r, now, ri, rf, q, heap, legs, ctl, ub, lu):
+def _dispatch(r, k, now, ri, rf, heap, legs, ctl, ub):
     # r_pos is the sink the robot stands at: its start sink or its last delivery.
-    k = _choose(r, ri[r, R_STATE], ri, q, ctl, lu)
     ri[r, R_CIRC] = k
     rf[r, R_TSTART] = now
     _enter_leg(r, ri[r, R_POS], 2 * k, now, ri, rf, heap, legs, ctl, ub)
+
+
+@_jit
+def _decide(r, now, ri, rf, q, heap, legs, ctl, ub, lu):
+    _dispatch(r, _choose(r, ri[r, R_STATE], ri, q, ctl, lu), now, ri, rf, heap, legs, ctl, ub)
+
+
+@_jit
+def _decision_due(r, now, observe, ctl):
+    """For a Python learner: report that robot ``r`` decides now (``observe``: after
+    learning from the traversal it just completed, the last one logged)."""
+    cnt, fl = ctl[0], ctl[1]
+    fl[F_NOW] = now
+    cnt[C_OUT_A], cnt[C_OUT_B] = r, observe
+    return NEED_DECISION
 
 
 @_jit
@@ -365,7 +399,7 @@ def _shortfall(ri, heap, logs, ctl, ub, lu):
     cnt, ipar = ctl[0], ctl[3]
     if ub.shape[0] - cnt[C_UNIT] < _UNITS_PER_EVENT:
         return NEED_UNITS
-    if ipar[I_KIND] != K_FIXED and lu.shape[0] - cnt[C_LU] < _CHOICE_DRAWS:
+    if ipar[I_KIND] <= K_RANDOM and lu.shape[0] - cnt[C_LU] < _CHOICE_DRAWS:
         return NEED_LEARNER
     rows = ri.shape[0] * (ipar[I_NCIRC] + 1) * ipar[I_NCIRC]
     if (heap[0].shape[0] - cnt[C_HEAP] < _HEAP_PUSHES or logs[0].shape[0] <= cnt[C_VISITS]
@@ -382,8 +416,8 @@ def run_kernel(robots, heap, legs, targets, logs, ctl, ub, lu, action, actor):
     (``service_done`` inlined, the rest in the helpers above) and reads best side by
     side with it; splitting it further would only add argument lists. On entry it first
     performs ``action`` for robot ``actor`` at time ``fl[F_NOW]`` (what Python decided at
-    an external event). Returns a status code; outputs go to ``cnt[C_OUT_A/B]`` and
-    ``fl``.
+    an external event, or, for a Python learner, the circuit it chose: ``cnt[C_OUT_B]``).
+    Returns a status code; outputs go to ``cnt[C_OUT_A/B]`` and ``fl``.
     """
     ri, rf, q = robots
     busy, serv_ver = targets[0], targets[1]
@@ -396,6 +430,9 @@ def run_kernel(robots, heap, legs, targets, logs, ctl, ub, lu, action, actor):
         _remove(actor, fl[F_NOW], ri, rf, heap, legs, targets, ctl, ub)
     elif action == ACT_DECIDE:
         _decide(actor, fl[F_NOW], ri, rf, q, heap, legs, ctl, ub, lu)
+    elif action == ACT_DISPATCH:
+        _dispatch(actor, cnt[C_OUT_B], fl[F_NOW], ri, rf, heap, legs, ctl, ub)
+    python = ipar[I_KIND] == K_PYTHON
     while cnt[C_HEAP] > 0:
         need = _shortfall(ri, heap, logs, ctl, ub, lu)
         if need:
@@ -454,6 +491,8 @@ def run_kernel(robots, heap, legs, targets, logs, ctl, ub, lu, action, actor):
                 ti[j, 0], ti[j, 1] = r, k
                 tf[j, 0], tf[j, 1], tf[j, 2], tf[j, 3], tf[j, 4] = rf[r, R_TSTART], now, duration, reward, w
                 cnt[C_TRAV] = j + 1
+                if python:
+                    return _decision_due(r, now, 1, ctl)
                 if _observe(r, ri[r, R_STATE], k, reward, k, q, ctl):
                     cnt[C_OUT_A] = r
                     return NON_FINITE
@@ -465,15 +504,20 @@ def run_kernel(robots, heap, legs, targets, logs, ctl, ub, lu, action, actor):
                 if k >= 0:
                     ri[a, R_CIRC], rf[a, R_TSTART] = k, -rf[a, R_ELAPSED]
                     _enter_leg(a, 2 * k, 2 * k + 1, 0.0, ri, rf, heap, legs, ctl, ub)
+                elif python:
+                    return _decision_due(a, now, 0, ctl)
                 else:
                     _decide(a, now, ri, rf, q, heap, legs, ctl, ub, lu)
         elif code == _EXTERNAL:
             fl[F_NOW] = now
             cnt[C_OUT_A] = a
             return EXTERNAL
+        elif python:  # a snapshot of the tables of a learner the kernel does not hold
+            fl[F_NOW] = now
+            return NEED_SNAPSHOT
         else:
             _snapshot(now, ri, q, logs, ctl)
-    _snapshot(par[P_HORIZON], ri, q, logs, ctl)
+    _snapshot(par[P_HORIZON], ri, q, logs, ctl)  # (nothing for a Python learner)
     return DONE
 
 
@@ -538,16 +582,17 @@ class TrialSetup:
     initial: list[int]
     next_id: int
     resume: Mapping[int, tuple[int, float]]
+    #: Decisions made by the learner object in Python even if the kernel knows its
+    #: rule (the reference path of the pinned hashes).
+    python_decisions: bool = False
 
 
-def _kind(lrn: Any) -> int:
-    if type(lrn) is FixedLearner:
-        return K_FIXED
-    if type(lrn) is RandomLearner:
-        return K_RANDOM
-    if lrn.spec.selection == "softmax":
-        return K_SOFTMAX
-    return K_PER_TASK if lrn.spec.exploration == "per-task" else K_EPSILON
+def _kind(lrn: Any, python: bool) -> int:
+    """The kernel's learner kind: the rule the learner's ``kernel_kind()`` names (its
+    opt-in; ``learners.KERNEL_KINDS``), else, or with ``python``, K_PYTHON."""
+    opt_in = getattr(lrn, "kernel_kind", None)
+    name = None if python or opt_in is None else opt_in()
+    return K_PYTHON if name is None else _KINDS[name]
 
 
 class _Trial:
@@ -563,7 +608,7 @@ class _Trial:
         points = [p for c in sc.circuits for p in (c.source, c.sink)]
         n_adds = sum(ev.kind == "add_robot" for ev in sc.events)
         n_rob = max(len(s.robots["name"]), s.next_id + n_adds, 1)
-        self.kind = _kind(lrn)
+        self.kind = _kind(lrn, s.python_decisions)
         self.n_circ = n_circ
         ri = np.zeros((n_rob, 10), dtype=np.int64)
         ri[:, R_PHASE], ri[:, R_WHERE], ri[:, R_STATE], ri[:, R_RESUME] = _GONE, -1, -1, -1
@@ -599,9 +644,13 @@ class _Trial:
         self._init_logs(n_rob)
         self.units = _Stream(s.rng, lambda: params.sample(1.0, s.rng, size=_BLOCK), np.empty(0), 0)
         self.learner = None
-        if self.kind != K_FIXED:
-            u = lrn._u  # the learner's own block buffer: the kernel continues it
-            self.learner = _Stream(u._rng, lambda: u._rng.random(len(u._buf)), np.array(u._buf), u._i)
+        if self.kind <= K_RANDOM:
+            # The learner's own block of uniforms (to_arrays): the kernel continues it.
+            u = lrn.to_arrays()["uniforms"]
+            gen, size = u["rng"], len(u["block"])
+            self.learner = _Stream(gen, lambda: gen.random(size), np.array(u["block"]),
+                                   u["position"])
+        self.observe = observe_in(lrn, sc.file)
         self.uni: list[float] = []  # breakdown picks, drawn in Python as in the loop
         self.uni_i = 0
 
@@ -621,9 +670,9 @@ class _Trial:
     def _load_learner(self, rid: int) -> None:
         ri, _, q = self.robots
         if self.kind == K_FIXED:
-            ri[rid, R_FIXED] = self.s.lrn.assigned[rid]
-        elif self.kind != K_RANDOM:
-            q[rid] = self.s.lrn._q[rid]  # the table the learner just drew or restored
+            ri[rid, R_FIXED] = self.s.lrn.to_arrays()["circuits"][rid]
+        elif self.kind <= K_SOFTMAX:
+            q[rid] = self.s.lrn.to_arrays()["q"][rid]  # the table it just drew or restored
 
     def _init_heap(self, sc: Any, s: TrialSetup) -> None:
         # Initial entries in the order engine.simulate pushes them: events, starts,
@@ -687,8 +736,8 @@ class _Trial:
         if self.learner is not None:
             self.learner.sync(int(cnt[C_LU]))
             cnt[C_LU] = 0
-            u = self.s.lrn._u
-            u._buf, u._i = self.learner.cur.tolist(), self.learner.pos
+            self.s.lrn.from_arrays({"uniforms": {"block": self.learner.cur.tolist(),
+                                                 "position": self.learner.pos}})
         self._store_tables()
 
     def _top_up(self) -> None:
@@ -702,8 +751,7 @@ class _Trial:
         """Write the kernel's Q-tables back into the learner (greedy, robot_state read them)."""
         if self.kind <= K_SOFTMAX:
             q = self.robots[2]
-            for rid in self.s.lrn._q:
-                self.s.lrn._q[rid] = q[rid].tolist()
+            self.s.lrn.from_arrays({"q": {rid: q[rid] for rid in self.s.lrn.to_arrays()["q"]}})
 
     def run(self, events_log: list) -> None:
         """Run the trial to its horizon; external events are handled here."""
@@ -738,12 +786,52 @@ class _Trial:
                     f"circuit {self.s.scenario.circuit_names[int(cnt[C_OUT_B])]!r} has a zero-length "
                     "traversal; give it positive leg lengths or service times",
                     file=self.s.scenario.file, key="queueing.service")
+            elif status == NEED_DECISION:
+                action, actor = self._decision(int(cnt[C_OUT_A]), bool(cnt[C_OUT_B]))
+            elif status == NEED_SNAPSHOT:
+                self._python_snapshot(float(fl[F_NOW]))
             else:  # EXTERNAL: Python's draws for the event come before the kernel's
                 self._sync()
                 action, actor = self._external(int(cnt[C_OUT_A]), float(fl[F_NOW]), events_log)
+                if action == ACT_DECIDE and self.kind == K_PYTHON:
+                    action, actor = self._decision(actor, False)
                 self._top_up()
             status = self._call(action, actor)
+        if self.kind == K_PYTHON:
+            self._python_snapshot(self.s.horizon)
         self._store_tables()
+
+    def _decision(self, r: int, observe: bool) -> tuple[int, int]:
+        """A Python learner's decision for robot ``r`` (after it learns from the traversal
+        just logged, with ``observe``): the kernel's dispatch action."""
+        ri, cnt = self.robots[0], self.ctl[0]
+        if observe:
+            j = cnt[C_TRAV] - 1
+            k, reward = int(self.logs[3][j, 1]), float(self.logs[2][j, 3])
+            self.observe(r, int(ri[r, R_STATE]), k, reward, k)
+            ri[r, R_STATE] = k
+        cnt[C_OUT_B] = self.s.lrn.choose(r, int(ri[r, R_STATE]))
+        return ACT_DISPATCH, r
+
+    def _python_snapshot(self, now: float) -> None:
+        """The Q-table rows of a Python learner at ``now``, as the kernel writes its own."""
+        tables = self.s.lrn.q_tables()
+        if not tables:
+            return
+        rows = [(r, -1 if s == self.n_circ else s, a, float(q[s, a]))
+                for r in sorted(tables) for q in (tables[r],)
+                for s in range(q.shape[0]) for a in range(q.shape[1])]
+        cnt = self.ctl[0]
+        sf, si = self.logs[4], self.logs[5]
+        j = int(cnt[C_SNAP])
+        if len(sf) - j < len(rows):
+            grown = max(2 * len(sf), j + len(rows))
+            sf, si = np.resize(sf, (grown, 2)), np.resize(si, (grown, 3))
+            self.logs = (*self.logs[:4], sf, si)
+        for i, (r, state, a, value) in enumerate(rows, start=j):
+            sf[i, 0], sf[i, 1] = now, value
+            si[i, 0], si[i, 1], si[i, 2] = r, state, a
+        cnt[C_SNAP] = j + len(rows)
 
     def _uniform(self) -> float:
         if self.uni_i == len(self.uni):
@@ -830,14 +918,13 @@ def run_compiled(setup: TrialSetup) -> TrialLog:
     Parameters
     ----------
     setup
-        Built by ``engine.simulate`` after creating the robots and the learner, whose
-        class must be one of ``engine._COMPILED_LEARNERS`` (exact classes: a
-        subclass may change ``choose``).
+        Built by ``engine.simulate`` after creating the robots and the learner (any
+        learner: see the module docstring for which decisions the kernel takes).
 
     Returns
     -------
     TrialLog
-        Bit-identical to the log of the Python event loop for the same trial.
+        Bit-identical whichever side decides, for the same trial.
 
     Examples
     --------

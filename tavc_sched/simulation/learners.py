@@ -30,6 +30,7 @@ __all__ = [
     "LearnerSpec",
     "Learner",
     "dedicated_circuit",
+    "KERNEL_KINDS",
     "QLearner",
     "RandomLearner",
     "FixedLearner",
@@ -176,6 +177,24 @@ class _Uniforms:
         u = self._buf[self._i]
         self._i += 1
         return u
+
+    def state(self) -> dict[str, Any]:
+        """The generator, the current block and the position in it."""
+        return {"rng": self._rng, "block": self._buf, "position": self._i}
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        self._buf, self._i = list(state["block"]), int(state["position"])
+
+
+#: The decision rules the compiled queueing kernel (``engine_kernel``) takes itself,
+#: draw for draw: what a learner's ``kernel_kind()`` may name.
+KERNEL_KINDS = ("epsilon", "per-task", "softmax", "random", "fixed")
+
+
+def _keeps(learner: Any, cls: type, *methods: str) -> bool:
+    """Whether ``learner``'s class keeps ``cls``'s own ``methods``: a subclass that
+    overrides one of them decides otherwise, so the kernel must leave it to Python."""
+    return all(getattr(type(learner), m) is getattr(cls, m) for m in methods)
 
 
 def softmax_probabilities(q: Sequence[float], tau: float) -> np.ndarray:
@@ -378,6 +397,27 @@ class QLearner(_TableLearner):
     def observe(self, robot: int, state: int, action: int, reward: float, next_state: int) -> None:
         self._td_update(robot, state, action, reward, next_state)
 
+    # The compiled kernel's opt-in (see docs/architecture.md, "Learners in the kernel").
+    def kernel_kind(self) -> str | None:
+        """The kernel's name for this rule (:data:`KERNEL_KINDS`), or ``None`` when a
+        subclass changes ``choose`` or ``observe`` (its decisions are then made here)."""
+        if not _keeps(self, QLearner, "choose", "observe"):
+            return None
+        if self._softmax:
+            return "softmax"
+        return "per-task" if self._per_task else "epsilon"
+
+    def to_arrays(self) -> dict[str, Any]:
+        """What the kernel carries on: every robot's Q-table and the uniform stream."""
+        return {"q": {r: np.array(q) for r, q in self._q.items()}, "uniforms": self._u.state()}
+
+    def from_arrays(self, arrays: Mapping[str, Any]) -> None:
+        """Take back what the kernel changed (:meth:`to_arrays`' keys, any subset)."""
+        for r, q in arrays.get("q", {}).items():
+            self._q[r] = np.asarray(q, dtype=float).tolist()
+        if "uniforms" in arrays:
+            self._u.set_state(arrays["uniforms"])
+
 
 class RandomLearner:
     """Control: every decision picks a circuit uniformly at random (paper's ``R`` rows).
@@ -412,6 +452,17 @@ class RandomLearner:
 
     def robot_state(self, robot: int) -> dict[str, Any]:
         return {"kind": self.kind}
+
+    def kernel_kind(self) -> str | None:
+        """``"random"``, or ``None`` when a subclass changes ``choose``."""
+        return "random" if _keeps(self, RandomLearner, "choose") else None
+
+    def to_arrays(self) -> dict[str, Any]:
+        return {"uniforms": self._u.state()}
+
+    def from_arrays(self, arrays: Mapping[str, Any]) -> None:
+        if "uniforms" in arrays:
+            self._u.set_state(arrays["uniforms"])
 
 
 class FixedLearner:
@@ -478,6 +529,16 @@ class FixedLearner:
 
     def robot_state(self, robot: int) -> dict[str, Any]:
         return {"kind": self.kind, "circuit": self.assigned[robot]}
+
+    def kernel_kind(self) -> str | None:
+        """``"fixed"``, or ``None`` when a subclass changes ``choose``."""
+        return "fixed" if _keeps(self, FixedLearner, "choose") else None
+
+    def to_arrays(self) -> dict[str, Any]:
+        return {"circuits": dict(self.assigned)}
+
+    def from_arrays(self, arrays: Mapping[str, Any]) -> None:
+        pass  # the kernel never changes a hand-coded allocation
 
 
 class WolfPHCLearner(_TableLearner):

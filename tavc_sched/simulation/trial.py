@@ -20,6 +20,11 @@ from tavc_sched.simulation.log import COLUMNS, TrialLog
 
 __all__ = ["trial_streams", "check_starts", "breakdown_candidates"]
 
+#: Event codes of the queueing backend's heap, and a robot's phase (what its ``where``
+#: holds: a leg, a target's queue or its server), shared by the kernel and its oracle.
+LEG, SERVICE, EXTERNAL, START, SNAPSHOT, FREE_LEG = 0, 1, 2, 3, 4, 5
+ON_LEG, QUEUED, IN_SERVICE, GONE = 0, 1, 2, 3
+
 _BLOCK = 4096
 _TARGET_NAMES = np.array(["source", "sink"], dtype=object)
 

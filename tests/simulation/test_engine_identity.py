@@ -3,11 +3,14 @@
 The expected hashes were computed with the pure-Python event loop *before* the compiled
 kernel (``tavc_sched.simulation.engine_kernel``) existed, so they pin "today's" results
 for the same seed: any change of a draw, of the order of events or of a float operation
-changes a hash. Every case runs on both paths (``fast=True``, the default, and
-``fast=False``) and both must give the pinned hash; the cases cover every built-in
-learner (epsilon-greedy uniform and per-task, softmax, random, fixed), WoLF-PHC (a
-Python-only learner), continuation from an ``end_state`` (resumed traversals), every
-event kind and breakdown rule, and all four distributions with and without congestion.
+changes a hash. Every case runs three ways and each must give the pinned hash: the
+kernel deciding for the built-in learner (``fast=True``, the default), the kernel with
+every decision made by the learner object in Python (``fast=False``, the path of
+WoLF-PHC and plug-ins), and that pure-Python loop itself, kept as the oracle in
+``reference_engine.py``. The cases cover every built-in learner (epsilon-greedy uniform
+and per-task, softmax, random, fixed), WoLF-PHC (a learner the kernel does not know),
+continuation from an ``end_state`` (resumed traversals), every event kind and breakdown
+rule, and all four distributions with and without congestion.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from reference_engine import reference_simulate
 
 from tavc_sched.simulation.engine import simulate
 from tavc_sched.simulation.log import TrialLog
@@ -140,8 +144,10 @@ EXPECTED: dict[str, str] = {
 }
 
 
-def run_case(name: str, *, fast: bool, cache: dict[str, TrialLog] | None = None) -> TrialLog:
-    """Run case ``name`` (and, first, the case it continues from) on one path."""
+def run_case(name: str, *, fast: bool | None, cache: dict[str, TrialLog] | None = None
+             ) -> TrialLog:
+    """Run case ``name`` (and, first, the case it continues from) on one path
+    (``fast=None``: the reference loop)."""
     scenario, overrides, seed, hours, parent = CASES[name]
     start = None
     if parent is not None:
@@ -151,8 +157,9 @@ def run_case(name: str, *, fast: bool, cache: dict[str, TrialLog] | None = None)
             if cache is not None:
                 cache[key] = parent_log
         start = (cache[key] if cache is not None else parent_log).end_state
-    return simulate(_sc(scenario, overrides), np.random.SeedSequence(seed), hours=hours,
-                    start=start, fast=fast)
+    run = reference_simulate if fast is None else (
+        lambda *a, **k: simulate(*a, **k, fast=fast))
+    return run(_sc(scenario, overrides), np.random.SeedSequence(seed), hours=hours, start=start)
 
 
 @pytest.fixture(scope="module")
@@ -172,9 +179,12 @@ def test_python_path_is_bit_identical(name, logs):
     assert log_hash(log) == EXPECTED[name]
 
 
-if __name__ == "__main__":  # prints the EXPECTED table (run once, before changing the engine)
-    for case in CASES:
-        print(f"    {case!r}: {log_hash(run_case(case, fast=False, cache={}))!r},")
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_reference_loop_is_bit_identical(name, logs):
+    # The oracle itself still gives the pins: the three ways agree with each other and
+    # with the results from before the kernel.
+    log = run_case(name, fast=None, cache=logs)
+    assert log_hash(log) == EXPECTED[name]
 
 
 def _frames_equal(a: TrialLog, b: TrialLog) -> bool:
@@ -199,25 +209,42 @@ def test_paths_agree_on_more_seeds():
                                  simulate(sc, seed, hours=2.0, fast=False)), (name, seed)
 
 
-def test_only_built_in_learners_take_the_kernel(monkeypatch):
-    from tavc_sched.simulation import engine_kernel
-    from tavc_sched.simulation.learners import QLearner, register_learner
+def test_the_kernel_decides_only_for_learners_that_opt_in():
+    from tavc_sched.simulation import engine_kernel as ek
+    from tavc_sched.simulation.learners import (
+        QLearner,
+        WolfPHCLearner,
+        make_learner,
+        register_learner,
+    )
 
-    calls = []
-    real = engine_kernel.run_compiled
-    monkeypatch.setattr(engine_kernel, "run_compiled", lambda setup: calls.append(1) or real(setup))
-
-    class Greedier(QLearner):  # a plug-in subclass: may change choose, so Python runs it
+    class Same(QLearner):  # a subclass that keeps QLearner's rule: the kernel decides
         pass
 
-    register_learner("greedier-test", Greedier)
-    spec = {"learner": {"kind": "greedier-test"}}
-    for kind_overrides in (None, {"learner.kind": "random"}, spec,
-                           {"learner": {"kind": "wolf-phc"}}):
-        simulate(_sc("base", kind_overrides), 3, hours=0.2)
-    assert len(calls) == 2  # q and random; the subclass and WoLF-PHC stay in Python
-    plug_in, built_in = simulate(_sc("base", spec), 3, hours=0.5), simulate(_sc("base"), 3, hours=0.5)
-    for table in ("visits", "traversals", "q_snapshots"):  # same draws as QLearner's
+    class Greedy(QLearner):  # changes choose: its decisions are made in Python
+        def choose(self, robot, state):
+            row = self._q[robot][self.n_actions if state < 0 else state]
+            return row.index(max(row))
+
+    register_learner("same-test", Same)
+    register_learner("greedy-test", Greedy)
+    kinds = {}
+    for name in ("q", "random", "same-test", "greedy-test", "wolf-phc"):
+        spec = _sc("base", {"learner": {"kind": name}}).learner
+        kinds[name] = ek._kind(make_learner(spec, 2, [0], rng=1), python=False)
+    assert kinds == {"q": ek.K_EPSILON, "random": ek.K_RANDOM, "same-test": ek.K_EPSILON,
+                     "greedy-test": ek.K_PYTHON, "wolf-phc": ek.K_PYTHON}
+    assert isinstance(make_learner(_sc("base", {"learner": {"kind": "wolf-phc"}}).learner,
+                                   2, [0], rng=1), WolfPHCLearner)
+    # The plug-in's own rule, in the kernel's loop, is the reference loop's trial.
+    sc = _sc("vacancy", {"learner": {"kind": "greedy-test"}})
+    base = simulate(_sc("base", {"learner": {"kind": "greedy-test"}}), 3, hours=1.0)
+    assert _frames_equal(simulate(sc, 4, hours=1.0, start=base.end_state),
+                         reference_simulate(sc, 4, hours=1.0, start=base.end_state))
+    # A subclass that keeps the rule draws exactly as QLearner does.
+    plug_in = simulate(_sc("base", {"learner": {"kind": "same-test"}}), 3, hours=0.5)
+    built_in = simulate(_sc("base"), 3, hours=0.5)
+    for table in ("visits", "traversals", "q_snapshots"):
         assert getattr(plug_in, table).equals(getattr(built_in, table))
 
 
@@ -232,3 +259,5 @@ def test_zero_length_traversal_is_an_error_on_both_paths():
     for fast in (True, False):
         with pytest.raises(ModelError, match="zero-length traversal"):
             simulate(sc, 1, hours=0.01, fast=fast)
+    with pytest.raises(ModelError, match="zero-length traversal"):
+        reference_simulate(sc, 1, hours=0.01)
