@@ -131,3 +131,27 @@ def test_no_paper_literal_in_library_code():
     hits = {str(p.relative_to(ROOT.parent)): found for p in ROOT.rglob("*.py")
             if (found := _paper_literals(p.read_text(encoding="utf-8")))}
     assert hits == {}
+
+
+def _long_functions(source: str, limit: int) -> list[tuple[str, int]]:
+    """Functions longer than ``limit`` lines (docstring included), numba kernels aside:
+    a compiled loop reads best whole, beside the loop it implements."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            compiled = any("jit" in ast.unparse(d) for d in node.decorator_list)
+            n = node.end_lineno - node.lineno + 1
+            if n > limit and not compiled:
+                out.append((node.name, n))
+    return out
+
+
+def test_the_length_scan_sees_a_long_function():
+    body = "def f():\n" + "    x = 1\n" * 130 + "@_jit\ndef g():\n" + "    x = 1\n" * 130
+    assert _long_functions(body, 120) == [("f", 131)]
+
+
+def test_no_library_function_is_over_120_lines():
+    long = {str(p.relative_to(ROOT.parent)): found for p in ROOT.rglob("*.py")
+            if (found := _long_functions(p.read_text(encoding="utf-8"), 120))}
+    assert long == {}
