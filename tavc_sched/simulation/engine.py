@@ -35,7 +35,6 @@ from typing import Any
 
 import numpy as np
 
-from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike
 from tavc_sched.simulation._validate import check_seeds
 from tavc_sched.simulation.learners import make_learner
@@ -46,6 +45,7 @@ from tavc_sched.simulation.trial import (
     GONE,
     breakdown_candidates,
     check_starts,
+    parse_end_state,
     trial_streams,
 )
 
@@ -118,8 +118,7 @@ def simulate(
                              scenario.circuit_index(rs.start or names[0]))
         next_id = len(scenario.robots)
     else:
-        initial, next_id = _restore(start, scenario, robots.new_robot, robots.lists["state"],
-                                    restored, resume)
+        initial, next_id = _restore(start, scenario, robots, restored, resume)
     lrn = make_learner(spec, len(names), [], np.random.Generator(np.random.PCG64(learner_ss)))
     for rid in initial:
         state = restored.get(rid)
@@ -135,7 +134,8 @@ class _Roster:
     """The robots of a trial as the kernel takes them: one list per attribute, indexed
     by robot id (ids are never reused), and names to ids."""
 
-    _DEFAULTS = (("name", ""), ("speed", 1.0), ("group", None), ("added", None),
+    # An id no robot holds (a gap left by a continuation) keeps name None: no log row.
+    _DEFAULTS = (("name", None), ("speed", 1.0), ("group", None), ("added", None),
                  ("removed", math.nan), ("start", 0), ("phase", GONE), ("pos", 0),
                  ("state", -1), ("circ", 0), ("tstart", None), ("last", 0), ("alive", False))
 
@@ -158,41 +158,20 @@ class _Roster:
         self.by_name[name] = rid
 
 
-def _restore(start, scenario, new_robot, r_state, restored, resume) -> tuple[list[int], int]:
-    """Recreate robots from an ``end_state``; fills ``restored`` and ``resume``.
-
-    Circuit values come from the scenario, not the end state: the scenario of the
-    continuation says what the circuits are worth now.
-    """
-    names = scenario.circuit_names
-    if not isinstance(start, Mapping) or not isinstance(start.get("robots"), list):
-        raise ModelError("expected an end_state mapping with a 'robots' list", key="starts")
-    if list(start.get("circuits", names)) != list(names):
-        raise ModelError(
-            f"end_state circuits {start.get('circuits')} differ from the scenario's {list(names)}",
-            key="starts",
-        )
-    initial = []
-    for i, rob in enumerate(start["robots"]):
-        key = f"starts.robots[{i}]"
-        try:
-            rid = int(rob["robot"])
-            last = rob.get("last_visit") or {"circuit": 0, "target": "sink"}
-            k_last = int(last["circuit"])
-            if not 0 <= k_last < len(names):
-                raise ValueError(k_last)
-            new_robot(rid, str(rob["name"]), float(rob["speed"]), rob.get("group"), 0.0, k_last)
-            r_state[rid] = int(rob.get("state", -1))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ModelError(f"malformed robot entry ({exc})", key=key) from None
-        trav = rob.get("traversal")
-        if last.get("target") == "source" and trav and int(trav["circuit"]) == k_last:
-            resume[rid] = (k_last, float(trav["elapsed_s"]))
-        if rob.get("learner") is not None:
-            restored[rid] = rob["learner"]
-        initial.append(rid)
-    next_id = int(start.get("next_robot", max(initial, default=-1) + 1))
-    return initial, next_id
+def _restore(start: Any, scenario: Scenario, robots: _Roster,
+             restored: dict[int, Mapping[str, Any]],
+             resume: dict[int, tuple[int, float]]) -> tuple[list[int], int]:
+    """Recreate robots from an ``end_state`` (:func:`trial.parse_end_state`: ids kept,
+    values the scenario's); fills ``restored`` and ``resume``."""
+    end = parse_end_state(start, scenario.circuit_names)
+    for rob in end.robots:
+        robots.new_robot(rob.robot, rob.name, rob.speed, rob.group, 0.0, rob.last_circuit)
+        robots.lists["state"][rob.robot] = rob.state
+        if rob.resume is not None:
+            resume[rob.robot] = rob.resume
+        if rob.learner is not None:
+            restored[rob.robot] = rob.learner
+    return [rob.robot for rob in end.robots], end.next_robot
 
 
 def run_trials(

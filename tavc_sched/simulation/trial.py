@@ -1,14 +1,21 @@
-"""What both queueing event loops (``engine.py`` in Python, ``engine_kernel.py`` compiled)
-and the spatial backend share about a trial: its random streams, the start states it
-may continue from, which robot a breakdown takes, and how its log is built.
+"""What the two backends (queueing: ``engine``, ``engine_kernel``; ``spatial``) share
+about a trial: its random streams, the end state it may continue from (one typed
+:class:`EndState`, one parser), which robot a breakdown takes, and how its log is built.
 
-One place for each rule, so the loops cannot drift apart on them (the first step of
-issue 19's one trial core); ``engine`` re-exports the public names it always had.
+One place for each rule, so the backends cannot drift apart on them (issue 19's one
+trial core); ``engine`` re-exports the public names it always had. The rules of a
+continued trial, the same on both backends (``tests/simulation/test_end_state_parity.py``):
+
+* robots keep their ids and names; new robots are numbered from ``next_robot`` on;
+* circuit values are the continuation's scenario's, not the end state's (the scenario
+  of the continuation says what the circuits are worth now);
+* a robot whose last visit was a source resumes that traversal; any other decides anew.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,7 +25,8 @@ from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, child_seeds, seed_record
 from tavc_sched.simulation.log import COLUMNS, TrialLog
 
-__all__ = ["trial_streams", "check_starts", "breakdown_candidates"]
+__all__ = ["trial_streams", "check_starts", "breakdown_candidates", "EndState", "RobotStart",
+           "parse_end_state"]
 
 #: Event codes of the queueing backend's heap, and a robot's phase (what its ``where``
 #: holds: a leg, a target's queue or its server), shared by the kernel and its oracle.
@@ -61,6 +69,89 @@ def check_starts(seeds: Sequence[Any], starts: Sequence[Any] | None) -> None:
     """
     if starts is not None and len(starts) != len(seeds):
         raise ModelError(f"expected {len(seeds)} starts (one per seed), got {len(starts)}", key="starts")
+
+
+@dataclass(frozen=True)
+class RobotStart:
+    """One robot of an end state, as a continued trial recreates it.
+
+    ``resume`` is ``(circuit, elapsed_s)`` for a robot between pick-up and delivery
+    (its traversal goes on), else ``None`` (it decides at its last sink); ``learner``
+    is its learner's ``robot_state`` (``None``: a fresh one); ``pose`` the spatial
+    backend's ``(x, y, heading)``, if the end state has one.
+    """
+
+    robot: int
+    name: str
+    speed: float
+    group: str | None
+    state: int
+    last_circuit: int
+    resume: tuple[int, float] | None
+    learner: Mapping[str, Any] | None
+    pose: tuple[float, ...] | None
+
+
+@dataclass(frozen=True)
+class EndState:
+    """A trial's end state, checked: its robots in order and the next free robot id."""
+
+    robots: tuple[RobotStart, ...]
+    next_robot: int
+
+
+def parse_end_state(start: Any, circuits: Sequence[str]) -> EndState:
+    """The :class:`EndState` of a trial's ``end_state`` mapping (either backend's),
+    checked against the continuation's ``circuits``.
+
+    Examples
+    --------
+    >>> es = parse_end_state({"circuits": ["a"], "next_robot": 4, "robots": [
+    ...     {"robot": 2, "name": "r3", "speed": 0.25, "state": 0,
+    ...      "last_visit": {"circuit": 0, "target": "source"},
+    ...      "traversal": {"circuit": 0, "elapsed_s": 12.5}}]}, ["a"])
+    >>> es.next_robot, es.robots[0].robot, es.robots[0].resume
+    (4, 2, (0, 12.5))
+    >>> parse_end_state({"robots": [{"robot": 0}]}, ["a"])
+    Traceback (most recent call last):
+    ...
+    tavc_sched._errors.ModelError: starts.robots[0]: malformed robot entry ('name')
+    """
+    if not isinstance(start, Mapping) or not isinstance(start.get("robots"), list):
+        raise ModelError("expected an end_state mapping with a 'robots' list", key="starts")
+    if list(start.get("circuits", circuits)) != list(circuits):
+        raise ModelError(f"end_state circuits {start.get('circuits')} differ from the "
+                         f"scenario's {list(circuits)}", key="starts")
+    robots: list[RobotStart] = []
+    for i, rob in enumerate(start["robots"]):
+        key = f"starts.robots[{i}]"
+        try:
+            last = rob.get("last_visit") or {"circuit": 0, "target": "sink"}
+            k_last = int(last["circuit"])
+            if not 0 <= k_last < len(circuits):
+                raise ValueError(k_last)
+            trav = rob.get("traversal")
+            resume = None
+            if last.get("target") == "source" and trav and int(trav["circuit"]) == k_last:
+                resume = (k_last, float(trav["elapsed_s"]))
+                if not resume[1] >= 0.0 or resume[1] == float("inf"):
+                    raise ValueError(f"elapsed_s {resume[1]!r}")
+            pose = rob.get("pose")
+            robots.append(RobotStart(
+                robot=int(rob["robot"]), name=str(rob["name"]), speed=float(rob["speed"]),
+                group=rob.get("group"), state=int(rob.get("state", -1)), last_circuit=k_last,
+                resume=resume, learner=rob.get("learner"),
+                pose=None if pose is None else tuple(float(v) for v in pose)))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelError(f"malformed robot entry ({exc})", key=key) from None
+        if robots[-1].robot < 0 or robots[-1].robot in {r.robot for r in robots[:-1]}:
+            raise ModelError(f"robot id {robots[-1].robot} is negative or used twice", key=key)
+    first_free = max((r.robot for r in robots), default=-1) + 1
+    next_robot = start.get("next_robot", first_free)
+    if isinstance(next_robot, bool) or not isinstance(next_robot, int) or next_robot < first_free:
+        raise ModelError(f"expected next_robot >= {first_free} (above every robot id), got "
+                         f"{next_robot!r}", key="starts.next_robot")
+    return EndState(tuple(robots), int(next_robot))
 
 
 def breakdown_candidates(
@@ -137,11 +228,16 @@ def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, sta
     names = scenario.circuit_names
     r_name, r_speed, r_group, r_added, r_removed, r_start = robots
     n = len(r_name)
+    # Ids are kept across continuations, so a trial's ids may have gaps: an id no robot
+    # of this trial holds has no name and no row.
+    ids = [r for r in range(n) if r_name[r] is not None]
     robots_df = _table(
         "robots",
         {
-            "robot": list(range(n)), "name": r_name, "speed": r_speed, "group": r_group,
-            "added_s": r_added, "removed_s": r_removed, "start_circuit": r_start,
+            "robot": ids, "name": [r_name[r] for r in ids],
+            "speed": [r_speed[r] for r in ids], "group": [r_group[r] for r in ids],
+            "added_s": [r_added[r] for r in ids], "removed_s": [r_removed[r] for r in ids],
+            "start_circuit": [r_start[r] for r in ids],
         },
     )
     vt, vr, vtg = visits

@@ -27,7 +27,6 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.engine import _restore
 from tavc_sched.simulation.learners import dedicated_circuit, make_learner, observe_in
 from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import TrialLog
@@ -35,6 +34,7 @@ from tavc_sched.simulation.trial import (
     _BLOCK,
     _build_log,
     breakdown_candidates,
+    parse_end_state,
     trial_streams,
 )
 from tavc_sched.simulation.trial import EXTERNAL as _EXTERNAL
@@ -159,7 +159,7 @@ def reference_simulate(scenario: Any, seed: Any, *, hours: float | None = None,
     def new_robot(rid: int, name: str, speed: float, group: str | None, now: float, circuit: int) -> None:
         while len(r_name) <= rid:
             for lst, default in (
-                (r_name, ""), (r_speed, 1.0), (r_group, None), (r_added, now),
+                (r_name, None), (r_speed, 1.0), (r_group, None), (r_added, now),
                 (r_removed, math.nan), (r_start, 0), (r_phase, _GONE), (r_where, -1),
                 (r_token, 0), (r_pos, 0), (r_state, -1), (r_circ, 0), (r_tstart, now),
                 (r_last, 0), (r_alive, False),
@@ -372,7 +372,15 @@ def reference_simulate(scenario: Any, seed: Any, *, hours: float | None = None,
             new_robot(rid, rs.name, rs.speed, rs.group, 0.0, scenario.circuit_index(rs.start or names[0]))
         next_id = len(scenario.robots)
     else:
-        initial, next_id = _restore(start, scenario, new_robot, r_state, restored, resume)
+        end = parse_end_state(start, names)  # the shared rule: ids kept, scenario's values
+        for rob in end.robots:
+            new_robot(rob.robot, rob.name, rob.speed, rob.group, 0.0, rob.last_circuit)
+            r_state[rob.robot] = rob.state
+            if rob.resume is not None:
+                resume[rob.robot] = rob.resume
+            if rob.learner is not None:
+                restored[rob.robot] = rob.learner
+        initial, next_id = [rob.robot for rob in end.robots], end.next_robot
     lrn = make_learner(spec, n_circ, [], np.random.Generator(np.random.PCG64(learner_ss)))
     observe, choose = observe_in(lrn, scenario.file), lrn.choose
     for rid in initial:

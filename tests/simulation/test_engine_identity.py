@@ -135,7 +135,12 @@ EXPECTED: dict[str, str] = {
     'per_task': '66a56b37e294ff72f871855112f3af716ee5834c094b7d25c1ba2017415c91c0',
     'wolf': '040cb12aba3c1875ce245587aee3110a15f606b2dd5ac14e079bf41d071e648b',
     'lognormal_congested': '2d47daa5bf5aa1b25ce5eeba72149f9faece3aa34197877b71fce23a766b977c',
-    'lognormal_congested_continued': '1aae5bdb089e6e670540264b386f40d6872834599fcf77ba446469e20bee3dbf',
+    # Changed once, on purpose (issue 19, the shared end-state rule): its parent ends
+    # with robots 2-5 only, and the log used to list ids 0 and 1 as nameless robots
+    # present on circuit 0 from t = 0 (so its states read 2:3 for 0:3); ids with no
+    # robot now have no row. Every table but `robots` and what is computed from it is
+    # unchanged; all three paths give the new hash.
+    'lognormal_congested_continued': '7c98875b4cfdaddb7703f3d821fa2a8713377d940c80d3203a43c91320d317e8',
     'gamma_congested_events': '19d0b5abd0b95acfc6f03b64fc4891d80c8372783f1f1fb36b8aafd018a2b6fd',
     'deterministic_congested': 'b7cac7d844e4c11ee0056b3d6dd60caddb5217cb060cfdcfa2f72529c32d54df',
     'pending_breakdown': '37ad8cfb3af718f01f387f3c5208b26c1bee8c002c5339a5725662f7614bc2b5',

@@ -35,7 +35,13 @@ from tavc_sched.simulation.spatial import kernel as K
 from tavc_sched.simulation.spatial.params import SpatialParams
 from tavc_sched.simulation.spatial.sensing import min_clearance
 from tavc_sched.simulation.spatial.world import World, place_robots
-from tavc_sched.simulation.trial import breakdown_candidates, check_starts, trial_streams
+from tavc_sched.simulation.trial import (
+    EndState,
+    breakdown_candidates,
+    check_starts,
+    parse_end_state,
+    trial_streams,
+)
 
 __all__ = ["run_trials", "simulate", "SpatialTrial"]
 
@@ -98,8 +104,10 @@ class SpatialTrial:
         self.names = scenario.circuit_names
         self.values = [c.value for c in scenario.circuits]
         n_add = sum(1 for e in scenario.events if e.kind == "add_robot")
-        n0 = len(start["robots"]) if start is not None else len(scenario.robots)
-        self._cap = n0 + n_add
+        self._end = None if start is None else parse_end_state(start, self.names)
+        # Slot == robot id; a continuation keeps its robots' ids (trial.py's rule).
+        self._next_id = len(scenario.robots) if self._end is None else self._end.next_robot
+        self._cap = self._next_id + n_add
         cap = max(self._cap, 1)
         self.pose = np.zeros((cap, 3))
         self.est = np.zeros((cap, 3))
@@ -110,8 +118,9 @@ class SpatialTrial:
         self.memory = K.new_memory(cap)
         self._visit_buf = np.zeros((_VISIT_BUFFER + cap, K.N_VISIT), np.int64)
         self._packed = self.params.packed()
-        # Per slot: robot id, learner state, traversal start (s); slot == index here.
-        self.rows: list[dict[str, Any]] = []
+        # Per slot: robot id, learner state, traversal start (s); slot == robot id, and
+        # an id no robot of this trial holds is None.
+        self.rows: list[dict[str, Any] | None] = []
         self.lrn: Learner = make_learner(self.spec, len(self.names), [],
                                          np.random.Generator(np.random.PCG64(learner_ss)))
         self._observe = observe_in(self.lrn, scenario.file)  # stops on a non-finite Q
@@ -130,23 +139,26 @@ class SpatialTrial:
         if start is None:
             ks = [scenario.circuit_index(r.start or self.names[0]) for r in scenario.robots]
             poses = place_robots(self.world, ks, self.params, self._place_rng)
-            for spec_r, k, pose in zip(scenario.robots, ks, poses, strict=True):
-                rid = self._new_robot(spec_r.name, spec_r.speed, spec_r.group, k, pose)
+            for rid, (spec_r, k, pose) in enumerate(zip(scenario.robots, ks, poses, strict=True)):
+                self._new_robot(rid, spec_r.name, spec_r.speed, spec_r.group, k, pose)
                 self.lrn.add_robot(rid)
             for rid in range(len(self.rows)):
                 self._decide(rid, -1)
         else:
-            self._restore(start)
+            self._restore(self._end)
 
     # ------------------------------------------------------------------ robots
-    def _new_robot(self, name: str, speed: float, group: str | None, circuit: int,
+    def _new_robot(self, rid: int, name: str, speed: float, group: str | None, circuit: int,
                    pose: np.ndarray) -> int:
-        rid = len(self.rows)
-        self.rows.append({"robot": rid, "name": name, "speed": float(speed), "group": group,
+        while len(self.rows) <= rid:
+            self.rows.append(None)
+            self.state.append(-1)
+            self.tstart.append(0.0)
+        self.rows[rid] = {"robot": rid, "name": name, "speed": float(speed), "group": group,
                           "added_s": self.step * self.dt, "removed_s": math.nan,
-                          "start_circuit": int(circuit)})
-        self.state.append(-1)
-        self.tstart.append(self.step * self.dt)
+                          "start_circuit": int(circuit)}
+        self.state[rid] = -1
+        self.tstart[rid] = self.step * self.dt
         self.pose[rid] = pose
         self.est[rid] = pose
         self.speed[rid] = speed
@@ -154,40 +166,26 @@ class SpatialTrial:
         self.memory[rid] = K.new_memory(1)[0]
         return rid
 
-    def _restore(self, start: Mapping[str, Any]) -> None:
-        if not isinstance(start, Mapping) or not isinstance(start.get("robots"), list):
-            raise ModelError("expected an end_state mapping with a 'robots' list", key="starts")
-        if list(start.get("circuits", self.names)) != list(self.names):
-            raise ModelError(f"end_state circuits {start.get('circuits')} differ from the "
-                             f"scenario's {list(self.names)}", key="starts")
-        if "values" in start:
-            self.values = [float(v) for v in start["values"]]
+    def _restore(self, end: EndState) -> None:
+        """Recreate the robots of an end state (ids kept; circuit values are this
+        scenario's: trial.py's rule)."""
         resume: dict[int, tuple[int, float]] = {}
         fresh = []
-        for i, rob in enumerate(start["robots"]):
-            try:
-                last = rob.get("last_visit") or {"circuit": 0, "target": "sink"}
-                k_last = int(last["circuit"])
-                if not 0 <= k_last < len(self.names):
-                    raise ValueError(k_last)
-                pose = rob.get("pose")
-                pose = np.asarray(pose, float) if pose is not None else None
-                if pose is None or pose.shape != (3,) or self._overlapping(pose):
-                    pose = place_robots(self.world, [k_last], self.params, self._place_rng,
-                                        occupied=self.pose[: len(self.rows)][
-                                            self.istate[: len(self.rows), K.I_ACTIVE] == 1])[0]
-                rid = self._new_robot(str(rob["name"]), float(rob["speed"]), rob.get("group"),
-                                      k_last, pose)
-                self.state[rid] = int(rob.get("state", -1))
-            except (KeyError, TypeError, ValueError) as exc:
-                raise ModelError(f"malformed robot entry ({exc})",
-                                 key=f"starts.robots[{i}]") from None
-            saved = rob.get("learner")
+        for rob in end.robots:
+            pose = None if rob.pose is None else np.asarray(rob.pose, float)
+            if pose is None or pose.shape != (3,) or self._overlapping(pose):
+                n = len(self.rows)
+                pose = place_robots(self.world, [rob.last_circuit], self.params,
+                                    self._place_rng,
+                                    occupied=self.pose[:n][self.istate[:n, K.I_ACTIVE] == 1])[0]
+            rid = self._new_robot(rob.robot, rob.name, rob.speed, rob.group, rob.last_circuit,
+                                  pose)
+            self.state[rid] = rob.state
+            saved = rob.learner
             self.lrn.add_robot(rid, saved if saved is not None and
                                saved.get("kind") == self.spec.kind else None)
-            trav = rob.get("traversal")
-            if last.get("target") == "source" and trav and int(trav["circuit"]) == k_last:
-                resume[rid] = (k_last, float(trav["elapsed_s"]))
+            if rob.resume is not None:
+                resume[rid] = rob.resume
             else:
                 fresh.append(rid)
         for rid, (k, elapsed) in resume.items():
@@ -259,8 +257,13 @@ class SpatialTrial:
                 continue
             if target == 1:
                 t = now - self.tstart[rid]
+                if t <= 0.0:
+                    raise ModelError(
+                        f"circuit {self.names[k]!r} has a zero-length traversal; give it "
+                        "positive leg lengths or service times", file=self.scenario.file,
+                        key="queueing.service")
                 value = self.values[k]
-                reward = value / t if t > 0 else math.inf
+                reward = value / t
                 self.traversals.append((rid, k, self.tstart[rid], now, t, reward, value))
                 self._observe(rid, self.state[rid], k, reward, k)
                 self.state[rid] = k
@@ -279,11 +282,14 @@ class SpatialTrial:
             self.events.append((now, ev.kind, -1, f"circuit={ev.circuit} value={ev.value:g}"))
         elif ev.kind == "remove_robot":
             if ev.robot is not None:
-                matches = [r for r in range(n) if self.rows[r]["name"] == ev.robot and active[r]]
+                matches = [r for r in range(n) if active[r] and self.rows[r]["name"] == ev.robot]
                 detail = f"robot={ev.robot}"
                 if not matches:
                     self.events.append((now, ev.kind, -1, detail + " (no such robot present; skipped)"))
                     return
+                # Names are unique: the robot is named, nothing is drawn (as in queueing).
+                self._remove(matches[0], detail)
+                return
             else:
                 k = self.scenario.circuit_index(ev.circuit)
                 matches, rule = breakdown_candidates(
@@ -302,11 +308,13 @@ class SpatialTrial:
             k = self.scenario.circuit_index(ev.circuit) if ev.circuit else 0
             pose = place_robots(self.world, [k], self.params, self._place_rng,
                                 occupied=self.pose[:n][active])[0]
-            names = {r["name"] for r in self.rows}
-            name = ev.name or f"r{n + 1}"
+            names = {r["name"] for r in self.rows if r is not None}
+            rid = self._next_id
+            self._next_id += 1
+            name = ev.name or f"r{rid + 1}"
             while name in names:
                 name += "'"
-            rid = self._new_robot(name, float(ev.speed), ev.group, k, pose)
+            self._new_robot(rid, name, float(ev.speed), ev.group, k, pose)
             self.lrn.add_robot(rid)
             self.events.append((now, ev.kind, rid,
                                 f"name={name} speed={ev.speed:g} circuit={self.names[k]}"))
@@ -343,10 +351,10 @@ class SpatialTrial:
         self._snapshot(now)
         robots_df = frame("robots", [(r["robot"], r["name"], r["speed"], r["group"],
                                       r["added_s"], r["removed_s"], r["start_circuit"])
-                                     for r in self.rows])
+                                     for r in self.rows if r is not None])
         end_robots = []
         for rid, row in enumerate(self.rows):
-            if self.istate[rid, K.I_ACTIVE] != 1:
+            if row is None or self.istate[rid, K.I_ACTIVE] != 1:
                 continue
             k_last = int(self.istate[rid, K.I_LAST])
             circuit = int(self.istate[rid, K.I_CIRCUIT])
@@ -365,7 +373,7 @@ class SpatialTrial:
             })
         end_state = {"backend": "spatial", "time_s": now, "circuits": list(self.names),
                      "values": list(self.values), "learner_kind": self.spec.kind,
-                     "next_robot": len(self.rows), "robots": end_robots}
+                     "next_robot": self._next_id, "robots": end_robots}
         meta = {"backend": "spatial", "scenario": self.scenario.name,
                 "seed": seed_record(self.seed), "hours": now / 3600.0,
                 "convergence_hours": self.scenario.convergence_hours,
