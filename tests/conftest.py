@@ -3,6 +3,19 @@
 from __future__ import annotations
 
 import pytest
+from subprocesses import checkout_env, default_sigint
+
+
+@pytest.fixture(name="checkout_env")
+def checkout_env_fixture():
+    """``checkout_env(**extra)``: a subprocess environment that imports this checkout."""
+    return checkout_env
+
+
+@pytest.fixture(name="default_sigint")
+def default_sigint_fixture():
+    """``default_sigint``: the ``preexec_fn`` that resets SIGINT in a subprocess."""
+    return default_sigint
 
 #: Two circuits, "high" (value 2200) and "low" (value 2000), as scenario TOML.
 TWO_CIRCUITS = """

@@ -20,15 +20,10 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+from subprocesses import REPO, checkout_env, default_sigint
 
 #: A progress line of the trial runner or the sweep (``label done/total [###...] ...``).
 PROGRESS = re.compile(r"^\S+ \d+/\d+ \[[#.]*\] ")
-
-
-def _default_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _group_members(pgid: int) -> list[tuple[int, str, str]]:
@@ -53,14 +48,12 @@ class Command:
     """A ``tavc`` command in its own process group, its stderr collected line by line."""
 
     def __init__(self, *argv: str) -> None:
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-            p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p)}
-        env.pop("TAVC_DEBUG", None)
+        env = checkout_env()
         self.argv = argv
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "tavc_sched", *argv], cwd=REPO, env=env,
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-            start_new_session=True, preexec_fn=_default_sigint)
+            start_new_session=True, preexec_fn=default_sigint)
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()

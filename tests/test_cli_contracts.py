@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+from subprocesses import checkout_env
 
 from tavc_sched.cli import build_parser, main
 from tavc_sched.model import model_path
@@ -33,7 +34,7 @@ def test_every_command_exists_with_help(command):
 def test_console_script_runs():
     out = subprocess.run(
         [sys.executable, "-m", "tavc_sched.cli", "validate", str(model_path("paper/table5.toml"))],
-        capture_output=True, text=True, check=True,
+        capture_output=True, text=True, check=True, env=checkout_env(),
     ).stdout
     assert "valid" in out
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from subprocesses import checkout_env
 
 import tavc_sched.cli as cli
 from tavc_sched.cli import EXIT_CODES, build_parser, main
@@ -22,7 +22,7 @@ TABLE5 = str(model_path("paper/table5.toml"))
 
 def _tavc(*argv: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "tavc_sched.cli", *argv], capture_output=True,
-                          text=True, env={**os.environ, **(env or {})}, timeout=120)
+                          text=True, env=checkout_env(**(env or {})), timeout=120)
 
 
 def test_help_lists_every_exit_code():

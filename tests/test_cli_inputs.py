@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import time
 
 import pytest
 
@@ -279,11 +278,16 @@ def test_nash_idle_with_cost_payoffs_names_the_options(capsys):
     (["mva", NETWORK, "-n", "10", "10"], "population needs 1 entries"),
     (["mva", SCENARIO, "-n", "100000"], "at most 10,000 robots per circuit"),
 ])
-def test_mva_refuses_too_large_or_inconsistent_populations(argv, words, capsys):
-    start = time.perf_counter()
+def test_mva_refuses_too_large_or_inconsistent_populations(argv, words, capsys, monkeypatch):
+    from tavc_sched.simulation import mva as mva_module
+
+    def never(*args, **kwargs):
+        raise AssertionError("the exact recursion started")
+
+    # Refused up front: the recursion is never entered (the work done, not the clock).
+    monkeypatch.setattr(mva_module, "_exact", never)
     status, err = _run(capsys, argv)
     assert status == 2 and words in _error_line(err)
-    assert time.perf_counter() - start < 30
 
 
 def test_mva_population_from_the_file_is_checked_with_its_key(capsys, tmp_path):

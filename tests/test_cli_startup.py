@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from subprocesses import checkout_env
 
 from tavc_sched.model import model_path
 
@@ -25,7 +26,7 @@ def _imported_after(code: str) -> set[str]:
     script = (f"import sys, json\n{code}\n"
               "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))")
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         check=True, timeout=120).stdout
+                         check=True, timeout=120, env=checkout_env()).stdout
     return set(json.loads(out.strip().splitlines()[-1]))
 
 
@@ -73,6 +74,6 @@ def test_spelled_out_choices_match_the_libraries():
 def test_the_benchmark_script_runs():
     out = subprocess.run([sys.executable, "benchmarks/bench_cli_start.py", "--repeat", "1"],
                          capture_output=True, text=True, timeout=120,
-                         cwd=Path(__file__).resolve().parents[1]).stdout
+                         cwd=Path(__file__).resolve().parents[1], env=checkout_env()).stdout
     for label in ("python -c pass", "tavc --help", "tavc validate models/paper/table5.toml"):
         assert label in out

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 from group_interrupt import REPO, Command, assert_one_line_exit_130
+from subprocesses import checkout_env, default_sigint
 
 from tavc_sched.model import model_path
 
@@ -34,7 +35,8 @@ window_hours = 0.1
 
 def _tavc(*argv: str, **kwargs) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "tavc_sched", *argv], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=checkout_env(), preexec_fn=default_sigint, **kwargs)
 
 
 def _trials(store: Path) -> dict[Path, bytes]:

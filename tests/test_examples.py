@@ -1,18 +1,18 @@
 """Every teaching example runs as a script (they are jupytext percent-format notebooks)."""
 
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from subprocesses import checkout_env
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.py"))
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(path, tmp_path):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
+    env = checkout_env(MPLBACKEND="Agg")
     done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env, capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]

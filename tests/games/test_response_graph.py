@@ -104,14 +104,11 @@ def test_large_games_use_arcs_not_networkx():
         response_graph(g)
 
 
-def test_sink_components_on_a_59049_profile_game_is_fast():
-    import time
-
+def test_sink_components_on_a_59049_profile_game():
+    # Its speed is measured in benchmarks/bench_games.py; here, that it is right.
     rng = np.random.default_rng(0)
     f = np.zeros((10, 3, 11))
     f[:, :, 1:] = -np.sort(rng.random((10, 3, 10)), axis=2)  # player-specific, falling in load
     g = count_game(f)  # 3^10 = 59049 profiles
-    t0 = time.perf_counter()
     sc = sink_components(g)
-    assert time.perf_counter() - t0 < 10
     assert sc.equilibria == pure_equilibria(g) and sc.equilibria  # Milchtaich: one exists

@@ -1,13 +1,13 @@
 """Progress reports, interrupts and limits of the searching solvers and of `tavc solve`."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from subprocesses import checkout_env, default_sigint
 
 from tavc_sched.cli import main
 from tavc_sched.scheduling.instances import random_count_problem, random_twct_problem
@@ -107,13 +107,13 @@ def test_cli_sigint_prints_best_schedule_exit_130(tmp_path):
     rng = np.random.default_rng(0)
     p = np.repeat(rng.integers(1, 31, (24, 1)), 4, axis=1).astype(float)
     path = write_unrelated(tmp_path / "p.toml", p, rng.integers(1, 101, 24))
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [sys.executable, "-m", "tavc_sched.cli", "solve", path, "--solver", "enumerate", "--time-limit", "100"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=env,
+        env=checkout_env(PYTHONUNBUFFERED="1"),
+        preexec_fn=default_sigint,
     )
     try:
         first = proc.stderr.readline()  # blocks until the first progress line
@@ -140,6 +140,7 @@ def test_no_highs_banner_on_stdout(solver):
         capture_output=True,
         text=True,
         timeout=120,
+        env=checkout_env(),
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("\n") == 1 and "HiGHS" not in out.stdout + out.stderr

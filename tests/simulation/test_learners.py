@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from scipy import stats
+from subprocesses import checkout_env
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.learners import (
@@ -253,7 +254,7 @@ def test_simulate_with_an_overflowing_reward_scale_is_exit_2_naming_the_paramete
                     "[learner]\nreward_scale = 1e308\n")
     proc = subprocess.run([sys.executable, "-m", "tavc_sched", "simulate", str(path),
                            "--hours", "1", "--jobs", "1", "--quiet"],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, env=checkout_env())
     assert proc.returncode == 2, proc.stdout
     (line,) = proc.stderr.strip().splitlines()
     assert line.startswith(f"tavc simulate: error: {path}: learner.reward_scale: robot ")

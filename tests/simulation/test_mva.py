@@ -9,7 +9,6 @@ service times, and solved with scipy. It knows nothing of MVA: it shares no code
 from __future__ import annotations
 
 import itertools
-import time
 from pathlib import Path
 
 import numpy as np
@@ -273,12 +272,20 @@ def test_schweitzer_reports_non_convergence_and_refuses_ld():
         mva(ld, 5, method="schweitzer")
 
 
-def test_large_lattice_is_refused_quickly():
+def test_large_lattice_is_refused_before_any_work(monkeypatch):
+    from tavc_sched.simulation import mva as mva_module
+
     net = ClosedNetwork([Station("a", demand=[1.0] * 4)], classes=list("abcd"))
-    started = time.perf_counter()
+
+    def never(*args, **kwargs):
+        raise AssertionError("the exact recursion started")
+
+    # The refusal comes from the size estimate: the recursion is never entered (a
+    # check on the work done, not on the clock).
+    monkeypatch.setattr(mva_module, "_exact", never)
     with pytest.raises(TooLargeError, match="1,874,161 population vectors"):   # 37^4
         mva(net, [36] * 4, method="exact")
-    assert time.perf_counter() - started < 1.0
+    monkeypatch.undo()
     # auto falls back to Schweitzer for such a network
     assert mva(net, [36] * 4).method == "schweitzer"
 

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+from subprocesses import checkout_env
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -50,7 +51,7 @@ def _alive(pid: int) -> bool:
 def test_workers_exit_when_the_parent_is_killed(tmp_path):
     script = tmp_path / "parent.py"
     script.write_text(PARENT)
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env = checkout_env()
     proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
                             env=env, cwd=ROOT)
     try:

@@ -14,6 +14,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
+from subprocesses import checkout_env, default_sigint
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation import runner
@@ -131,7 +132,8 @@ def test_interrupted_run_resumes_without_losing_finished_trials(tmp_path, scenar
     script.write_text(KILL_SCRIPT)
     trials = 6  # about 0.3 s each: the poll (every 20 ms) sees the 2nd finish early
     proc = subprocess.Popen([sys.executable, str(script), json.dumps(mapping), str(out),
-                             str(trials)], start_new_session=True)
+                             str(trials)], start_new_session=True, env=checkout_env(),
+                            preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + 60
         while len(list(out.glob("trial_*"))) < 2 and time.monotonic() < deadline:

@@ -9,10 +9,10 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+from subprocesses import checkout_env
 
 from tavc_sched._errors import ModelError
 from tavc_sched.model import model_path
@@ -49,10 +49,17 @@ def refused(data, key) -> str:
     return str(info.value)
 
 
-def test_a_billion_robots_is_refused_at_once_with_the_estimated_size():
-    started = time.monotonic()
+def test_a_billion_robots_is_refused_at_once_with_the_estimated_size(monkeypatch):
+    from tavc_sched.simulation import scenario as scenario_module
+
+    def never(*args, **kwargs):
+        raise AssertionError("a robot record was built")
+
+    # Refused from the count alone: no robot record is built (checked on the work done,
+    # not on the clock).
+    monkeypatch.setattr(scenario_module, "RobotSpec", never)
     message = refused(with_(robots__count=1_000_000_000), "robots.count")
-    assert time.monotonic() - started < 1.0  # no robot record is built
+    monkeypatch.undo()
     # 1e9 robots x 47 traversals per robot-hour = 4.7e10 traversals; x 240 B = 1.1e4 GB
     assert "at most 10000 robots" in message
     assert "about 4.7e+10 traversals and 1.1e+04 GB of trial log per simulated hour" in message
@@ -128,7 +135,7 @@ def test_an_hours_override_says_the_limit(call):
 def test_simulate_hours_1e308_on_the_command_line_is_one_line_with_the_limit():
     proc = subprocess.run([sys.executable, "-m", "tavc_sched", "simulate",
                            str(model_path("scenarios/base.toml")), "--hours", "1e308", "--jobs", "1"],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, env=checkout_env())
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "tavc simulate: error: hours: expected a trial length of at most 10000 h, got 1e+308 h"]

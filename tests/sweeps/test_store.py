@@ -6,6 +6,7 @@ import json
 
 import pyarrow.parquet as pq
 import pytest
+from subprocesses import checkout_env
 
 from tavc_sched._errors import ModelError
 from tavc_sched.sweeps.run import predictions
@@ -131,7 +132,8 @@ def test_a_damaged_trial_file_is_an_input_error_naming_it(tmp_path):
     # tavc results: exit 2 and one line naming the file (it was exit 3, an internal error)
     (tmp_path / "manifest.json").write_text(json.dumps({"kind": "tavc-sweep", "format": 1}))
     proc = subprocess.run([sys.executable, "-m", "tavc_sched", "results", str(tmp_path),
-                           "--no-plots"], capture_output=True, text=True, timeout=120)
+                           "--no-plots"], capture_output=True, text=True, timeout=120,
+                          env=checkout_env())
     assert proc.returncode == 2, proc.stderr
     (line,) = proc.stderr.strip().splitlines()
     assert line.startswith(f"tavc results: error: {bad}: damaged trial file (")
