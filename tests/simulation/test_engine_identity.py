@@ -3,7 +3,9 @@
 The expected hashes were computed with the pure-Python event loop *before* the compiled
 kernel (``tavc_sched.simulation.engine_kernel``) existed, so they pin "today's" results
 for the same seed: any change of a draw, of the order of events or of a float operation
-changes a hash. Every case runs three ways and each must give the pinned hash: the
+changes a digest (``trial_digest.py``: one per table, from raw values, so a failure
+names the tables that changed and a pandas release cannot break them). Every case runs
+three ways and each must give the pinned digests: the
 kernel deciding for the built-in learner (``fast=True``, the default), the kernel with
 every decision made by the learner object in Python (``fast=False``, the path of
 WoLF-PHC and plug-ins), and that pure-Python loop itself, kept as the oracle in
@@ -15,32 +17,18 @@ rule, and all four distributions with and without congestion.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 from reference_engine import reference_simulate
+from trial_digest import changed, log_digests
 
 from tavc_sched.simulation.engine import simulate
 from tavc_sched.simulation.log import TrialLog
 from tavc_sched.simulation.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
-
-
-def log_hash(log: TrialLog) -> str:
-    """SHA-256 of every table (floats written in full precision), end state and meta."""
-    h = hashlib.sha256()
-    for name in ("robots", "visits", "traversals", "q_snapshots", "events"):
-        df = getattr(log, name)
-        h.update(name.encode())
-        h.update(df.to_csv(index=False, float_format="%.17g").encode())
-        h.update(repr(df.dtypes.tolist()).encode())
-    for extra in (log.end_state, log.meta):
-        h.update(json.dumps(extra, sort_keys=True, default=repr).encode())
-    return h.hexdigest()
 
 
 def _sc(name: str, overrides: dict | None = None):
@@ -123,29 +111,94 @@ CASES: dict[str, tuple[str, dict | None, int, float, str | None]] = {
     ),
 }
 
-# Computed at commit 137ea88 (before the kernel), with the __main__ block below.
-EXPECTED: dict[str, str] = {
-    'base': '8ac51521d3a88fa997f46a0443c4a297dbcd0a810b02e4c5da86bf92dae72af4',
-    'vacancy': '1d4d5c63d81a92fdc80bbe773cd26f24a2e151dc56029d7052d8c6031157a733',
-    'no_vacancy': 'f4af522f7493a55eb2052c118ff7c1044b95d3ef1e550362b340be7e4dc080c1',
-    'heterogeneous': '8f41b428d2c835bcb9fad49a0bcd03ee42a3489b71037934deeeb03cd4345dc3',
-    'hand_coded': 'aa53fdfb9ca5b0505d558a3c7046358616b242e7d530249e1a484fa3c4c4c185',
-    'hand_coded_breakdown': '6bbea6eba11f145b85bdd074b765899116c003d89f5f5924bc608620bf71dbe5',
-    'random': 'e076c09bda65fae3c344a4ccea323c20b37a61339d0e81e1473de28452773167',
-    'per_task': '66a56b37e294ff72f871855112f3af716ee5834c094b7d25c1ba2017415c91c0',
-    'wolf': '040cb12aba3c1875ce245587aee3110a15f606b2dd5ac14e079bf41d071e648b',
-    'lognormal_congested': '2d47daa5bf5aa1b25ce5eeba72149f9faece3aa34197877b71fce23a766b977c',
-    # Changed once, on purpose (issue 19, the shared end-state rule): its parent ends
-    # with robots 2-5 only, and the log used to list ids 0 and 1 as nameless robots
-    # present on circuit 0 from t = 0 (so its states read 2:3 for 0:3); ids with no
-    # robot now have no row. Every table but `robots` and what is computed from it is
-    # unchanged; all three paths give the new hash.
-    'lognormal_congested_continued': '7c98875b4cfdaddb7703f3d821fa2a8713377d940c80d3203a43c91320d317e8',
-    'gamma_congested_events': '19d0b5abd0b95acfc6f03b64fc4891d80c8372783f1f1fb36b8aafd018a2b6fd',
-    'deterministic_congested': 'b7cac7d844e4c11ee0056b3d6dd60caddb5217cb060cfdcfa2f72529c32d54df',
-    'pending_breakdown': '37ad8cfb3af718f01f387f3c5208b26c1bee8c002c5339a5725662f7614bc2b5',
-    'random_breakdowns_added': 'a701051a04d3564d0d5be75908e367724e0df1d559c6b60be75191497b23bc39',
-    'fixed_events': '0678d49b1212eddfb911ce54c5aef462f15e9ea2cf416a021416e1843d53ea74',
+# Per-part digests (trial_digest.py: raw values, not pandas' CSV text) of the reference
+# loop's logs, taken when the earlier whole-log hashes still held: those were computed at
+# commit 137ea88, before the kernel existed, from the CSV text of every table, and one of
+# them changed once, on purpose: lognormal_congested_continued's parent ends with robots
+# 2-5 only, and its log used to list ids 0 and 1 as nameless robots present on circuit 0
+# from t = 0 (so its states read 2:3 for 0:3); ids with no robot now have no row (issue
+# 19, the shared end-state rule). The digests were never fitted to the kernel.
+EXPECTED: dict[str, dict[str, str]] = {
+    'base': {
+        'robots': 'f38285372ec689d6', 'visits': '606d769326062a7e', 'traversals': '4ff3d00822c9cc5e',
+        'q_snapshots': '06c19bf3e079e5a9', 'events': 'ad876b39c2e0d81d', 'end_state': '41bda9437caed316',
+        'meta': 'a9e76dab5e84d7e9',
+    },
+    'vacancy': {
+        'robots': 'cbaf6593b0dca508', 'visits': '55f2fcf6f6b56872', 'traversals': 'c445cb03a2ffa26b',
+        'q_snapshots': 'a326aa21ee16ccd2', 'events': '44c56dda158448d5', 'end_state': '92b53d627ca098e8',
+        'meta': 'f69b9edf0b7f3b3e',
+    },
+    'no_vacancy': {
+        'robots': '274afe38c4028c8c', 'visits': '721c1852d4f111dd', 'traversals': '69c81d7ba28bd539',
+        'q_snapshots': 'de63c4b15e3643a8', 'events': '0414e619a5a6fd2b', 'end_state': '6e85fd57164a9e89',
+        'meta': '3b2711fe4762342a',
+    },
+    'heterogeneous': {
+        'robots': '46c41442e127e716', 'visits': 'efa3756cd10658c2', 'traversals': 'febfab3deda5d40a',
+        'q_snapshots': '1b8ccf99409e9fbf', 'events': 'ad876b39c2e0d81d', 'end_state': '0edcd550e2fcc369',
+        'meta': '218851bcb979a8a1',
+    },
+    'hand_coded': {
+        'robots': 'f38285372ec689d6', 'visits': '0239852e61b5159a', 'traversals': 'b87b7f82a4ea4470',
+        'q_snapshots': '0d9bb153570f2632', 'events': 'ad876b39c2e0d81d', 'end_state': '481ca780a8f2c195',
+        'meta': '52c29aaed0392969',
+    },
+    'hand_coded_breakdown': {
+        'robots': 'e5d0ec02d622ee88', 'visits': 'e70f8c1751f82aef', 'traversals': '8c6b8a606e5e5441',
+        'q_snapshots': '0d9bb153570f2632', 'events': '44c56dda158448d5', 'end_state': '7cf75d4f6e870993',
+        'meta': '87e0883527f9caa6',
+    },
+    'random': {
+        'robots': 'f38285372ec689d6', 'visits': '557021d83a587d27', 'traversals': '2c85057bec8ec17d',
+        'q_snapshots': '0d9bb153570f2632', 'events': 'ad876b39c2e0d81d', 'end_state': 'a5a96838f30ba3d8',
+        'meta': '3ddaa6c68bee239e',
+    },
+    'per_task': {
+        'robots': 'f38285372ec689d6', 'visits': 'c5c40cd38628eb13', 'traversals': '76201f774d7127d9',
+        'q_snapshots': '08d55da32e8477b5', 'events': 'ad876b39c2e0d81d', 'end_state': '7fb6c4a346537e6a',
+        'meta': 'd705d49f830288c6',
+    },
+    'wolf': {
+        'robots': 'f38285372ec689d6', 'visits': '959cf319a11e64c9', 'traversals': 'f1cd6f81574b32de',
+        'q_snapshots': '6d45b9bc4e302463', 'events': 'ad876b39c2e0d81d', 'end_state': '75faaca854bf569d',
+        'meta': '407774d25f415638',
+    },
+    'lognormal_congested': {
+        'robots': '56aeab38fb939c0f', 'visits': '82c25520a13ed94f', 'traversals': '5058eaeae0ba96ad',
+        'q_snapshots': '810bcbba1d008571', 'events': '3753bae815f36ebc', 'end_state': '0037e4e3da1f2620',
+        'meta': '662928a71ec20ffb',
+    },
+    'lognormal_congested_continued': {
+        'robots': '57c6206dadeb0e61', 'visits': 'bec92ed06af0be3e', 'traversals': '97ae040e4fff48e0',
+        'q_snapshots': 'b2052e4dd4d148ae', 'events': '9e232a2c3a7f1995', 'end_state': '10188130b11a2cc3',
+        'meta': '033e31a9b5ee289a',
+    },
+    'gamma_congested_events': {
+        'robots': 'ff25939d831df1f7', 'visits': '63bc27ed0323a28e', 'traversals': '06ba2c4dab98f343',
+        'q_snapshots': '788d442d41d1ef6c', 'events': 'f4248f43e71be5e3', 'end_state': '0cf780a8e3f8168f',
+        'meta': 'a1f13835aff936ff',
+    },
+    'deterministic_congested': {
+        'robots': '310b6a8434009861', 'visits': '40fcfa9e3ec9c865', 'traversals': '39a429161c7ad0f9',
+        'q_snapshots': '83cc81bb54d2d679', 'events': 'ad876b39c2e0d81d', 'end_state': '622725234a5014f6',
+        'meta': '3e07e534a0c69db1',
+    },
+    'pending_breakdown': {
+        'robots': '06c910f097b0432b', 'visits': '33291748f880db0b', 'traversals': 'e1c8f18017f22585',
+        'q_snapshots': '9ed6a81f4c4ab1d9', 'events': 'a618340f3aafb2bd', 'end_state': 'b53c80a3846269d2',
+        'meta': '3750bdde12bff66a',
+    },
+    'random_breakdowns_added': {
+        'robots': '4edc505c8f9edc88', 'visits': '6a250caa60164aa7', 'traversals': '0178d07a54beaaff',
+        'q_snapshots': '0d9bb153570f2632', 'events': '38f8ef356adb335b', 'end_state': '745d6e1b2f80a3bd',
+        'meta': '3a6be8a0ee696ead',
+    },
+    'fixed_events': {
+        'robots': '328ec50228233971', 'visits': '2bccfd8ccf346ed7', 'traversals': '068656fd0f15d997',
+        'q_snapshots': '0d9bb153570f2632', 'events': '614925535436b45e', 'end_state': '272f26a381c4ea68',
+        'meta': '6321961da199dd66',
+    },
 }
 
 
@@ -172,29 +225,32 @@ def logs() -> dict[str, TrialLog]:
     return {}
 
 
+def _pinned(name: str, log: TrialLog) -> None:
+    got = log_digests(log)
+    assert got == EXPECTED[name], f"{name}: these parts changed: {changed(got, EXPECTED[name])}"
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_fast_path_is_bit_identical(name, logs):
-    log = run_case(name, fast=True, cache=logs)
-    assert log_hash(log) == EXPECTED[name]
+    _pinned(name, run_case(name, fast=True, cache=logs))
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_python_path_is_bit_identical(name, logs):
-    log = run_case(name, fast=False, cache=logs)
-    assert log_hash(log) == EXPECTED[name]
+    _pinned(name, run_case(name, fast=False, cache=logs))
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_reference_loop_is_bit_identical(name, logs):
     # The oracle itself still gives the pins: the three ways agree with each other and
     # with the results from before the kernel.
-    log = run_case(name, fast=None, cache=logs)
-    assert log_hash(log) == EXPECTED[name]
+    _pinned(name, run_case(name, fast=None, cache=logs))
 
 
 def _frames_equal(a: TrialLog, b: TrialLog) -> bool:
     return all(getattr(a, t).equals(getattr(b, t)) for t in
-               ("robots", "visits", "traversals", "q_snapshots", "events")) and log_hash(a) == log_hash(b)
+               ("robots", "visits", "traversals", "q_snapshots", "events")) and (
+        log_digests(a) == log_digests(b))
 
 
 def test_paths_agree_on_a_long_trial():

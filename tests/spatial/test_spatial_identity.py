@@ -1,8 +1,9 @@
 """Bit-identity of the spatial backend: fixed seeds give fixed logs, byte for byte.
 
 The digests below were computed before the kernel was optimised (issue 14, item 3)
-and must never change by a speed-up: SHA-256 of ``traversals.to_csv()``,
-``visits.to_csv()`` and the exact end poses (``float.hex``) of short trials. The
+and must never change by a speed-up: per-table digests of the raw values of
+``traversals`` and ``visits`` (``trial_digest.py``) and of the exact end poses
+(``float.hex``) of short trials. The
 cases cover the paper's open-floor layout (``base.toml``, what ``tavc reproduce
 --backend spatial`` runs), the corner layout (``spatial_base.toml``), an interior wall
 with robots added and removed mid-trial and no sight needed for a pick-up, and a
@@ -29,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from trial_digest import table_digest
 
 from tavc_sched.simulation.scenario import Scenario, load_scenario
 from tavc_sched.simulation.spatial.backend import simulate
@@ -71,30 +73,34 @@ CASES = {
     "large": (lambda: load_scenario(SCENARIOS / "spatial_large.toml"), 14, 0.03),
 }
 
-#: SHA-256 digests measured with the kernel before optimisation.
+#: Digests (trial_digest.py: raw values, not pandas' CSV text) of each case's traversals,
+#: visits and exact end poses (float.hex), taken when the earlier whole-case SHA-256
+#: digests, measured with the kernel before it was optimised, still held.
 EXPECTED = {
-    "base": "be2b964eb139fe9ed5e5fb2825d5d5604e4b4f5fbf2c289ca10f84d562ac9208",
-    "spatial_base": "cdc233f933712493a3356acff2412d6fe3589134478538d3d18dc8fd9df13113",
-    "walled": "2c907be8a1c1fb125eb0985de9f301f94f305b37843caac7c6a47cc1933751d9",
-    "large": "40a4ded33c362155e7af43602ad7202586b396d231ab8e04dff254f14da9151c",
+    "base": {"traversals": "9495d0103ee85537", "visits": "7b00d37128ae3a2f",
+             "poses": "b543446cd725eb24"},
+    "spatial_base": {"traversals": "a0a9f9ee6f1a441d", "visits": "44c3a68d7555027c",
+                     "poses": "94930cfbb21a6622"},
+    "walled": {"traversals": "8c3947fadf5be66a", "visits": "103f445128672361",
+               "poses": "ed5106e45ef80c69"},
+    "large": {"traversals": "80549c6b15c736e1", "visits": "0ec3e78d72e15fc1",
+              "poses": "deef145099efb49b"},
 }
 
 
-def digest(name: str) -> str:
-    """SHA-256 over the traversals, visits and exact end poses of case ``name``."""
+def digest(name: str) -> dict[str, str]:
+    """Digests of the traversals, visits and exact end poses of case ``name``."""
     load, seed, hours = CASES[name]
     log = simulate(load(), seed, hours=hours)
-    h = hashlib.sha256()
-    h.update(log.traversals.to_csv().encode())
-    h.update(log.visits.to_csv().encode())
-    for rob in log.end_state["robots"]:
-        h.update(" ".join(float(v).hex() for v in rob["pose"]).encode())
-    return h.hexdigest()
+    poses = " ".join(float(v).hex() for rob in log.end_state["robots"] for v in rob["pose"])
+    return {"traversals": table_digest(log.traversals), "visits": table_digest(log.visits),
+            "poses": hashlib.sha256(poses.encode()).hexdigest()[:16]}
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_same_seed_same_bytes(name):
-    assert digest(name) == EXPECTED[name]
+    got = digest(name)
+    assert got == EXPECTED[name], f"{name}: changed: {[k for k in got if got[k] != EXPECTED[name][k]]}"
 
 
 # A 12 m x 8 m arena with interior walls, among them segments whose lines robots cross
