@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from layouts import TWO_CIRCUITS
 from subprocesses import checkout_env, default_sigint
 
 
@@ -16,22 +17,6 @@ def checkout_env_fixture():
 def default_sigint_fixture():
     """``default_sigint``: the ``preexec_fn`` that resets SIGINT in a subprocess."""
     return default_sigint
-
-#: Two circuits, "high" (value 2200) and "low" (value 2000), as scenario TOML.
-TWO_CIRCUITS = """
-[[circuits]]
-name = "high"
-value = 2200.0
-source = [2.0, 6.0]
-sink = [2.5, 1.5]
-
-[[circuits]]
-name = "low"
-value = 2000.0
-source = [10.0, 6.0]
-sink = [9.5, 1.5]
-"""
-
 
 def two_circuit_scenario(scenario: str, *, robots: int, queueing: str, arena: str | None = None) -> str:
     """Scenario TOML with the two circuits, ``robots`` robots at 0.25 m/s and a Q learner

@@ -5,9 +5,10 @@ import subprocess
 import sys
 
 import pytest
+from cli_helpers import cli_json
 from subprocesses import checkout_env
 
-from tavc_sched.cli import build_parser, main
+from tavc_sched.cli import build_parser
 from tavc_sched.model import model_path
 
 COMMANDS = [
@@ -17,11 +18,7 @@ COMMANDS = [
 ]
 
 
-def _json(capsys, argv):
-    status = main(argv)
-    out = capsys.readouterr().out
-    assert status == 0, out
-    return json.loads(out)
+_json = cli_json
 
 
 @pytest.mark.parametrize("command", COMMANDS)

@@ -4,11 +4,11 @@ in text, help without markup; and the Python API's names beside indices."""
 from __future__ import annotations
 
 import argparse
-import json
 import re
 from fractions import Fraction
 
 import pytest
+from cli_helpers import cli_json, strict_json
 
 from tavc_sched.cli import build_parser, main
 from tavc_sched.model import model_path
@@ -22,15 +22,11 @@ OWN = ("validate", "nash", "response-graph", "slots", "design-rewards", "mva", "
        "render", "sweep", "results")
 
 
-def _strict(text: str):
-    def refuse(name):
-        raise AssertionError(f"non-standard JSON constant {name}")
-    return json.loads(text, parse_constant=refuse)
+_strict = strict_json
 
 
 def _json(capsys, argv):
-    assert main([*argv, "--json"]) == 0
-    return _strict(capsys.readouterr().out)
+    return cli_json(capsys, [*argv, "--json"])
 
 
 def _text(capsys, argv):

@@ -1,8 +1,8 @@
 import itertools
-import json
 
 import numpy as np
 import pytest
+from cli_helpers import cli_json
 
 from tavc_sched._errors import ModelError
 from tavc_sched.cli import main
@@ -68,9 +68,7 @@ def test_idle_strategy_and_cost_refusal():
         game_from_problem(p, "cost", idle=True)
 
 
-def _json(capsys, argv):
-    assert main(argv) == 0
-    return json.loads(capsys.readouterr().out)
+_json = cli_json
 
 
 def test_cli_nash_table5(capsys):

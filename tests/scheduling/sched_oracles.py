@@ -9,11 +9,15 @@ evaluates it with the event sweep.
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import strategies as st
 
 from tavc_sched.scheduling.brute_force import brute_force as brute_force_class
 from tavc_sched.scheduling.brute_force import brute_force_classical
 
-__all__ = ["brute_force_class", "brute_force_classical"]
+__all__ = ["brute_force_class", "brute_force_classical", "SEEDS"]
+
+#: Seeds of the random instances of the property tests (hypothesis draws them).
+SEEDS = st.integers(0, 2**32 - 1)
 
 
 def random_unrelated(rng: np.random.Generator, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sched_oracles import brute_force_class
+from sched_oracles import SEEDS, brute_force_class
 
 from tavc_sched._errors import TooLargeError
 from tavc_sched.model import (
@@ -22,8 +22,6 @@ from tavc_sched.scheduling.schedule import Schedule
 from tavc_sched.scheduling.semantics import evaluate
 from tavc_sched.scheduling.solvers import solve
 from tavc_sched.scheduling.solvers.bnb import min_times, solve_bnb
-
-SEEDS = st.integers(0, 2**32 - 1)
 
 
 def check_against_brute_force(prob):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sched_oracles import brute_force_classical, random_unrelated
+from sched_oracles import SEEDS, brute_force_classical, random_unrelated
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.scheduling.instances import random_twct_problem
@@ -17,8 +17,6 @@ from tavc_sched.scheduling.solvers.branch_price.heuristic import greedy_restrict
 from tavc_sched.scheduling.solvers.branch_price.pricing import price
 from tavc_sched.scheduling.solvers.branch_price.solver import _BranchPrice
 from tavc_sched.scheduling.solvers.enumerate import assignment_costs, pair_costs
-
-SEEDS = st.integers(0, 2**32 - 1)
 
 
 def check(prob, expected):

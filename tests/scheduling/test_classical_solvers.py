@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sched_oracles import brute_force_classical, random_unrelated
+from sched_oracles import SEEDS, brute_force_classical, random_unrelated
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.model import load_problem, model_path
@@ -14,8 +14,6 @@ from tavc_sched.scheduling.reductions import identical_problem, unrelated_proble
 from tavc_sched.scheduling.semantics import evaluate
 from tavc_sched.scheduling.solvers import choose_solver, solve
 from tavc_sched.scheduling.solvers.enumerate import assignment_costs, solve_enumerate
-
-SEEDS = st.integers(0, 2**32 - 1)
 
 
 @settings(max_examples=40, deadline=None)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sched_oracles import brute_force_class, brute_force_classical, random_unrelated
+from sched_oracles import SEEDS, brute_force_class, brute_force_classical, random_unrelated
 
 from tavc_sched._errors import ModelError
 from tavc_sched.model import load_problem, model_path
@@ -16,8 +16,6 @@ from tavc_sched.scheduling.reductions import (
 )
 from tavc_sched.scheduling.semantics import evaluate
 from tavc_sched.scheduling.solvers import solve
-
-SEEDS = st.integers(0, 2**32 - 1)
 
 
 def agree(classical):

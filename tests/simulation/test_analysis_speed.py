@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from layouts import two_circuits
 
 from tavc_sched.simulation import experiments, metrics, policies, runner
 from tavc_sched.simulation.scenario import Scenario
@@ -131,8 +132,7 @@ def _per_trial_distribution(logs, **window):
 
 _GROUPS = Scenario.from_mapping({
     "scenario": {"snapshot_minutes": 10.0},
-    "circuits": [{"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-                 {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]}],
+    "circuits": two_circuits(),
     "robots": [{"name": "f1", "speed": 0.3, "group": "fast"},
                {"name": "f2", "speed": 0.3, "group": "fast"},
                {"name": "s1", "speed": 0.2, "group": "slow"}],

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import numpy as np
 import pandas as pd
 import pytest
+from ctmc_oracle import ctmc_oracle
 from scipy import stats
 
 from tavc_sched._errors import ModelError
@@ -138,36 +138,14 @@ def test_removal_from_a_queue():
 
 
 def _ctmc_throughput(n, d_leg, s_src, s_snk, beta):
-    """Completions per second of a 4-station cyclic network by solving its CTMC directly.
-
-    Stations: leg (load dependent, rate n/(D (1 + beta (n-1)))), source FCFS, leg, sink
-    FCFS. An oracle independent of MVA: enumerate states, build Q, solve pi Q = 0.
-    """
-    states = [s for s in itertools.product(range(n + 1), repeat=4) if sum(s) == n]
-    index = {s: i for i, s in enumerate(states)}
-
-    def rate(station, k):
-        if k == 0:
-            return 0.0
-        if station in (0, 2):
-            return k / (d_leg * (1 + beta * (k - 1)))
-        return 1.0 / (s_src if station == 1 else s_snk)
-
-    q = np.zeros((len(states), len(states)))
-    for s in states:
-        for i in range(4):
-            r = rate(i, s[i])
-            if r:
-                t = list(s)
-                t[i] -= 1
-                t[(i + 1) % 4] += 1
-                q[index[s], index[tuple(t)]] += r
-                q[index[s], index[s]] -= r
-    a = np.vstack([q.T, np.ones(len(states))])
-    b = np.zeros(len(states) + 1)
-    b[-1] = 1.0
-    pi = np.linalg.lstsq(a, b, rcond=None)[0]
-    return sum(pi[index[s]] * rate(3, s[3]) for s in states)
+    """Completions per second of the 4-station cyclic network (leg, source, leg, sink) by
+    solving its CTMC directly (``ctmc_oracle.py``, independent of MVA): the legs are
+    load-dependent, rate ``n / (D (1 + beta (n - 1)))``, the targets FCFS."""
+    cyclic = np.roll(np.eye(4), 1, axis=1)   # station i -> i + 1
+    speed_up = lambda k: k / (1 + beta * (k - 1))  # noqa: E731
+    thr, _, _ = ctmc_oracle(["ld", "fcfs", "ld", "fcfs"], [[d_leg], [s_src], [d_leg], [s_snk]],
+                            [cyclic], [n], alphas={0: speed_up, 2: speed_up})
+    return float(thr[0])
 
 
 def _replicated_rate(sc, seeds, warmup_h, hours):

@@ -8,6 +8,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import pytest
+from cli_helpers import cli_json
 
 from tavc_sched.cli import main
 from tavc_sched.simulation import experiments as ex
@@ -133,11 +134,7 @@ def test_stable_window_scales_convergence():
     assert ex.stable_window(sc, sc.hours / 5) == pytest.approx((3.0, sc.hours / 5))
 
 
-def _json(capsys, argv):
-    status = main(argv)
-    out = capsys.readouterr().out
-    assert status == 0, out
-    return json.loads(out)
+_json = cli_json
 
 
 def test_cli_simulate_json(capsys):

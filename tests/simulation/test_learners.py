@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from layouts import two_circuits
 from scipy import stats
 from subprocesses import checkout_env
 
@@ -209,8 +210,7 @@ def test_wolf_params_validated():
 # ---------------------------------------------------------------------------- no silent NaN
 
 BASE_TWO = {
-    "circuits": [{"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-                 {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]}],
+    "circuits": two_circuits(),
     "robots": {"count": 6, "speed": 0.25},
 }
 

@@ -9,6 +9,7 @@ import os
 import numpy as np
 import pandas as pd
 import pytest
+from layouts import two_circuits
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.engine import simulate
@@ -18,10 +19,7 @@ from tavc_sched.simulation.scenario import Scenario
 SC = Scenario.from_mapping(
     {
         "scenario": {"snapshot_minutes": 10.0},
-        "circuits": [
-            {"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-            {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]},
-        ],
+        "circuits": two_circuits(),
         "robots": [
             {"name": "f", "speed": 0.3, "group": "fast"},
             {"name": "s", "speed": 0.2, "group": "slow"},

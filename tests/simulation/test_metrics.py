@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from layouts import two_circuits
 from scipy import stats as sps
 
 from tavc_sched.simulation import metrics
@@ -196,8 +197,7 @@ def test_measured_frequencies_match_mva_for_dedicated_exponential_robots():
 
     sc = Scenario.from_mapping({
         "scenario": {"hours": 10.0},
-        "circuits": [{"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-                     {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]}],
+        "circuits": two_circuits(),
         "robots": [{"name": f"r{i}", "speed": 0.25, "start": "high" if i < 3 else "low"}
                    for i in range(6)],
         "learner": {"kind": "fixed", "counts": {"high": 3, "low": 3}},

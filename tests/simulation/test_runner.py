@@ -14,6 +14,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
+from layouts import two_circuits
 from subprocesses import checkout_env, default_sigint
 
 from tavc_sched._errors import ModelError
@@ -23,8 +24,7 @@ from tavc_sched.simulation.scenario import Scenario
 
 MAPPING = {
     "scenario": {"name": "runner-test", "hours": 1.0, "convergence_hours": 0.25, "seed": 99},
-    "circuits": [{"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-                 {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]}],
+    "circuits": two_circuits(),
     "robots": {"count": 4, "speed": 0.25},
     "learner": {"kind": "q", "epsilon": 0.1},
     "queueing": {"distribution": "lognormal", "cv": 0.3,

@@ -8,6 +8,7 @@ import textwrap
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from layouts import two_circuits
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario, load_scenario
@@ -28,10 +29,7 @@ def base(tmp_path, two_circuit_scenario):
 
 
 MINIMAL = {
-    "circuits": [
-        {"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-        {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]},
-    ],
+    "circuits": two_circuits(),
     "robots": {"count": 6, "speed": 0.25},
 }
 

@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 import pytest
+from layouts import two_circuits
 from subprocesses import checkout_env
 
 from tavc_sched._errors import ModelError
@@ -23,10 +24,7 @@ from tavc_sched.simulation.runner import run_trials
 from tavc_sched.simulation.scenario import Scenario
 
 MINIMAL = {
-    "circuits": [
-        {"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-        {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]},
-    ],
+    "circuits": two_circuits(),
     "robots": {"count": 6, "speed": 0.25},
 }
 

@@ -6,6 +6,7 @@ import json
 
 import pandas as pd
 import pytest
+from layouts import two_circuits
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.experiments import SCENARIO_DIR
@@ -13,8 +14,7 @@ from tavc_sched.simulation.scenario import Scenario, load_scenario
 from tavc_sched.sweeps.chains import _left_state, chain_runs, chain_table, chain_trial
 
 TWO = {
-    "circuits": [{"name": "high", "value": 2200.0, "source": [2.0, 6.0], "sink": [2.5, 1.5]},
-                 {"name": "low", "value": 2000.0, "source": [10.0, 6.0], "sink": [9.5, 1.5]}],
+    "circuits": two_circuits(),
     "robots": {"count": 6, "speed": 0.25},
 }
 
