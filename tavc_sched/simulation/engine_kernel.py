@@ -69,7 +69,13 @@ from tavc_sched.simulation.trial import (
     SNAPSHOT,
     START,
     _build_log,
+    added_detail,
     breakdown_candidates,
+    circuit_removal_detail,
+    named_removal_detail,
+    new_robot_name,
+    pending_removal_detail,
+    value_detail,
 )
 
 __all__ = ["TrialSetup", "run_compiled"]
@@ -772,8 +778,7 @@ class _Trial:
                 self.s.lrn.remove_robot(r)
                 name = self.s.scenario.circuit_names[k]
                 events_log.append((float(fl[F_NOW]), "remove_robot", r,
-                                   f"circuit={name} (first visit after the breakdown at "
-                                   f"{float(fl[F_SINCE]):g} s)"))
+                                   pending_removal_detail(name, float(fl[F_SINCE]))))
             elif status == NON_FINITE:
                 r = int(cnt[C_OUT_A])
                 q, state = self.robots[2], int(self.robots[0][r, R_STATE])
@@ -849,23 +854,23 @@ class _Trial:
         if ev.kind == "set_value":
             k = sc.circuit_index(ev.circuit)
             s.values[k] = self.ctl[4][k] = float(ev.value)
-            events_log.append((now, ev.kind, -1, f"circuit={ev.circuit} value={ev.value:g}"))
+            events_log.append((now, ev.kind, -1, value_detail(ev)))
             return ACT_NONE, -1
         if ev.kind == "remove_robot":
             if ev.robot is not None:
                 r = s.by_name.get(ev.robot, -1)
                 if r >= 0 and not ri[r, R_ALIVE]:
                     r = -1
-                detail = f"robot={ev.robot}"
+                detail = named_removal_detail(ev, present=r >= 0)
                 if r < 0:
-                    events_log.append((now, ev.kind, -1, detail + " (no such robot present; skipped)"))
+                    events_log.append((now, ev.kind, -1, detail))
                     return ACT_NONE, -1
             else:
                 k = sc.circuit_index(ev.circuit)
                 alive = [i for i in range(len(s.robots["name"])) if ri[i, R_ALIVE]]
                 cands, rule = breakdown_candidates(
                     alive, k, lambda i: dedicated_circuit(s.lrn, i, self.n_circ), lambda i: int(ri[i, R_LAST]) >> 1)
-                detail = f"circuit={ev.circuit} ({rule})"
+                detail = circuit_removal_detail(ev, rule)
                 if not cands:
                     pend, pend_n = self.ctl[5], self.ctl[6]
                     pend[k, pend_n[k]] = now
@@ -878,15 +883,13 @@ class _Trial:
             return ACT_REMOVE, r
         rid = s.next_id  # add_robot
         s.next_id += 1
-        name = ev.name or f"r{rid + 1}"
-        while name in s.by_name:
-            name += "'"
+        name = new_robot_name(ev.name, rid, s.by_name)
         k = sc.circuit_index(ev.circuit) if ev.circuit else 0
         s.new_robot(rid, name, float(ev.speed), ev.group, now, k)
         self._load_robots()
         s.lrn.add_robot(rid)
         self._load_learner(rid)
-        events_log.append((now, ev.kind, rid, f"name={name} speed={ev.speed:g} circuit={names[k]}"))
+        events_log.append((now, ev.kind, rid, added_detail(name, float(ev.speed), names[k])))
         return ACT_DECIDE, rid
 
     def columns(self) -> dict[str, Any]:

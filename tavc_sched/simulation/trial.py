@@ -154,6 +154,51 @@ def parse_end_state(start: Any, circuits: Sequence[str]) -> EndState:
     return EndState(tuple(robots), int(next_robot))
 
 
+# ---- external events: what both backends write for them, and how a new robot is named
+
+
+def new_robot_name(requested: str | None, robot: int, taken: Sequence[str] | set[str]) -> str:
+    """The name of added robot ``robot``: ``requested`` or ``r<robot + 1>``, primed until
+    no robot has it.
+
+    Examples
+    --------
+    >>> new_robot_name(None, 6, {"r7"}), new_robot_name("x", 6, set())
+    ("r7'", 'x')
+    """
+    name = requested or f"r{robot + 1}"
+    while name in taken:
+        name += "'"
+    return name
+
+
+def value_detail(ev: Any) -> str:
+    """The ``events`` detail of a ``set_value`` event."""
+    return f"circuit={ev.circuit} value={ev.value:g}"
+
+
+def named_removal_detail(ev: Any, *, present: bool) -> str:
+    """The detail of a ``remove_robot`` event that names its robot."""
+    return f"robot={ev.robot}" + ("" if present else " (no such robot present; skipped)")
+
+
+def circuit_removal_detail(ev: Any, rule: str) -> str:
+    """The detail of a ``remove_robot`` event on a circuit (``rule``: which robots it
+    could take, :func:`breakdown_candidates`)."""
+    return f"circuit={ev.circuit} ({rule})"
+
+
+def pending_removal_detail(circuit: str, since_s: float) -> str:
+    """The detail of the removal of the first robot to visit ``circuit`` after a
+    breakdown there found nobody (at ``since_s``)."""
+    return f"circuit={circuit} (first visit after the breakdown at {since_s:g} s)"
+
+
+def added_detail(name: str, speed: float, circuit: str) -> str:
+    """The detail of an ``add_robot`` event."""
+    return f"name={name} speed={speed:g} circuit={circuit}"
+
+
 def breakdown_candidates(
     robots: Sequence[int],
     circuit: int,

@@ -37,10 +37,16 @@ from tavc_sched.simulation.spatial.sensing import min_clearance
 from tavc_sched.simulation.spatial.world import World, place_robots
 from tavc_sched.simulation.trial import (
     EndState,
+    added_detail,
     breakdown_candidates,
     check_starts,
+    circuit_removal_detail,
+    named_removal_detail,
+    new_robot_name,
     parse_end_state,
+    pending_removal_detail,
     trial_streams,
+    value_detail,
 )
 
 __all__ = ["run_trials", "simulate", "SpatialTrial"]
@@ -252,8 +258,7 @@ class SpatialTrial:
                 # A breakdown that found nobody on circuit k takes the first robot to visit
                 # it; it leaves at the end of this kernel chunk (at most one delivery later).
                 since = self._pending[k].pop(0)
-                self._remove(rid, f"circuit={self.names[k]} (first visit after the breakdown "
-                                  f"at {since:g} s)")
+                self._remove(rid, pending_removal_detail(self.names[k], since))
                 continue
             if target == 1:
                 t = now - self.tstart[rid]
@@ -279,13 +284,13 @@ class SpatialTrial:
         if ev.kind == "set_value":
             k = self.scenario.circuit_index(ev.circuit)
             self.values[k] = float(ev.value)
-            self.events.append((now, ev.kind, -1, f"circuit={ev.circuit} value={ev.value:g}"))
+            self.events.append((now, ev.kind, -1, value_detail(ev)))
         elif ev.kind == "remove_robot":
             if ev.robot is not None:
                 matches = [r for r in range(n) if active[r] and self.rows[r]["name"] == ev.robot]
-                detail = f"robot={ev.robot}"
+                detail = named_removal_detail(ev, present=bool(matches))
                 if not matches:
-                    self.events.append((now, ev.kind, -1, detail + " (no such robot present; skipped)"))
+                    self.events.append((now, ev.kind, -1, detail))
                     return
                 # Names are unique: the robot is named, nothing is drawn (as in queueing).
                 self._remove(matches[0], detail)
@@ -296,7 +301,7 @@ class SpatialTrial:
                     [r for r in range(n) if active[r]], k,
                     lambda r: dedicated_circuit(self.lrn, r, len(self.names)),
                     lambda r: int(self.istate[r, K.I_LAST]))
-                detail = f"circuit={ev.circuit} ({rule})"
+                detail = circuit_removal_detail(ev, rule)
                 if not matches:
                     # Nobody serves the circuit now: the next robot to visit it breaks down.
                     self._pending[k].append(now)
@@ -311,13 +316,11 @@ class SpatialTrial:
             names = {r["name"] for r in self.rows if r is not None}
             rid = self._next_id
             self._next_id += 1
-            name = ev.name or f"r{rid + 1}"
-            while name in names:
-                name += "'"
+            name = new_robot_name(ev.name, rid, names)
             self._new_robot(rid, name, float(ev.speed), ev.group, k, pose)
             self.lrn.add_robot(rid)
-            self.events.append((now, ev.kind, rid,
-                                f"name={name} speed={ev.speed:g} circuit={self.names[k]}"))
+            self.events.append((now, ev.kind, rid, added_detail(name, float(ev.speed),
+                                                                self.names[k])))
             self._decide(rid, -1)
 
     def _remove(self, rid: int, detail: str) -> None:
