@@ -208,19 +208,7 @@ def _cmd_slots(args: argparse.Namespace) -> int:
         # ... and n = 1..N, the same columns as slot_values.
         "n": list(range(1, args.robots + 1)),
         "frequencies": c[:, 1:].tolist(),
-        "slot_values": rep.slot_values[:, 1:].tolist(),
-        "slot_values_decrease": rep.decreasing,
-        "method": rep.optimum.method,
-        "slot_optimal": {"counts": list(rep.optimum.counts), "state": _state(rep.optimum.counts),
-                         "throughput": rep.optimum.throughput},
-        "equilibria_average_reward": [
-            {"counts": list(e.counts), "state": _state(e.counts), "throughput": e.throughput}
-            for e in rep.equilibria
-        ],
-        "price_of_anarchy": rep.price_of_anarchy,
-        "price_of_stability": rep.price_of_stability,
-        "saturated_tasks": [n for n, s in zip(names, rep.saturation.tasks, strict=True) if s],
-        "system_saturated": rep.saturation.system,
+        **rep.to_dict(names),
     }
     if args.remove is not None:
         try:

@@ -48,11 +48,6 @@ def load_schedule(problem: Any, path: str | Path) -> Any:
     return Schedule.from_mapping(problem, data["schedule"], file=str(path))
 
 
-def _number(x: float) -> float | None:
-    """JSON has no infinity: non-finite numbers become null."""
-    return float(x) if math.isfinite(x) else None
-
-
 #: Exit status of `tavc solve` / `tavc gantt` when Ctrl-C stopped the search (128 + SIGINT).
 EXIT_INTERRUPTED = 130
 
@@ -86,26 +81,6 @@ def _print_progress(p: Any) -> None:
         file=sys.stderr,
         flush=True,
     )
-
-
-def _evaluation_json(evaluation: Any) -> dict[str, Any]:
-    problem = evaluation.problem
-    return {
-        "schedule": evaluation.per_machine(),
-        "completion_times": evaluation.completion_times,
-        "makespan": evaluation.makespan,
-        "allocation_slices": [
-            {
-                "t0": s.t0,
-                "t1": s.t1,
-                "allocation": {
-                    mach.name: None if i is None else problem.jobs[i].name
-                    for mach, i in zip(problem.machines, s.allocation, strict=True)
-                },
-            }
-            for s in evaluation.slices
-        ],
-    }
 
 
 def _print_evaluation(evaluation: Any) -> None:
@@ -189,19 +164,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                    tomli_w.dumps({"schedule": result.schedule.to_mapping(problem)}))
     status = EXIT_INTERRUPTED if result.status == "interrupted" else 0
     if args.json:
-        out: dict[str, Any] = {
-            "problem": problem.name,
-            "objective": _number(result.objective),
-            "status": result.status,
-            "best_bound": _number(result.best_bound),
-            "gap": _number(result.gap),
-            "solver": result.solver,
-            "nodes": result.nodes,
-            "runtime_s": result.runtime,
-            "schedule_class": result.schedule_class,
-        }
+        out: dict[str, Any] = {"problem": problem.name, **result.to_dict()}
         if evaluation is not None:
-            out.update(_evaluation_json(evaluation))
+            out.update(evaluation.to_dict())
         else:
             out.update({"schedule": {}, "completion_times": {}})
         print(json.dumps(out, ensure_ascii=False))
@@ -250,11 +215,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     except ModelError as exc:
         raise ModelError(exc.reason, file=str(args.schedule), key=exc.key) from None
     if args.json:
-        out = {
-            "problem": problem.name,
-            "objective": evaluation.objective,
-            **_evaluation_json(evaluation),
-        }
+        out = {"problem": problem.name, "objective": evaluation.objective,
+               **evaluation.to_dict()}
         print(json.dumps(out, ensure_ascii=False))
         return 0
     print(

@@ -370,6 +370,40 @@ class SlotReport:
     price_of_stability: float | None
     saturation: Saturation
 
+    def to_dict(self, names: Sequence[str] | None = None) -> dict:
+        """The report as JSON-able data (``tavc slots --json``'s keys from
+        ``slot_values`` on); ``names`` names the classes (default ``k1``, ``k2``, ...).
+        A state is written ``n_1:n_2:...``; slot values are for ``n = 1..N``.
+
+        Examples
+        --------
+        >>> r = slot_report(np.array([[0, 3.0, 4.0], [0, 1.9, 2.0]]), [1, 1], 2)
+        >>> d = r.to_dict(["a", "b"])
+        >>> d["slot_optimal"]["state"], [e["state"] for e in d["equilibria_average_reward"]]
+        ('1:1', ['2:0'])
+        """
+        names = list(names) if names is not None else [f"k{k + 1}" for k in
+                                                        range(self.slot_values.shape[0])]
+
+        def state(counts: Sequence[int]) -> str:
+            return ":".join(map(str, counts))
+
+        return {
+            "slot_values": self.slot_values[:, 1:].tolist(),
+            "slot_values_decrease": self.decreasing,
+            "method": self.optimum.method,
+            "slot_optimal": {"counts": list(self.optimum.counts),
+                             "state": state(self.optimum.counts),
+                             "throughput": self.optimum.throughput},
+            "equilibria_average_reward": [
+                {"counts": list(e.counts), "state": state(e.counts), "throughput": e.throughput}
+                for e in self.equilibria],
+            "price_of_anarchy": self.price_of_anarchy,
+            "price_of_stability": self.price_of_stability,
+            "saturated_tasks": [n for n, s in zip(names, self.saturation.tasks, strict=True) if s],
+            "system_saturated": self.saturation.system,
+        }
+
 
 def slot_report(c: np.ndarray, w: Sequence[float], n_robots: int, *, allow_idle: bool = False) -> SlotReport:
     """Slot values, slot optimum, average-reward equilibria and the gap between them.

@@ -43,6 +43,15 @@ class WelfareReport:
     price_of_anarchy: float | None
     price_of_stability: float | None
 
+    def to_dict(self) -> dict:
+        """The report as JSON-able data (profiles as lists of strategy indices)."""
+        return {"optimum": float(self.optimum),
+                "optimal_profiles": [[int(a) for a in p] for p in self.optimal_profiles],
+                "best_equilibrium": self.best_equilibrium,
+                "worst_equilibrium": self.worst_equilibrium,
+                "price_of_anarchy": self.price_of_anarchy,
+                "price_of_stability": self.price_of_stability}
+
 
 def _ratio(eq: float, opt: float, maximize: bool) -> float | None:
     num, den = (opt, eq) if maximize else (eq, opt)

@@ -82,6 +82,32 @@ class Evaluation:
             job.name: float(c) for job, c in zip(self.problem.jobs, self.completion, strict=True)
         }
 
+    def to_dict(self) -> dict[str, Any]:
+        """The evaluation as JSON-able data (what ``tavc evaluate --json`` prints besides
+        the problem's name and the objective): the schedule per machine, each job's
+        completion time, the makespan and the allocation slices by machine and job name.
+
+        Examples
+        --------
+        >>> from types import SimpleNamespace as NS
+        >>> prob = NS(m=1, n=1, machines=[NS(name="M1")], jobs=[NS(name="a", weight=2.0)],
+        ...           time=lambda i, j, A: 3.0)
+        >>> evaluate(prob, Schedule([[0]])).to_dict()["completion_times"]
+        {'a': 3.0}
+        """
+        problem = self.problem
+        return {
+            "schedule": self.per_machine(),
+            "completion_times": self.completion_times,
+            "makespan": self.makespan,
+            "allocation_slices": [
+                {"t0": s.t0, "t1": s.t1,
+                 "allocation": {mach.name: None if i is None else problem.jobs[i].name
+                                for mach, i in zip(problem.machines, s.allocation, strict=True)}}
+                for s in self.slices
+            ],
+        }
+
     def allocation_at(self, t: float) -> tuple[int | None, ...]:
         """Return the allocation in force at time ``t`` (all idle outside ``[0, makespan)``)."""
         for s in self.slices:

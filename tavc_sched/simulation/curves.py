@@ -100,6 +100,11 @@ class LearningCurve:
     convergence: pd.DataFrame = field(default_factory=pd.DataFrame)
     results: dict[float, Any] = field(default_factory=dict, repr=False)
 
+    def to_dict(self) -> dict[str, Any]:
+        """The result as JSON-able data: what :meth:`to_json` gives (the name every
+        result type of the toolkit shares)."""
+        return self.to_json()
+
     def to_json(self) -> dict[str, Any]:
         """JSON-able dict: settings, then every table as a list of records."""
         from tavc_sched.simulation.experiments import _records

@@ -218,6 +218,11 @@ class ExperimentResult:
         """Summary of one run's states (``state, mean, sd, n_trials``)."""
         return self.summary[self.summary["run"] == run].drop(columns="run").reset_index(drop=True)
 
+    def to_dict(self) -> dict[str, Any]:
+        """The result as JSON-able data: what :meth:`to_json` gives (the name every
+        result type of the toolkit shares)."""
+        return self.to_json()
+
     def to_json(self) -> dict[str, Any]:
         """JSON-able dict: the main run's public keys, then every run, stats and checks."""
         # The frames analyse() built hold what run_summary would recompute.

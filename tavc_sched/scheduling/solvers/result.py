@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from tavc_sched.scheduling.schedule import Schedule
 
@@ -66,6 +67,23 @@ class Result:
         tol = 1e-6 * max(1.0, abs(self.objective)) if math.isfinite(self.objective) else 0.0
         if self.best_bound > self.objective + tol:
             raise ValueError(f"best_bound {self.best_bound} exceeds objective {self.objective}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The result as JSON-able data (``tavc solve --json``'s keys; JSON has no
+        infinity, so a non-finite number is ``None``); the schedule is the evaluation's.
+
+        Examples
+        --------
+        >>> Result(3.0, "optimal", 3.0, Schedule([[0]]), "wspt", 0, 0.0, "all").to_dict()["gap"]
+        0.0
+        """
+        def number(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        return {"objective": number(self.objective), "status": self.status,
+                "best_bound": number(self.best_bound), "gap": number(self.gap),
+                "solver": self.solver, "nodes": self.nodes, "runtime_s": self.runtime,
+                "schedule_class": self.schedule_class}
 
     @property
     def gap(self) -> float:
