@@ -155,3 +155,35 @@ def test_no_library_function_is_over_120_lines():
     long = {str(p.relative_to(ROOT.parent)): found for p in ROOT.rglob("*.py")
             if (found := _long_functions(p.read_text(encoding="utf-8"), 120))}
     assert long == {}
+
+
+#: What each part of the package may import (docs/architecture.md, "Layers"): the base
+#: modules (``_errors``, ``_io``, ``_json``, ``_plot``, ``_provenance``, ``_rng``) import
+#: no part; ``model`` is the problem model everything stands on; ``scheduling`` and
+#: ``games`` are parts 1 and 3 over it; ``simulation`` (part 2) uses the games for
+#: predictions; ``sweeps`` runs simulations; only ``cli`` sees them all.
+BASE = {"tavc_sched", "_errors", "_io", "_json", "_plot", "_provenance", "_rng", "models"}
+LAYERS = {
+    "model": set(),
+    "scheduling": {"model"},
+    "games": {"model"},
+    "simulation": {"model", "games"},
+    "sweeps": {"model", "games", "simulation"},
+    "cli": {"model", "scheduling", "games", "simulation", "sweeps"},
+}
+
+
+def _part(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "tavc_sched"
+
+
+def test_each_part_imports_only_the_parts_below_it():
+    wrong = sorted(
+        (a, b) for a, b in import_graph().edges()
+        if _part(a) in LAYERS and _part(b) not in BASE and _part(b) != _part(a)
+        and _part(b) not in LAYERS[_part(a)])
+    assert wrong == [], "imports across the layers: " + "; ".join(f"{a} -> {b}" for a, b in wrong)
+    base = sorted((a, b) for a, b in import_graph().edges()
+                  if _part(a) in BASE - {"tavc_sched"} and _part(b) in LAYERS)
+    assert base == [], f"base modules importing a part: {base}"

@@ -137,7 +137,7 @@ class LearningCurve:
         fig = self.figure()
         written.append(save_figure(fig, out / "curve.png", dpi=110, bbox_inches="tight"))
         pyplot().close(fig)
-        from tavc_sched.cli._args import jsonable
+        from tavc_sched._json import jsonable
 
         written.append(write_text(out / "curve.json",
                                   json.dumps(jsonable(self.to_json()), indent=1)))
