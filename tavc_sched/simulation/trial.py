@@ -264,11 +264,17 @@ def _table(table: str, rows: Any) -> pd.DataFrame:
 
 
 def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, state, last,
-               circ, tstart, visits, traversals, snapshots, events, next_id) -> TrialLog:
-    """The trial log of either event loop.
+               circ, tstart, visits, traversals, snapshots, events, next_id,
+               backend: str = "queueing", robot_extra: Mapping[int, Mapping[str, Any]] | None = None,
+               meta_extra: Mapping[str, Any] | None = None) -> TrialLog:
+    """The trial log of either backend.
 
     ``visits`` is three columns (times, robots, targets); ``traversals`` and
-    ``snapshots`` are row tuples or column mappings (see ``log.frame``).
+    ``snapshots`` are row tuples or column mappings (see ``log.frame``). ``last`` holds
+    each robot's last target (``2 k`` a source, ``2 k + 1`` a sink): a robot whose last
+    visit is a source is between pick-up and delivery of ``circ[r]``. ``robot_extra``
+    adds keys to a robot's end-state entry (the spatial pose), ``meta_extra`` to the
+    meta (the spatial parameters).
     """
     names = scenario.circuit_names
     r_name, r_speed, r_group, r_added, r_removed, r_start = robots
@@ -311,9 +317,11 @@ def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, sta
             # Its last visit was a source, so it is between pick-up and delivery of
             # circuit circ[r]; a continued trial resumes that traversal.
             entry["traversal"] = {"circuit": circ[r], "elapsed_s": horizon - tstart[r]}
+        if robot_extra is not None:
+            entry.update(robot_extra.get(r, {}))
         end_robots.append(entry)
     end_state = {
-        "backend": "queueing",
+        "backend": backend,
         "time_s": horizon,
         "circuits": list(names),
         "values": list(values),
@@ -322,7 +330,7 @@ def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, sta
         "robots": end_robots,
     }
     meta = {
-        "backend": "queueing",
+        "backend": backend,
         "scenario": scenario.name,
         "seed": seed_record(seed),
         "hours": horizon / 3600.0,
@@ -330,6 +338,7 @@ def _build_log(*, scenario, spec, seed, horizon, lrn, values, robots, alive, sta
         "circuits": list(names),
         "values": [c.value for c in scenario.circuits],
         "learner": spec.to_mapping(names),
+        **(meta_extra or {}),
     }
     return TrialLog(
         robots=robots_df,

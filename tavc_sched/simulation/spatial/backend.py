@@ -25,11 +25,11 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
-from tavc_sched._rng import RngLike, seed_record
+from tavc_sched._rng import RngLike
 from tavc_sched.simulation._validate import check_seeds
 from tavc_sched.simulation.learners import Learner, dedicated_circuit, make_learner, observe_in
 from tavc_sched.simulation.limits import trial_horizon_s
-from tavc_sched.simulation.log import TrialLog, frame
+from tavc_sched.simulation.log import TrialLog
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 from tavc_sched.simulation.spatial import kernel as K
 from tavc_sched.simulation.spatial.params import SpatialParams
@@ -37,6 +37,7 @@ from tavc_sched.simulation.spatial.sensing import min_clearance
 from tavc_sched.simulation.spatial.world import World, place_robots
 from tavc_sched.simulation.trial import (
     EndState,
+    _build_log,
     added_detail,
     breakdown_candidates,
     check_starts,
@@ -349,44 +350,36 @@ class SpatialTrial:
         return self.istate[: len(self.rows), K.I_ACTIVE] == 1
 
     def finish(self) -> TrialLog:
-        """The :class:`TrialLog` of the trial so far (call after the last ``run_until``)."""
+        """The :class:`TrialLog` of the trial so far (call after the last ``run_until``),
+        built by the log builder both backends share (``trial._build_log``)."""
         now = self.step * self.dt
         self._snapshot(now)
-        robots_df = frame("robots", [(r["robot"], r["name"], r["speed"], r["group"],
-                                      r["added_s"], r["removed_s"], r["start_circuit"])
-                                     for r in self.rows if r is not None])
-        end_robots = []
-        for rid, row in enumerate(self.rows):
-            if row is None or self.istate[rid, K.I_ACTIVE] != 1:
-                continue
+        n = len(self.rows)
+        rows = [r if r is not None else {} for r in self.rows]
+        last, circ, poses = [], [], {}
+        for rid in range(n):
             k_last = int(self.istate[rid, K.I_LAST])
             circuit = int(self.istate[rid, K.I_CIRCUIT])
-            phase = int(self.istate[rid, K.I_PHASE])
             # A robot between pick-up and delivery resumes that traversal.
-            on_way_to_sink = circuit >= 0 and phase == 1 and k_last == circuit
-            end_robots.append({
-                "robot": rid, "name": row["name"], "speed": row["speed"], "group": row["group"],
-                "state": self.state[rid],
-                "last_visit": {"circuit": max(k_last, 0),
-                               "target": "source" if on_way_to_sink else "sink"},
-                "learner": self.lrn.robot_state(rid),
-                "traversal": ({"circuit": circuit, "elapsed_s": now - self.tstart[rid]}
-                              if on_way_to_sink else None),
-                "pose": [float(v) for v in self.pose[rid]],
-            })
-        end_state = {"backend": "spatial", "time_s": now, "circuits": list(self.names),
-                     "values": list(self.values), "learner_kind": self.spec.kind,
-                     "next_robot": self._next_id, "robots": end_robots}
-        meta = {"backend": "spatial", "scenario": self.scenario.name,
-                "seed": seed_record(self.seed), "hours": now / 3600.0,
-                "convergence_hours": self.scenario.convergence_hours,
-                "circuits": list(self.names), "values": [c.value for c in self.scenario.circuits],
-                "learner": self.spec.to_mapping(self.names),
-                "spatial": self.params.to_mapping()}
-        return TrialLog(robots=robots_df, visits=frame("visits", self.visits),
-                        traversals=frame("traversals", self.traversals),
-                        q_snapshots=frame("q_snapshots", self.snapshots),
-                        events=frame("events", self.events), end_state=end_state, meta=meta)
+            on_way_to_sink = circuit >= 0 and int(self.istate[rid, K.I_PHASE]) == 1 and \
+                k_last == circuit
+            last.append(2 * max(k_last, 0) + (0 if on_way_to_sink else 1))
+            circ.append(circuit)
+            poses[rid] = {"pose": [float(v) for v in self.pose[rid]]}
+        column = lambda key: [r.get(key) for r in rows]  # noqa: E731
+        visits = ([v[0] for v in self.visits], [v[1] for v in self.visits],
+                  [2 * v[2] + (v[3] == "sink") for v in self.visits])
+        return _build_log(
+            scenario=self.scenario, spec=self.spec, seed=self.seed, horizon=now, lrn=self.lrn,
+            values=self.values,
+            robots=(column("name"), column("speed"), column("group"), column("added_s"),
+                    column("removed_s"), column("start_circuit")),
+            alive=[r is not None and self.istate[i, K.I_ACTIVE] == 1
+                   for i, r in enumerate(self.rows)],
+            state=self.state, last=last, circ=circ, tstart=self.tstart, visits=visits,
+            traversals=self.traversals, snapshots=self.snapshots, events=self.events,
+            next_id=self._next_id, backend="spatial", robot_extra=poses,
+            meta_extra={"spatial": self.params.to_mapping()})
 
 
 def simulate(scenario: Scenario, seed: RngLike, *, hours: float | None = None,
