@@ -135,9 +135,11 @@ class _Roster:
     by robot id (ids are never reused), and names to ids."""
 
     # An id no robot holds (a gap left by a continuation) keeps name None: no log row.
-    _DEFAULTS = (("name", None), ("speed", 1.0), ("group", None), ("added", None),
+    # _NOW: the time the list grows (the robot's creation time).
+    _NOW = object()
+    _DEFAULTS = (("name", None), ("speed", 1.0), ("group", None), ("added", _NOW),
                  ("removed", math.nan), ("start", 0), ("phase", GONE), ("pos", 0),
-                 ("state", -1), ("circ", 0), ("tstart", None), ("last", 0), ("alive", False))
+                 ("state", -1), ("circ", 0), ("tstart", _NOW), ("last", 0), ("alive", False))
 
     def __init__(self) -> None:
         self.lists: dict[str, list[Any]] = {name: [] for name, _ in self._DEFAULTS}
@@ -149,8 +151,7 @@ class _Roster:
         lists = self.lists
         while len(lists["name"]) <= rid:
             for key, default in self._DEFAULTS:
-                lists[key].append(now if default is None and key in ("added", "tstart")
-                                  else default)
+                lists[key].append(now if default is self._NOW else default)
         lists["name"][rid], lists["speed"][rid], lists["group"][rid] = name, speed, group
         lists["added"][rid], lists["start"][rid] = now, circuit
         lists["pos"][rid] = lists["last"][rid] = 2 * circuit + 1

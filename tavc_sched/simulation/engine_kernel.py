@@ -46,7 +46,7 @@ point between two events.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,18 +56,11 @@ from numba import njit
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.learners import dedicated_circuit, non_finite_q, observe_in
 from tavc_sched.simulation.log import TrialLog
+
+# Event codes and robot phases: one definition (trial.py), shared with the oracle; the
+# underscore keeps the event code _EXTERNAL apart from the return code EXTERNAL below.
 from tavc_sched.simulation.trial import (
     _BLOCK,
-    EXTERNAL,
-    FREE_LEG,
-    GONE,
-    IN_SERVICE,
-    LEG,
-    ON_LEG,
-    QUEUED,
-    SERVICE,
-    SNAPSHOT,
-    START,
     _build_log,
     added_detail,
     breakdown_candidates,
@@ -77,13 +70,19 @@ from tavc_sched.simulation.trial import (
     pending_removal_detail,
     value_detail,
 )
+from tavc_sched.simulation.trial import EXTERNAL as _EXTERNAL
+from tavc_sched.simulation.trial import FREE_LEG as _FREE_LEG
+from tavc_sched.simulation.trial import GONE as _GONE
+from tavc_sched.simulation.trial import IN_SERVICE as _IN_SERVICE
+from tavc_sched.simulation.trial import LEG as _LEG
+from tavc_sched.simulation.trial import ON_LEG as _ON_LEG
+from tavc_sched.simulation.trial import QUEUED as _QUEUED
+from tavc_sched.simulation.trial import SERVICE as _SERVICE
+from tavc_sched.simulation.trial import SNAPSHOT as _SNAPSHOT
+from tavc_sched.simulation.trial import START as _START
 
 __all__ = ["TrialSetup", "run_compiled"]
 
-
-# Event codes and robot phases: one definition (trial.py), shared with the oracle.
-_LEG, _SERVICE, _EXTERNAL, _START, _SNAPSHOT, _FREE_LEG = LEG, SERVICE, EXTERNAL, START, SNAPSHOT, FREE_LEG
-_ON_LEG, _QUEUED, _IN_SERVICE, _GONE = ON_LEG, QUEUED, IN_SERVICE, GONE
 
 # Robot columns: ri (int64) and rf (float64).
 R_PHASE, R_WHERE, R_TOKEN, R_POS, R_STATE, R_CIRC, R_LAST, R_ALIVE, R_RESUME, R_FIXED = range(10)
@@ -625,8 +624,7 @@ class _Trial:
         self._load_robots()
         for rid, (k, elapsed) in s.resume.items():
             ri[rid, R_RESUME], rf[rid, R_ELAPSED] = k, elapsed
-        for rid in s.initial:
-            self._load_learner(rid)
+        self._load_learners(s.initial)
         n_legs = n_t * n_t
         leg_dist = np.array([params.leg_distance(points[a], points[b])
                              for a in range(n_t) for b in range(n_t)])
@@ -673,12 +671,17 @@ class _Trial:
             rf[rid, R_REMOVED] = lists["removed"][rid]
         self._loaded = len(lists["name"])
 
-    def _load_learner(self, rid: int) -> None:
+    def _load_learners(self, rids: Sequence[int]) -> None:
+        """Copy in what the learner holds for robots ``rids`` (just drawn or restored)."""
+        if self.kind > K_SOFTMAX and self.kind != K_FIXED:
+            return
         ri, _, q = self.robots
-        if self.kind == K_FIXED:
-            ri[rid, R_FIXED] = self.s.lrn.to_arrays()["circuits"][rid]
-        elif self.kind <= K_SOFTMAX:
-            q[rid] = self.s.lrn.to_arrays()["q"][rid]  # the table it just drew or restored
+        arrays = self.s.lrn.to_arrays()
+        for rid in rids:
+            if self.kind == K_FIXED:
+                ri[rid, R_FIXED] = arrays["circuits"][rid]
+            else:
+                q[rid] = arrays["q"][rid]
 
     def _init_heap(self, sc: Any, s: TrialSetup) -> None:
         # Initial entries in the order engine.simulate pushes them: events, starts,
@@ -888,7 +891,7 @@ class _Trial:
         s.new_robot(rid, name, float(ev.speed), ev.group, now, k)
         self._load_robots()
         s.lrn.add_robot(rid)
-        self._load_learner(rid)
+        self._load_learners([rid])
         events_log.append((now, ev.kind, rid, added_detail(name, float(ev.speed), names[k])))
         return ACT_DECIDE, rid
 
