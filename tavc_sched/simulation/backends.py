@@ -22,12 +22,19 @@ if TYPE_CHECKING:  # the protocol's types only: the registry itself imports no s
     from tavc_sched.simulation.log import TrialLog
     from tavc_sched.simulation.scenario import LearnerSpec, Scenario
 
-__all__ = ["Backend", "BACKENDS", "get_backend"]
+__all__ = ["Backend", "BACKENDS", "STEPPERS", "get_backend", "get_stepper"]
 
 #: Backend name -> module that defines ``run_trials``.
 BACKENDS = {
     "queueing": "tavc_sched.simulation.engine",
     "spatial": "tavc_sched.simulation.spatial.backend",
+}
+
+#: Backend name -> (module, class) of its :class:`~tavc_sched.simulation.core.Stepper`
+#: (the motion and service the shared trial core drives).
+STEPPERS = {
+    "queueing": ("tavc_sched.simulation.engine_kernel", "QueueingStepper"),
+    "spatial": ("tavc_sched.simulation.spatial.backend", "SpatialStepper"),
 }
 
 
@@ -73,3 +80,16 @@ def get_backend(name: str) -> Backend:
     if not callable(getattr(module, "run_trials", None)):
         raise SolverError(f"the {name} backend ({module_name}) defines no run_trials")
     return module
+
+
+def get_stepper(name: str) -> Any:
+    """The :class:`~tavc_sched.simulation.core.Stepper` class of backend ``name``.
+
+    Examples
+    --------
+    >>> get_stepper("spatial").__name__
+    'SpatialStepper'
+    """
+    get_backend(name)  # the same error for an unknown or missing backend
+    module, cls = STEPPERS[name]
+    return getattr(importlib.import_module(module), cls)

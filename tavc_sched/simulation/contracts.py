@@ -26,7 +26,7 @@ from tavc_sched.simulation.learners import (
     make_learner,
 )
 
-__all__ = ["ContractError", "check_learner", "LEARNER_CHECKS"]
+__all__ = ["ContractError", "check_learner", "LEARNER_CHECKS", "check_stepper", "STEPPER_CHECKS"]
 
 
 class ContractError(TavcError, AssertionError):
@@ -182,3 +182,220 @@ def check_learner(spec: LearnerSpec) -> None:
     """
     for check in LEARNER_CHECKS.values():
         check(spec)
+
+
+# ---- steppers ------------------------------------------------------------------------------
+#: The methods a :class:`~tavc_sched.simulation.core.Stepper` has.
+STEPPER_METHODS = ("advance", "add", "remove", "set_value", "hold_breakdown", "ask", "dispatch",
+                   "last_circuit", "pick", "columns")
+
+#: Most stops a check trial may take (a stepper that never ends is caught, not waited for).
+_MAX_STOPS = 200_000
+
+
+def _stepper_scenario(events: list[dict[str, Any]] = (), learner: dict[str, Any] | None = None,
+                      robots: int = 3) -> Any:
+    from tavc_sched.simulation.scenario import Scenario
+
+    return Scenario.from_mapping({
+        "circuits": [{"name": "a", "value": 2.0, "source": [2, 6], "sink": [2, 2]},
+                     {"name": "b", "value": 1.0, "source": [6, 6], "sink": [6, 2]}],
+        "robots": {"count": robots, "speed": 0.25}, "queueing": {"congestion": 0.2},
+        "learner": learner or {"kind": "q"}, "events": list(events),
+        "scenario": {"snapshot_minutes": 10}})
+
+
+class _Recorder:
+    """A stepper whose stops are recorded (and bounded in number)."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner, self.stops = inner, []
+
+    def advance(self, until: float) -> Any:
+        stop = self.inner.advance(until)
+        self.stops.append(stop)
+        if len(self.stops) > _MAX_STOPS:
+            raise _fail("run", f"no DONE after {_MAX_STOPS} stops")
+        return stop
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+
+def _stepper_trial(make: Callable[[Any], Any], scenario: Any, *, hours: float = 0.5,
+                   seed: int = 4, **core_options: Any) -> tuple[Any, Any, Any]:
+    """Run a trial of ``scenario`` on ``make(core)``: (core, recorder, log)."""
+    from tavc_sched.simulation.core import TrialCore
+
+    core = TrialCore(scenario, seed, horizon=hours * 3600.0, **core_options)
+    recorder = _Recorder(make(core))
+    core.run(recorder)
+    return core, recorder, core.log(recorder, now=core.horizon)
+
+
+def _check_stepper_protocol(make: Callable[[Any], Any]) -> None:
+    from tavc_sched.simulation.core import TrialCore
+
+    stepper = make(TrialCore(_stepper_scenario(), 0, horizon=60.0))
+    missing = [m for m in STEPPER_METHODS if not callable(getattr(stepper, m, None))]
+    if missing:
+        raise _fail("protocol", f"missing methods {missing}")
+
+
+def _check_stepper_run(make: Callable[[Any], Any]) -> None:
+    from tavc_sched.simulation import core as C
+
+    for learner in ({"kind": "q"}, {"kind": "wolf-phc"}):  # kernel and Python decisions
+        core, rec, log = _stepper_trial(make, _stepper_scenario(learner=learner))
+        times = [s.now for s in rec.stops]
+        if any(s.kind not in range(C.DONE + 1) for s in rec.stops):
+            raise _fail("run", "a stop of an unknown kind")
+        if times != sorted(times) or not 0.0 <= times[0] and times[-1] <= core.horizon + 1e-9:
+            raise _fail("run", "stop times go back, or leave [0, horizon]")
+        if rec.advance(core.horizon).kind != C.DONE:
+            raise _fail("run", "advance after DONE is not DONE again")
+        n = len(core.name)
+        cols = rec.columns()
+        if any(len(cols[key]) != n for key in ("state", "last", "circ", "tstart")):
+            raise _fail("log", f"columns() per-robot lists are not {n} long")
+        tr = log.traversals
+        if not len(tr) or (tr["duration_s"] <= 0).any() or (tr["end_s"] > core.horizon + 1e-9).any():
+            raise _fail("log", "no traversals, or one of no length or past the horizon")
+        if not np.allclose(tr["reward"], tr["value"] / tr["duration_s"]):
+            raise _fail("log", "a traversal's reward is not value / duration")
+        observed = [(s.robot, s.circuit, s.reward) for s in rec.stops if s.kind == C.OBSERVE]
+        if observed and observed != list(zip(tr["robot"], tr["circuit"], tr["reward"],
+                                             strict=True)):
+            raise _fail("log", "the OBSERVE stops are not the logged traversals, in order")
+        sinks = log.visits[log.visits["target"] == "sink"]
+        ends = set(zip(sinks["robot"], sinks["circuit"], sinks["time_s"], strict=True))
+        if not set(zip(tr["robot"], tr["circuit"], tr["end_s"], strict=True)) <= ends:
+            raise _fail("log", "a traversal does not end with a visit to its sink")
+
+
+def _check_stepper_determinism(make: Callable[[Any], Any]) -> None:
+    sc = _stepper_scenario(events=[{"at_hours": 0.2, "kind": "remove_robot", "circuit": "a"}])
+    a, b = (_stepper_trial(make, sc)[2] for _ in range(2))
+    if not (a.traversals.equals(b.traversals) and a.visits.equals(b.visits)
+            and a.events.equals(b.events)):
+        raise _fail("determinism", "two trials from the same seed differ")
+
+
+def _check_stepper_events(make: Callable[[Any], Any]) -> None:
+    sc = _stepper_scenario(events=[
+        {"at_hours": 0.25, "kind": "set_value", "circuit": "a", "value": 5.0},
+        {"at_hours": 0.1, "kind": "remove_robot", "robot": "r2"},
+        {"at_hours": 0.2, "kind": "add_robot", "name": "new", "speed": 0.25, "circuit": "b"}])
+    core, _, log = _stepper_trial(make, sc)
+    tr = log.traversals[log.traversals["circuit"] == 0]
+    expect = np.where(tr["end_s"] > 900.0, 5.0, 2.0)
+    if not np.array_equal(tr["value"].to_numpy(), expect):
+        raise _fail("events", "set_value does not set the value of the traversals after it")
+    v = log.visits
+    if (v[v["robot"] == 1]["time_s"] > 360.0).any():
+        raise _fail("events", "a removed robot still visits targets")
+    new = v[v["robot"] == core.by_name["new"]]
+    if not len(new) or (new["time_s"] < 720.0).any():
+        raise _fail("events", "an added robot never moves, or moves before it is added")
+
+
+def _check_stepper_held_breakdown(make: Callable[[Any], Any]) -> None:
+    from tavc_sched.simulation import core as C
+
+    # Every robot is fixed to circuit a (so none is dedicated to b) until 0.3 h, then
+    # goes to b: the breakdown on b at 0.1 h waits for the first of them to visit b.
+    sc = _stepper_scenario(events=[{"at_hours": 0.1, "kind": "remove_robot", "circuit": "b"}],
+                           learner={"kind": "fixed", "counts": {"a": 3, "b": 0}})
+    switch = 1080.0
+    holder: dict[str, Any] = {}
+
+    def choose(robot: int, state: int) -> int:
+        return 1 if holder["stepper"].inner_now() >= switch else 0
+
+    core, rec, log = _stepper_trial(_with_clock(make, holder), sc, choose=choose)
+    removed = [s for s in rec.stops if s.kind == C.REMOVED]
+    v = log.visits
+    later = v[(v["circuit"] == 1) & (v["time_s"] >= 360.0)]
+    if len(removed) != 1 or not len(later) or removed[0].robot != later["robot"].iloc[0] \
+            or removed[0].since != 360.0:
+        raise _fail("breakdown", "a held breakdown does not take the first robot to visit "
+                                 "its circuit (one REMOVED stop, with the time it was held)")
+    if (v[v["robot"] == removed[0].robot]["time_s"] > removed[0].now).any():
+        raise _fail("breakdown", "the robot a held breakdown took still visits targets")
+
+
+def _with_clock(make: Callable[[Any], Any], holder: dict[str, Any]) -> Callable[[Any], Any]:
+    """``make``, its stepper's last stop time readable through ``holder``."""
+
+    def built(core: Any) -> Any:
+        clock = _Clock(make(core))
+        holder["stepper"] = clock
+        return clock
+
+    return built
+
+
+class _Clock(_Recorder):
+    def inner_now(self) -> float:
+        return self.stops[-1].now if self.stops else 0.0
+
+
+def _check_stepper_continuation(make: Callable[[Any], Any]) -> None:
+    sc = _stepper_scenario()
+    _, _, first = _stepper_trial(make, sc, hours=0.3)
+    end = first.end_state
+    core, _, log = _stepper_trial(make, sc, hours=0.3, seed=5, start=end)
+    resumed = {r["robot"]: r["traversal"]["elapsed_s"] for r in end["robots"] if r["traversal"]}
+    if sorted(log.robots["robot"]) != sorted(r["robot"] for r in end["robots"]):
+        raise _fail("continuation", "a continued trial does not keep its robots' ids")
+    tr = log.traversals
+    for robot, elapsed in resumed.items():
+        own = tr[tr["robot"] == robot]
+        if len(own) and not np.isclose(own["start_s"].iloc[0], -elapsed):
+            raise _fail("continuation", f"robot {robot}'s traversal does not resume "
+                                        f"{elapsed:g} s in")
+
+
+#: The promises :func:`check_stepper` checks, in order: name -> check.
+STEPPER_CHECKS: dict[str, Callable[[Callable[[Any], Any]], None]] = {
+    "protocol": _check_stepper_protocol,
+    "run": _check_stepper_run,
+    "events": _check_stepper_events,
+    "breakdown": _check_stepper_held_breakdown,
+    "continuation": _check_stepper_continuation,
+    "determinism": _check_stepper_determinism,
+}
+
+
+def check_stepper(make: Callable[[Any], Any]) -> None:
+    """Check that the stepper ``make(core)`` builds keeps every promise of the trial core.
+
+    ``make`` is a :class:`~tavc_sched.simulation.core.Stepper` class (or any callable
+    taking a :class:`~tavc_sched.simulation.core.TrialCore`). In order
+    (:data:`STEPPER_CHECKS`): it has the stepper's methods; a trial on two circuits runs
+    to ``DONE`` in order of time, with well-formed columns, rewards ``value /
+    duration`` that end at a visit to the sink, and ``OBSERVE`` stops that are the
+    logged traversals (with a learner the stepper's kernel decides and with one it does
+    not); ``set_value``, ``remove`` and ``add`` take effect when their events are due; a
+    breakdown that found nobody takes the first robot to visit its circuit; a continued
+    trial keeps its robots' ids and resumes their traversals; the same seed gives the
+    same trial.
+
+    Raises
+    ------
+    ContractError
+        Naming the promise broken (also when the trial raised: a stepper that, say, keeps
+        a removed robot moving makes the learner observe a robot it no longer has).
+
+    Examples
+    --------
+    >>> from tavc_sched.simulation.backends import get_stepper
+    >>> check_stepper(get_stepper("queueing"))
+    """
+    for name, check in STEPPER_CHECKS.items():
+        try:
+            check(make)
+        except ContractError:
+            raise
+        except Exception as exc:  # a stepper that breaks the core breaks a promise too
+            raise _fail(name, f"the trial raised {type(exc).__name__}: {exc}") from exc

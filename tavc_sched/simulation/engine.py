@@ -29,25 +29,16 @@ other robot makes a fresh decision at its last sink.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import numpy as np
-
 from tavc_sched._rng import RngLike
 from tavc_sched.simulation._validate import check_seeds
-from tavc_sched.simulation.learners import make_learner
+from tavc_sched.simulation.core import TrialCore
 from tavc_sched.simulation.limits import trial_horizon_s
 from tavc_sched.simulation.log import TrialLog
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
-from tavc_sched.simulation.trial import (
-    GONE,
-    breakdown_candidates,
-    check_starts,
-    parse_end_state,
-    trial_streams,
-)
+from tavc_sched.simulation.trial import breakdown_candidates, check_starts, trial_streams
 
 __all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown_candidates"]
 
@@ -101,78 +92,13 @@ def simulate(
     18.0
     """
     # Imported here: numba loads only when a trial needs it (CLI start-up time).
-    from tavc_sched.simulation import engine_kernel
+    from tavc_sched.simulation.engine_kernel import QueueingStepper
 
-    spec = learner if learner is not None else scenario.learner
-    horizon = trial_horizon_s(scenario, hours, start)
-    timing_ss, learner_ss = trial_streams(seed)
-    rng = np.random.Generator(np.random.PCG64(timing_ss))
-    names = scenario.circuit_names
-    robots = _Roster()
-    restored: dict[int, Mapping[str, Any]] = {}
-    resume: dict[int, tuple[int, float]] = {}
-    if start is None:
-        initial = list(range(len(scenario.robots)))
-        for rid, rs in enumerate(scenario.robots):
-            robots.new_robot(rid, rs.name, rs.speed, rs.group, 0.0,
-                             scenario.circuit_index(rs.start or names[0]))
-        next_id = len(scenario.robots)
-    else:
-        initial, next_id = _restore(start, scenario, robots, restored, resume)
-    lrn = make_learner(spec, len(names), [], np.random.Generator(np.random.PCG64(learner_ss)))
-    for rid in initial:
-        state = restored.get(rid)
-        lrn.add_robot(rid, state if state is not None and state.get("kind") == spec.kind else None)
-    return engine_kernel.run_compiled(engine_kernel.TrialSetup(
-        scenario=scenario, spec=spec, seed=seed, horizon=horizon, rng=rng, lrn=lrn,
-        values=[c.value for c in scenario.circuits], by_name=robots.by_name,
-        new_robot=robots.new_robot, initial=initial, next_id=next_id, resume=resume,
-        robots=robots.lists, python_decisions=not fast))
-
-
-class _Roster:
-    """The robots of a trial as the kernel takes them: one list per attribute, indexed
-    by robot id (ids are never reused), and names to ids."""
-
-    # An id no robot holds (a gap left by a continuation) keeps name None: no log row.
-    # _NOW: the time the list grows (the robot's creation time).
-    _NOW = object()
-    _DEFAULTS = (("name", None), ("speed", 1.0), ("group", None), ("added", _NOW),
-                 ("removed", math.nan), ("start", 0), ("phase", GONE), ("pos", 0),
-                 ("state", -1), ("circ", 0), ("tstart", _NOW), ("last", 0), ("alive", False))
-
-    def __init__(self) -> None:
-        self.lists: dict[str, list[Any]] = {name: [] for name, _ in self._DEFAULTS}
-        self.by_name: dict[str, int] = {}
-
-    def new_robot(self, rid: int, name: str, speed: float, group: str | None, now: float,
-                  circuit: int) -> None:
-        """Robot ``rid`` standing at the sink of ``circuit`` from ``now`` on."""
-        lists = self.lists
-        while len(lists["name"]) <= rid:
-            for key, default in self._DEFAULTS:
-                lists[key].append(now if default is self._NOW else default)
-        lists["name"][rid], lists["speed"][rid], lists["group"][rid] = name, speed, group
-        lists["added"][rid], lists["start"][rid] = now, circuit
-        lists["pos"][rid] = lists["last"][rid] = 2 * circuit + 1
-        lists["alive"][rid] = True
-        self.by_name[name] = rid
-
-
-def _restore(start: Any, scenario: Scenario, robots: _Roster,
-             restored: dict[int, Mapping[str, Any]],
-             resume: dict[int, tuple[int, float]]) -> tuple[list[int], int]:
-    """Recreate robots from an ``end_state`` (:func:`trial.parse_end_state`: ids kept,
-    values the scenario's); fills ``restored`` and ``resume``."""
-    end = parse_end_state(start, scenario.circuit_names)
-    for rob in end.robots:
-        robots.new_robot(rob.robot, rob.name, rob.speed, rob.group, 0.0, rob.last_circuit)
-        robots.lists["state"][rob.robot] = rob.state
-        if rob.resume is not None:
-            resume[rob.robot] = rob.resume
-        if rob.learner is not None:
-            restored[rob.robot] = rob.learner
-    return [rob.robot for rob in end.robots], end.next_robot
+    core = TrialCore(scenario, seed, horizon=trial_horizon_s(scenario, hours, start),
+                     start=start, learner=learner)
+    stepper = QueueingStepper(core, python_decisions=not fast)
+    core.run(stepper)
+    return core.log(stepper, now=core.horizon)
 
 
 def run_trials(

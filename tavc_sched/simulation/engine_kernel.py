@@ -1,7 +1,8 @@
 """The queueing engine's event loop: one numba kernel, for every learner.
 
-:func:`tavc_sched.simulation.engine.simulate` prepares a trial and hands it to
-:func:`run_compiled`. The kernel is the simulation the pure-Python loop of
+:func:`tavc_sched.simulation.engine.simulate` builds a trial's
+:class:`~tavc_sched.simulation.core.TrialCore` and runs it on the :class:`QueueingStepper`
+defined here: the trial core's motion and service for this backend. The kernel is the simulation the pure-Python loop of
 ``tests/simulation/reference_engine.py`` spells out -- the same heap order (time, then
 a global sequence number), the same virtual leg clocks, the same float operations in the
 same order -- so a trial log is bit-identical to that oracle's for the same seed
@@ -26,8 +27,9 @@ What else stays in Python, and why:
 * External events (``remove_robot``, ``add_robot``, ``set_value``). They are rare, need
   strings, names and the shared rule :func:`~tavc_sched.simulation.trial.breakdown_candidates`,
   and they draw from the random streams in a different pattern (breakdown picks,
-  fresh Q-tables). The kernel returns at each one; Python decides what happens and
-  calls the kernel again with an action (remove robot ``r``, or let robot ``r`` decide).
+  fresh Q-tables). The kernel returns at each one (an ``EVENT`` stop); the trial core
+  applies it, calling the stepper back (``remove``, ``add``, ``ask``, ``set_value``),
+  and the next call of the kernel performs the action that left.
 * Random numbers. Both streams are drawn by NumPy exactly as the reference loop draws
   them (``QueueingParams.sample(1.0, rng, size=4096)`` and ``rng.random(256)`` on the
   timing stream; ``rng.random(1024)`` blocks and Q-table draws on the learner stream),
@@ -35,7 +37,8 @@ What else stays in Python, and why:
   is drawn from each stream, so :class:`_Stream` may draw blocks *ahead* of the kernel;
   at an external event it rewinds the generator to the state just after the last block
   the kernel actually started, which is the state the reference loop has then.
-* Building the trial log (``trial._build_log``).
+* The roster, the learner's calls, the snapshot rows of a Python learner and the trial
+  log: the trial core's (:mod:`~tavc_sched.simulation.core`).
 
 The kernel keeps its state in preallocated arrays (robots, global heap, per-leg heaps,
 queues, logs). When an array could overflow during the next event, the kernel returns
@@ -46,30 +49,25 @@ point between two events.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 from numba import njit
 
-from tavc_sched._errors import ModelError
-from tavc_sched.simulation.learners import dedicated_circuit, non_finite_q, observe_in
-from tavc_sched.simulation.log import TrialLog
+from tavc_sched.simulation.core import DECIDE as DECIDE_STOP
+from tavc_sched.simulation.core import DONE as DONE_STOP
+from tavc_sched.simulation.core import EVENT as EVENT_STOP
+from tavc_sched.simulation.core import OBSERVE as OBSERVE_STOP
+from tavc_sched.simulation.core import REMOVED as REMOVED_STOP
+from tavc_sched.simulation.core import SNAPSHOT as SNAPSHOT_STOP
+from tavc_sched.simulation.core import ZERO_TRAVERSAL as ZERO_STOP
+from tavc_sched.simulation.core import Stop
+from tavc_sched.simulation.learners import non_finite_q
 
 # Event codes and robot phases: one definition (trial.py), shared with the oracle; the
 # underscore keeps the event code _EXTERNAL apart from the return code EXTERNAL below.
-from tavc_sched.simulation.trial import (
-    _BLOCK,
-    _build_log,
-    added_detail,
-    breakdown_candidates,
-    circuit_removal_detail,
-    named_removal_detail,
-    new_robot_name,
-    pending_removal_detail,
-    value_detail,
-)
+from tavc_sched.simulation.trial import _BLOCK
 from tavc_sched.simulation.trial import EXTERNAL as _EXTERNAL
 from tavc_sched.simulation.trial import FREE_LEG as _FREE_LEG
 from tavc_sched.simulation.trial import GONE as _GONE
@@ -81,7 +79,7 @@ from tavc_sched.simulation.trial import SERVICE as _SERVICE
 from tavc_sched.simulation.trial import SNAPSHOT as _SNAPSHOT
 from tavc_sched.simulation.trial import START as _START
 
-__all__ = ["TrialSetup", "run_compiled"]
+__all__ = ["QueueingStepper"]
 
 
 # Robot columns: ri (int64) and rf (float64).
@@ -417,7 +415,7 @@ def _shortfall(ri, heap, logs, ctl, ub, lu):
 def run_kernel(robots, heap, legs, targets, logs, ctl, ub, lu, action, actor):
     """Run the event loop until the horizon, an external event or a full buffer.
 
-    One long function on purpose: this is the Python loop of ``engine.simulate``
+    One long function on purpose: this is the Python loop of the reference engine
     (``service_done`` inlined, the rest in the helpers above) and reads best side by
     side with it; splitting it further would only add argument lists. On entry it first
     performs ``action`` for robot ``actor`` at time ``fl[F_NOW]`` (what Python decided at
@@ -570,28 +568,6 @@ class _Stream:
         self._reset()
 
 
-@dataclass
-class TrialSetup:
-    """What ``engine.simulate`` has built before its event loop (its lists and closures)."""
-
-    scenario: Any
-    spec: Any
-    seed: Any
-    horizon: float
-    rng: np.random.Generator
-    lrn: Any
-    values: list[float]
-    robots: dict[str, list]  # the engine's r_* lists by name without the prefix
-    by_name: dict[str, int]
-    new_robot: Callable[..., None]
-    initial: list[int]
-    next_id: int
-    resume: Mapping[int, tuple[int, float]]
-    #: Decisions made by the learner object in Python even if the kernel knows its
-    #: rule (the reference path of the pinned hashes).
-    python_decisions: bool = False
-
-
 def _kind(lrn: Any, python: bool) -> int:
     """The kernel's learner kind: the rule the learner's ``kernel_kind()`` names (its
     opt-in; ``learners.KERNEL_KINDS``), else, or with ``python``, K_PYTHON."""
@@ -600,31 +576,60 @@ def _kind(lrn: Any, python: bool) -> int:
     return K_PYTHON if name is None else _KINDS[name]
 
 
-class _Trial:
-    """Kernel arrays of one trial and the Python handling of its external events."""
+class QueueingStepper:
+    """The queueing backend's :class:`~tavc_sched.simulation.core.Stepper`: the kernel
+    arrays of one trial, advanced by the kernel.
 
-    def __init__(self, s: TrialSetup):
-        self.s = s
-        sc, lrn = s.scenario, s.lrn
+    Parameters
+    ----------
+    core
+        The trial's :class:`~tavc_sched.simulation.core.TrialCore` (its robots and
+        learner already made).
+    python_decisions
+        Every decision by the learner object in Python, even one the kernel could take
+        (the reference path of the pinned hashes).
+
+    Only ``advance(core.horizon)`` is supported: the kernel runs to the horizon.
+
+    Examples
+    --------
+    >>> from tavc_sched.simulation.core import DONE, TrialCore
+    >>> from tavc_sched.simulation.scenario import Scenario
+    >>> sc = Scenario.from_mapping({
+    ...     "circuits": [{"name": "a", "value": 1.0, "source": [1, 1], "sink": [6, 1]}],
+    ...     "robots": {"count": 1, "speed": 0.25}})
+    >>> core = TrialCore(sc, 2, horizon=600.0)
+    >>> stepper = QueueingStepper(core)
+    >>> stepper.advance(core.horizon).kind == DONE   # a built-in learner: all in the kernel
+    True
+    """
+
+    def __init__(self, core: Any, python_decisions: bool = False):
+        self.core = core
+        sc, lrn = core.scenario, core.lrn
         params = sc.queueing_params
         names = sc.circuit_names
         n_circ = len(names)
         n_t = 2 * n_circ
         points = [p for c in sc.circuits for p in (c.source, c.sink)]
-        n_adds = sum(ev.kind == "add_robot" for ev in sc.events)
-        n_rob = max(len(s.robots["name"]), s.next_id + n_adds, 1)
-        self.kind = _kind(lrn, s.python_decisions)
+        n_rob = max(len(core.name), core.capacity, 1)
+        self.kind = _kind(lrn, python_decisions or core.choose is not None)
         self.n_circ = n_circ
+        self.horizon = core.horizon
+        self.rng = np.random.Generator(np.random.PCG64(core.timing_ss))
         ri = np.zeros((n_rob, 10), dtype=np.int64)
         ri[:, R_PHASE], ri[:, R_WHERE], ri[:, R_STATE], ri[:, R_RESUME] = _GONE, -1, -1, -1
         rf = np.zeros((n_rob, 4))
         rf[:, R_SPEED], rf[:, R_REMOVED] = 1.0, math.nan
         self.robots = (ri, rf, np.zeros((n_rob, n_circ + 1, n_circ)))
-        self._loaded = 0
-        self._load_robots()
-        for rid, (k, elapsed) in s.resume.items():
-            ri[rid, R_RESUME], rf[rid, R_ELAPSED] = k, elapsed
-        self._load_learners(s.initial)
+        # An id no robot of the trial holds (a continuation's gap) keeps these defaults:
+        # gone, never alive.
+        for rob in core.initial:
+            self._load_robot(rob.robot, rob.last_circuit, rob.speed, 0.0, rob.state)
+            if rob.resume is not None:
+                ri[rob.robot, R_RESUME], rf[rob.robot, R_ELAPSED] = rob.resume
+        initial = [rob.robot for rob in core.initial]
+        self._load_learners(initial)
         n_legs = n_t * n_t
         leg_dist = np.array([params.leg_distance(points[a], points[b])
                              for a in range(n_t) for b in range(n_t)])
@@ -635,18 +640,19 @@ class _Trial:
                                  for t in range(n_t)])
         self.targets = (np.full(n_t, -1, dtype=np.int64), np.zeros(n_t, dtype=np.int64),
                         np.zeros((n_t, n_rob), dtype=np.int64), np.zeros(n_t, dtype=np.int64), service_base)
-        spec = s.spec
+        spec = core.spec
         eps = spec.epsilon * (n_circ - 1) if spec.exploration == "per-task" else spec.epsilon
-        par = np.array([s.horizon, params.congestion, ref, spec.alpha, spec.gamma, spec.reward_scale,
+        par = np.array([core.horizon, params.congestion, ref, spec.alpha, spec.gamma, spec.reward_scale,
                         eps, spec.tau])
         ipar = np.array([n_circ, self.kind, params.congestion == 0.0, n_t], dtype=np.int64)
         n_ev = len(sc.events) + 1
         self.ctl = (np.zeros(9, dtype=np.int64), np.zeros(2), par, ipar,
-                    np.array(s.values, dtype=np.float64), np.zeros((n_circ, n_ev)),
+                    np.array(core.values, dtype=np.float64), np.zeros((n_circ, n_ev)),
                     np.zeros(n_circ, dtype=np.int64))
-        self._init_heap(sc, s)
+        self._init_heap(sc, initial)
         self._init_logs(n_rob)
-        self.units = _Stream(s.rng, lambda: params.sample(1.0, s.rng, size=_BLOCK), np.empty(0), 0)
+        self.units = _Stream(self.rng, lambda: params.sample(1.0, self.rng, size=_BLOCK),
+                             np.empty(0), 0)
         self.learner = None
         if self.kind <= K_RANDOM:
             # The learner's own block of uniforms (to_arrays): the kernel continues it.
@@ -654,42 +660,42 @@ class _Trial:
             gen, size = u["rng"], len(u["block"])
             self.learner = _Stream(gen, lambda: gen.random(size), np.array(u["block"]),
                                    u["position"])
-        self.observe = observe_in(lrn, sc.file)
         self.uni: list[float] = []  # breakdown picks, drawn in Python as in the loop
         self.uni_i = 0
+        self._action = (ACT_NONE, -1)
+        self._queued: list[Stop] = []
+        self._top_up_due = True  # before the first call and after each external event
+        self._done = False
 
     # -- setup -----------------------------------------------------------------------------
-    def _load_robots(self) -> None:
-        """Copy robots the engine's ``new_robot`` created into the kernel arrays."""
+    def _load_robot(self, rid: int, circuit: int, speed: float, now: float, state: int) -> None:
+        """Robot ``rid`` standing at the sink of ``circuit`` from ``now`` on."""
         ri, rf, _ = self.robots
-        lists = self.s.robots
-        for rid in range(self._loaded, len(lists["name"])):
-            ri[rid, R_PHASE], ri[rid, R_POS] = lists["phase"][rid], lists["pos"][rid]
-            ri[rid, R_STATE], ri[rid, R_LAST] = lists["state"][rid], lists["last"][rid]
-            ri[rid, R_ALIVE], ri[rid, R_CIRC] = lists["alive"][rid], lists["circ"][rid]
-            rf[rid, R_SPEED], rf[rid, R_TSTART] = lists["speed"][rid], lists["tstart"][rid]
-            rf[rid, R_REMOVED] = lists["removed"][rid]
-        self._loaded = len(lists["name"])
+        ri[rid, R_PHASE], ri[rid, R_POS] = _GONE, 2 * circuit + 1
+        ri[rid, R_STATE], ri[rid, R_LAST] = state, 2 * circuit + 1
+        ri[rid, R_ALIVE], ri[rid, R_CIRC] = True, 0
+        rf[rid, R_SPEED], rf[rid, R_TSTART], rf[rid, R_REMOVED] = speed, now, math.nan
 
     def _load_learners(self, rids: Sequence[int]) -> None:
         """Copy in what the learner holds for robots ``rids`` (just drawn or restored)."""
         if self.kind > K_SOFTMAX and self.kind != K_FIXED:
             return
         ri, _, q = self.robots
-        arrays = self.s.lrn.to_arrays()
+        arrays = self.core.lrn.to_arrays()
         for rid in rids:
             if self.kind == K_FIXED:
                 ri[rid, R_FIXED] = arrays["circuits"][rid]
             else:
                 q[rid] = arrays["q"][rid]
 
-    def _init_heap(self, sc: Any, s: TrialSetup) -> None:
-        # Initial entries in the order engine.simulate pushes them: events, starts,
+    def _init_heap(self, sc: Any, initial: Sequence[int]) -> None:
+        # Initial entries in the order the reference loop pushes them: events, starts,
         # snapshots. Sorted by (time, seq) they already form a valid heap.
-        entries = [(ev.at_s, _EXTERNAL, i) for i, ev in enumerate(sc.events) if ev.at_s <= s.horizon]
-        entries += [(0.0, _START, rid) for rid in s.initial]
+        horizon = self.horizon
+        entries = [(ev.at_s, _EXTERNAL, i) for i, ev in enumerate(sc.events) if ev.at_s <= horizon]
+        entries += [(0.0, _START, rid) for rid in initial]
         step = sc.snapshot_minutes * 60.0
-        n_snap = int(math.ceil(s.horizon / step)) if step > 0 else 1
+        n_snap = int(math.ceil(horizon / step)) if step > 0 else 1
         entries += [(j * step if step > 0 else 0.0, _SNAPSHOT, j) for j in range(n_snap)]
         order = sorted(range(len(entries)), key=lambda i: (entries[i][0], i))
         cap = max(64, 2 * len(entries) + 4 * len(self.robots[0]) + _HEAP_PUSHES)
@@ -745,8 +751,8 @@ class _Trial:
         if self.learner is not None:
             self.learner.sync(int(cnt[C_LU]))
             cnt[C_LU] = 0
-            self.s.lrn.from_arrays({"uniforms": {"block": self.learner.cur.tolist(),
-                                                 "position": self.learner.pos}})
+            self.core.lrn.from_arrays({"uniforms": {"block": self.learner.cur.tolist(),
+                                                    "position": self.learner.pos}})
         self._store_tables()
 
     def _top_up(self) -> None:
@@ -759,15 +765,25 @@ class _Trial:
     def _store_tables(self) -> None:
         """Write the kernel's Q-tables back into the learner (greedy, robot_state read them)."""
         if self.kind <= K_SOFTMAX:
-            q = self.robots[2]
-            self.s.lrn.from_arrays({"q": {rid: q[rid] for rid in self.s.lrn.to_arrays()["q"]}})
+            q, lrn = self.robots[2], self.core.lrn
+            lrn.from_arrays({"q": {rid: q[rid] for rid in lrn.to_arrays()["q"]}})
 
-    def run(self, events_log: list) -> None:
-        """Run the trial to its horizon; external events are handled here."""
+    def advance(self, until: float) -> Stop:
+        """Run the kernel until the core is needed (see :class:`~..core.Stop`)."""
+        if self._queued:  # first: the decision after an observation is the common case
+            return self._queued.pop(0)
+        if until < self.horizon:
+            raise ValueError("the queueing stepper runs to the horizon (until >= horizon)")
+        if self._done:
+            return Stop(DONE_STOP, self.horizon)
         cnt, fl = self.ctl[0], self.ctl[1]
-        self._top_up()
-        status = self._call()
-        while status != DONE:
+        action, actor = self._action
+        self._action = (ACT_NONE, -1)
+        if self._top_up_due:
+            self._top_up()
+            self._top_up_due = False
+        while True:
+            status = self._call(action, actor)
             action, actor = ACT_NONE, -1
             if status in (NEED_UNITS, NEED_LEARNER):
                 stream = self.units if status == NEED_UNITS else self.learner
@@ -776,130 +792,86 @@ class _Trial:
                 stream.extend()
             elif status == NEED_SPACE:
                 self._grow()
-            elif status == PENDING_REMOVED:
-                r, k = int(cnt[C_OUT_A]), int(cnt[C_OUT_B])
-                self.s.lrn.remove_robot(r)
-                name = self.s.scenario.circuit_names[k]
-                events_log.append((float(fl[F_NOW]), "remove_robot", r,
-                                   pending_removal_detail(name, float(fl[F_SINCE]))))
-            elif status == NON_FINITE:
-                r = int(cnt[C_OUT_A])
-                q, state = self.robots[2], int(self.robots[0][r, R_STATE])
-                k = int(self.logs[3][cnt[C_TRAV] - 1, 1])
-                reward = float(self.logs[2][cnt[C_TRAV] - 1, 3])
-                raise non_finite_q(r, float(q[r, self.n_circ if state < 0 else state, k]),
-                                   reward, self.s.spec.reward_scale, file=self.s.scenario.file)
-            elif status == ZERO_TRAVERSAL:
-                raise ModelError(
-                    f"circuit {self.s.scenario.circuit_names[int(cnt[C_OUT_B])]!r} has a zero-length "
-                    "traversal; give it positive leg lengths or service times",
-                    file=self.s.scenario.file, key="queueing.service")
-            elif status == NEED_DECISION:
-                action, actor = self._decision(int(cnt[C_OUT_A]), bool(cnt[C_OUT_B]))
-            elif status == NEED_SNAPSHOT:
-                self._python_snapshot(float(fl[F_NOW]))
-            else:  # EXTERNAL: Python's draws for the event come before the kernel's
-                self._sync()
-                action, actor = self._external(int(cnt[C_OUT_A]), float(fl[F_NOW]), events_log)
-                if action == ACT_DECIDE and self.kind == K_PYTHON:
-                    action, actor = self._decision(actor, False)
-                self._top_up()
-            status = self._call(action, actor)
-        if self.kind == K_PYTHON:
-            self._python_snapshot(self.s.horizon)
-        self._store_tables()
+            elif status == DONE:
+                self._store_tables()
+                self._done = True
+                if self.kind == K_PYTHON:  # the last snapshot of a learner the kernel lacks
+                    return Stop(SNAPSHOT_STOP, self.horizon)
+                return Stop(DONE_STOP, self.horizon)
+            else:
+                return self._stop(status, float(fl[F_NOW]), int(cnt[C_OUT_A]), int(cnt[C_OUT_B]))
 
-    def _decision(self, r: int, observe: bool) -> tuple[int, int]:
-        """A Python learner's decision for robot ``r`` (after it learns from the traversal
-        just logged, with ``observe``): the kernel's dispatch action."""
-        ri, cnt = self.robots[0], self.ctl[0]
-        if observe:
-            j = cnt[C_TRAV] - 1
+    def _stop(self, status: int, now: float, a: int, b: int) -> Stop:
+        """The core's :class:`Stop` for a kernel return that needs Python."""
+        if status == PENDING_REMOVED:
+            return Stop(REMOVED_STOP, now, robot=a, circuit=b, since=float(self.ctl[1][F_SINCE]))
+        if status == NEED_DECISION:
+            ri = self.robots[0]
+            if not b:
+                return Stop(DECIDE_STOP, now, a, -1, int(ri[a, R_STATE]))
+            j = int(self.ctl[0][C_TRAV]) - 1  # learn from the traversal just logged, then decide
             k, reward = int(self.logs[3][j, 1]), float(self.logs[2][j, 3])
-            self.observe(r, int(ri[r, R_STATE]), k, reward, k)
-            ri[r, R_STATE] = k
-        cnt[C_OUT_B] = self.s.lrn.choose(r, int(ri[r, R_STATE]))
-        return ACT_DISPATCH, r
+            state = int(ri[a, R_STATE])
+            ri[a, R_STATE] = k
+            self._queued.append(Stop(DECIDE_STOP, now, a, -1, k))
+            return Stop(OBSERVE_STOP, now, a, k, state, reward)
+        if status == NEED_SNAPSHOT:
+            return Stop(SNAPSHOT_STOP, now)
+        if status == ZERO_TRAVERSAL:
+            return Stop(ZERO_STOP, now, circuit=b)
+        if status == NON_FINITE:
+            q, state = self.robots[2], int(self.robots[0][a, R_STATE])
+            j = self.ctl[0][C_TRAV] - 1
+            k, reward = int(self.logs[3][j, 1]), float(self.logs[2][j, 3])
+            raise non_finite_q(a, float(q[a, self.n_circ if state < 0 else state, k]),
+                               reward, self.core.spec.reward_scale, file=self.core.scenario.file)
+        # EXTERNAL: Python's draws for the event come before the kernel's.
+        self._sync()
+        self._top_up_due = True
+        return Stop(EVENT_STOP, now, index=a)
 
-    def _python_snapshot(self, now: float) -> None:
-        """The Q-table rows of a Python learner at ``now``, as the kernel writes its own."""
-        tables = self.s.lrn.q_tables()
-        if not tables:
-            return
-        rows = [(r, -1 if s == self.n_circ else s, a, float(q[s, a]))
-                for r in sorted(tables) for q in (tables[r],)
-                for s in range(q.shape[0]) for a in range(q.shape[1])]
-        cnt = self.ctl[0]
-        sf, si = self.logs[4], self.logs[5]
-        j = int(cnt[C_SNAP])
-        if len(sf) - j < len(rows):
-            grown = max(2 * len(sf), j + len(rows))
-            sf, si = np.resize(sf, (grown, 2)), np.resize(si, (grown, 3))
-            self.logs = (*self.logs[:4], sf, si)
-        for i, (r, state, a, value) in enumerate(rows, start=j):
-            sf[i, 0], sf[i, 1] = now, value
-            si[i, 0], si[i, 1], si[i, 2] = r, state, a
-        cnt[C_SNAP] = j + len(rows)
+    # -- what the core asks of it ------------------------------------------------------------
+    def add(self, robot: int, circuit: int, speed: float, now: float) -> None:
+        self._load_robot(robot, circuit, speed, now, -1)
+        self._load_learners([robot])
 
-    def _uniform(self) -> float:
+    def remove(self, robot: int) -> None:
+        self._action = (ACT_REMOVE, robot)
+
+    def set_value(self, circuit: int, value: float) -> None:
+        self.ctl[4][circuit] = value
+
+    def hold_breakdown(self, circuit: int, now: float) -> None:
+        pend, pend_n = self.ctl[5], self.ctl[6]
+        pend[circuit, pend_n[circuit]] = now
+        pend_n[circuit] += 1
+
+    def ask(self, robot: int) -> None:
+        if self.kind == K_PYTHON:
+            self._queued.append(Stop(DECIDE_STOP, float(self.ctl[1][F_NOW]), robot=robot,
+                                     state=int(self.robots[0][robot, R_STATE])))
+        else:
+            self._action = (ACT_DECIDE, robot)
+
+    def dispatch(self, robot: int, circuit: int) -> None:
+        self.ctl[0][C_OUT_B] = circuit
+        self._action = (ACT_DISPATCH, robot)
+
+    def last_circuit(self, robot: int) -> int:
+        return int(self.robots[0][robot, R_LAST]) >> 1
+
+    def pick(self, n: int) -> int:
         if self.uni_i == len(self.uni):
-            self.uni = self.s.rng.random(256).tolist()
+            self.uni = self.rng.random(256).tolist()
             self.uni_i = 0
         self.uni_i += 1
-        return self.uni[self.uni_i - 1]
-
-    def _external(self, ev_index: int, now: float, events_log: list) -> tuple[int, int]:
-        """``external`` of engine.simulate on the kernel arrays; returns the kernel action."""
-        s, sc = self.s, self.s.scenario
-        ri = self.robots[0]
-        ev = sc.events[ev_index]
-        names = sc.circuit_names
-        if ev.kind == "set_value":
-            k = sc.circuit_index(ev.circuit)
-            s.values[k] = self.ctl[4][k] = float(ev.value)
-            events_log.append((now, ev.kind, -1, value_detail(ev)))
-            return ACT_NONE, -1
-        if ev.kind == "remove_robot":
-            if ev.robot is not None:
-                r = s.by_name.get(ev.robot, -1)
-                if r >= 0 and not ri[r, R_ALIVE]:
-                    r = -1
-                detail = named_removal_detail(ev, present=r >= 0)
-                if r < 0:
-                    events_log.append((now, ev.kind, -1, detail))
-                    return ACT_NONE, -1
-            else:
-                k = sc.circuit_index(ev.circuit)
-                alive = [i for i in range(len(s.robots["name"])) if ri[i, R_ALIVE]]
-                cands, rule = breakdown_candidates(
-                    alive, k, lambda i: dedicated_circuit(s.lrn, i, self.n_circ), lambda i: int(ri[i, R_LAST]) >> 1)
-                detail = circuit_removal_detail(ev, rule)
-                if not cands:
-                    pend, pend_n = self.ctl[5], self.ctl[6]
-                    pend[k, pend_n[k]] = now
-                    pend_n[k] += 1
-                    events_log.append((now, ev.kind, -1, detail))
-                    return ACT_NONE, -1
-                r = cands[min(int(self._uniform() * len(cands)), len(cands) - 1)]
-            s.lrn.remove_robot(r)
-            events_log.append((now, ev.kind, r, detail))
-            return ACT_REMOVE, r
-        rid = s.next_id  # add_robot
-        s.next_id += 1
-        name = new_robot_name(ev.name, rid, s.by_name)
-        k = sc.circuit_index(ev.circuit) if ev.circuit else 0
-        s.new_robot(rid, name, float(ev.speed), ev.group, now, k)
-        self._load_robots()
-        s.lrn.add_robot(rid)
-        self._load_learners([rid])
-        events_log.append((now, ev.kind, rid, added_detail(name, float(ev.speed), names[k])))
-        return ACT_DECIDE, rid
+        return min(int(self.uni[self.uni_i - 1] * n), n - 1)
 
     def columns(self) -> dict[str, Any]:
         """The kernel's logs and final robot state, as trial._build_log takes them."""
         cnt = self.ctl[0]
         ri, rf, _ = self.robots
-        n = len(self.s.robots["name"])
+        n = len(self.core.name)
         vf, vi, tf, ti, sf, si = self.logs
         nv, nt, ns = cnt[C_VISITS], cnt[C_TRAV], cnt[C_SNAP]
         return {
@@ -909,52 +881,8 @@ class _Trial:
                            "value": tf[:nt, 4]},
             "snapshots": {"time_s": sf[:ns, 0], "robot": si[:ns, 0], "state": si[:ns, 1],
                           "action": si[:ns, 2], "q": sf[:ns, 1]},
-            "removed": rf[:n, R_REMOVED].tolist(),
-            "alive": [bool(a) for a in ri[:n, R_ALIVE]],
             "state": ri[:n, R_STATE].tolist(),
             "last": ri[:n, R_LAST].tolist(),
             "circ": ri[:n, R_CIRC].tolist(),
             "tstart": rf[:n, R_TSTART].tolist(),
         }
-
-
-def run_compiled(setup: TrialSetup) -> TrialLog:
-    """Run the event loop of a prepared trial in the kernel and build its log.
-
-    Parameters
-    ----------
-    setup
-        Built by ``engine.simulate`` after creating the robots and the learner (any
-        learner: see the module docstring for which decisions the kernel takes).
-
-    Returns
-    -------
-    TrialLog
-        Bit-identical whichever side decides, for the same trial.
-
-    Examples
-    --------
-    >>> from tavc_sched.simulation.engine import simulate
-    >>> from tavc_sched.simulation.scenario import Scenario
-    >>> sc = Scenario.from_mapping({
-    ...     "circuits": [{"name": "a", "value": 1.0, "source": [1, 1], "sink": [6, 1]},
-    ...                  {"name": "b", "value": 2.0, "source": [1, 6], "sink": [6, 6]}],
-    ...     "robots": {"count": 3, "speed": 0.25}, "queueing": {"congestion": 0.2}})
-    >>> fast, slow = simulate(sc, 4, hours=2.0), simulate(sc, 4, hours=2.0, fast=False)
-    >>> fast.traversals.equals(slow.traversals) and fast.q_snapshots.equals(slow.q_snapshots)
-    True
-    """
-    trial = _Trial(setup)
-    events_log: list[tuple[float, str, int, str]] = []
-    trial.run(events_log)
-    cols = trial.columns()
-    r = setup.robots
-    return _build_log(
-        scenario=setup.scenario, spec=setup.spec, seed=setup.seed, horizon=setup.horizon,
-        lrn=setup.lrn, values=setup.values,
-        robots=(r["name"], r["speed"], r["group"], r["added"], cols["removed"], r["start"]),
-        alive=cols["alive"], state=cols["state"], last=cols["last"], circ=cols["circ"],
-        tstart=cols["tstart"], visits=cols["visits"], traversals=cols["traversals"],
-        snapshots=cols["snapshots"], events=events_log, next_id=setup.next_id,
-    )
-

@@ -72,3 +72,58 @@ def test_a_broken_learner_fails_the_promise_it_breaks(cls, check):
     register_learner(name, cls)
     with pytest.raises(ContractError, match=f"^{check}:"):
         check_learner(LearnerSpec(kind=name))
+
+
+# ---- steppers: the motion and service of a backend, behind the shared trial core ------------
+from tavc_sched.simulation import contracts  # noqa: E402
+from tavc_sched.simulation.backends import BACKENDS, get_stepper  # noqa: E402
+from tavc_sched.simulation.contracts import check_stepper  # noqa: E402
+from tavc_sched.simulation.core import SNAPSHOT, Stop  # noqa: E402
+from tavc_sched.simulation.engine_kernel import QueueingStepper  # noqa: E402
+from tavc_sched.simulation.spatial.backend import SpatialStepper  # noqa: E402
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+def test_every_registered_stepper_keeps_the_contract(backend):
+    check_stepper(get_stepper(backend))
+
+
+class _DeafToValues(QueueingStepper):
+    def set_value(self, circuit, value):
+        pass  # the kernel keeps paying the old value
+
+
+class _Immortal(SpatialStepper):
+    def remove(self, robot):
+        pass  # the robot stays in the arena and goes on visiting
+
+
+class _ForgetsHeld(SpatialStepper):
+    def hold_breakdown(self, circuit, now):
+        pass  # the breakdown that found nobody is lost
+
+
+class _Endless(QueueingStepper):
+    def advance(self, until):
+        return Stop(SNAPSHOT, 0.0)  # never DONE
+
+
+class _Deaf(SpatialStepper):
+    def dispatch(self, robot, circuit):
+        super().dispatch(robot, 0)  # goes to circuit a whatever it was told
+
+
+@pytest.mark.parametrize(("cls", "check"), [
+    (_DeafToValues, "events"), (_Immortal, "events"), (_ForgetsHeld, "breakdown"),
+    (_Endless, "run")])
+def test_a_broken_stepper_fails_the_promise_it_breaks(cls, check, monkeypatch):
+    monkeypatch.setattr(contracts, "_MAX_STOPS", 2000)  # an endless stepper ends the check soon
+    with pytest.raises(ContractError, match=f"^{check}:"):
+        check_stepper(cls)
+
+
+def test_a_stepper_that_ignores_the_decision_is_caught():
+    # The calibration's decide hook sends every robot to b after 0.3 h; a stepper that
+    # sends them to a instead never serves the breakdown held on b.
+    with pytest.raises(ContractError, match="^breakdown:"):
+        check_stepper(_Deaf)

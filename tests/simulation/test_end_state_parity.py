@@ -90,7 +90,7 @@ def test_a_named_removal_draws_no_random_number(scenario):
     trial = SpatialTrial(scenario, 5, hours=0.1, start=END_STATE)
     trial.run_until(trial.horizon_step)
     fresh = np.random.Generator(np.random.PCG64(trial_streams(5)[0].spawn(3)[2]))
-    assert trial._event_rng.bit_generator.state == fresh.bit_generator.state
+    assert trial.stepper._event_rng.bit_generator.state == fresh.bit_generator.state
 
 
 @pytest.mark.parametrize(("change", "key"), [

@@ -106,7 +106,7 @@ def dedicated_scenario(scenario: Scenario, counts: Sequence[int], *,
 
 def _stay(trial: SpatialTrial, robot: int, state: int) -> int:
     # Dedicated robots: each keeps the circuit whose sink it started at.
-    return int(trial.rows[robot]["start_circuit"])
+    return trial.start_circuit(robot)
 
 
 def measure_dedicated(scenario: Scenario, counts: Sequence[int], *, hours: float,

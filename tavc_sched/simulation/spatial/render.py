@@ -67,7 +67,7 @@ def record(scenario: Scenario, *, seconds: float = 120.0, every: float = 0.5,
     seed = scenario.seed if rng is None else rng
     trial = SpatialTrial(scenario, seed, hours=seconds / 3600.0)
     stride = max(1, int(round(every / trial.dt)))
-    n = len(trial.rows)
+    n = trial.n_robots
     times, poses, active, circuit = [], [], [], []
     while True:
         times.append(trial.step * trial.dt)
