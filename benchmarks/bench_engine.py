@@ -43,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "simulati
 from reference_engine import reference_simulate  # noqa: E402
 from simpy_circuits import simpy_cycle_rate, simpy_trial  # noqa: E402
 
-from tavc_sched.simulation.engine import simulate  # noqa: E402
+from tavc_sched.simulation.backends.queueing.engine import simulate  # noqa: E402
 from tavc_sched.simulation.scenario import load_scenario  # noqa: E402
 from tavc_sched.sweeps.summary import t_interval  # noqa: E402
 

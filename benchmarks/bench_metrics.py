@@ -3,7 +3,7 @@
 Runs the base experiment once in memory (20 learning trials of 10 h, their 20 frozen
 twins, 20 random trials), then times each per-run metric of ``analyse`` on its three runs
 with the metrics module of this tree and with that of a baseline revision (read with
-``git show REV:tavc_sched/simulation/metrics.py``; default ``f317f2f``, the last commit
+``git show REV:tavc_sched/simulation/analysis/metrics.py``; default ``f317f2f``, the last commit
 before the metrics were vectorised), checks that both give identical frames, and times
 ``analyse`` itself: the first call and a second call on the same logs (the per-run memo
 that ``tavc reproduce`` hits when base runs come back in the vacancy experiments).
@@ -31,7 +31,7 @@ FUNCTIONS = ("state_time_distribution", "traversal_time_summary", "eq9_check", "
 
 
 def _baseline_module(rev: str):
-    source = subprocess.run(["git", "show", f"{rev}:tavc_sched/simulation/metrics.py"],
+    source = subprocess.run(["git", "show", f"{rev}:tavc_sched/simulation/analysis/metrics.py"],
                             cwd=ROOT, capture_output=True, text=True, check=True).stdout
     path = Path(tempfile.mkdtemp()) / "baseline_metrics.py"
     path.write_text(source, encoding="utf-8")
@@ -67,7 +67,8 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=3, help="best of N timings")
     args = parser.parse_args()
 
-    from tavc_sched.simulation import experiments, metrics
+    from tavc_sched.simulation.analysis import metrics
+    from tavc_sched.simulation.experiments import running as experiments
 
     old = _baseline_module(args.baseline)
     result = experiments.run_experiment("base", jobs=1, progress=False)

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from tavc_sched.simulation.mva import ClosedNetwork, Station, lattice_size, mva
+from tavc_sched.simulation.theory.mva import ClosedNetwork, Station, lattice_size, mva
 
 
 def _timed(fn, repeat: int = 3) -> tuple[float, object]:

@@ -40,7 +40,7 @@ BEFORE = {
 
 
 def _reference(jobs: int | None) -> float:
-    from tavc_sched.simulation.experiments import run_experiment
+    from tavc_sched.simulation.experiments.running import run_experiment
 
     start = time.perf_counter()
     run_experiment("base", jobs=jobs, progress=False)

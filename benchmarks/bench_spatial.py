@@ -38,10 +38,9 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from tavc_sched.simulation.scenario import Scenario, load_scenario
-from tavc_sched.simulation.spatial import kernel
-from tavc_sched.simulation.spatial.backend import run_trials
-from tavc_sched.simulation.spatial.behaviours import (
+from tavc_sched.simulation.backends.spatial import kernel
+from tavc_sched.simulation.backends.spatial.backend import run_trials
+from tavc_sched.simulation.backends.spatial.behaviours import (
     beam_angle,
     beam_directions,
     free_ahead,
@@ -49,7 +48,7 @@ from tavc_sched.simulation.spatial.behaviours import (
     wall_follow_heading,
     wrap,
 )
-from tavc_sched.simulation.spatial.kernel import (
+from tavc_sched.simulation.backends.spatial.kernel import (
     BUFFER_FULL,
     DECISION,
     I_ACTIVE,
@@ -75,7 +74,7 @@ from tavc_sched.simulation.spatial.kernel import (
     normal,
     uniform,
 )
-from tavc_sched.simulation.spatial.params import (
+from tavc_sched.simulation.backends.spatial.params import (
     P_AVOID_COMMIT,
     P_AVOID_LOOKAHEAD,
     P_AVOID_MARGIN,
@@ -98,13 +97,14 @@ from tavc_sched.simulation.spatial.params import (
     P_TURN_RATE,
     SpatialParams,
 )
-from tavc_sched.simulation.spatial.sensing import (
+from tavc_sched.simulation.backends.spatial.sensing import (
     build_grid,
     cast,
     gather,
     line_of_sight,
     overlaps,
 )
+from tavc_sched.simulation.scenario import Scenario, load_scenario
 
 DEFAULT = Path(__file__).resolve().parents[1] / "models" / "scenarios" / "base.toml"
 TARGET_S = 60.0

@@ -20,9 +20,9 @@ import time
 from pathlib import Path
 
 from tavc_sched.model import model_path
-from tavc_sched.simulation.engine import simulate
-from tavc_sched.simulation.log import _TABLES, TrialLog
+from tavc_sched.simulation.backends.queueing.engine import simulate
 from tavc_sched.simulation.scenario import load_scenario
+from tavc_sched.simulation.trial.log import _TABLES, TrialLog
 
 
 def _save_parquet(log: TrialLog, d: Path) -> None:

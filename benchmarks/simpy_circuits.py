@@ -1,6 +1,6 @@
 """A SimPy model of the queueing circuit network: the reference for ``bench_engine.py``.
 
-Same network and semantics as :mod:`tavc_sched.simulation.engine` (see
+Same network and semantics as :mod:`tavc_sched.simulation.backends.queueing.engine` (see
 ``queueing_model.py``), written the way SimPy is meant to be used, so that its cost is
 SimPy's and not ours:
 

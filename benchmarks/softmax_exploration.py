@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tavc_sched.simulation.engine import run_trials
+from tavc_sched.simulation.backends.queueing.engine import run_trials
 from tavc_sched.simulation.learners import softmax_probabilities
 from tavc_sched.simulation.scenario import load_scenario
 

@@ -12,8 +12,8 @@ import numpy as np
 
 from tavc_sched.games import predict_vacancy, slot_report, slot_values
 from tavc_sched.model import model_path
-from tavc_sched.simulation.queueing_model import completion_frequencies
 from tavc_sched.simulation.scenario import load_scenario
+from tavc_sched.simulation.theory.queueing_model import completion_frequencies
 
 scenario = load_scenario(model_path("scenarios/paper_base.toml"))
 w = [c.value for c in scenario.circuits]  # 2200 (high), 2000 (low)

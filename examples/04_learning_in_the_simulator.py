@@ -7,14 +7,14 @@
 
 # %%
 from tavc_sched.model import model_path
-from tavc_sched.simulation.backends import get_backend
-from tavc_sched.simulation.metrics import (
+from tavc_sched.simulation.analysis.metrics import (
     binomial_baseline,
     performance,
     state_time_distribution,
     summarize_state_time,
 )
-from tavc_sched.simulation.runner import trial_seeds
+from tavc_sched.simulation.backends import get_backend
+from tavc_sched.simulation.batch.runner import trial_seeds
 from tavc_sched.simulation.scenario import load_scenario
 
 scenario = load_scenario(model_path("scenarios/paper_base.toml"))

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from paper_checks._framework import CheckResult, Claim, Context, models_fingerprint
-from tavc_sched.simulation.metrics import total_variation
+from tavc_sched.simulation.analysis.metrics import total_variation
 
 #: ``--quick``: trials per run and hours per trial (convergence scales in proportion).
 QUICK_TRIALS = 5
@@ -54,12 +54,12 @@ def trials_dir(ctx: Context, backend: str, *, cross: bool = False) -> Path:
 
 
 def experiment(ctx: Context, name: str, parameters: str = "paper", seed: int | None = None):
-    """The :class:`~tavc_sched.simulation.experiments.ExperimentResult` of ``name``.
+    """The :class:`~tavc_sched.simulation.experiments.running.ExperimentResult` of ``name``.
 
-    ``parameters`` and ``seed`` as in :func:`~tavc_sched.simulation.experiments.run_experiment`;
+    ``parameters`` and ``seed`` as in :func:`~tavc_sched.simulation.experiments.running.run_experiment`;
     ``seed=None`` uses the scenarios' own seeds, offset by the reproduce run's ``--seed``.
     """
-    from tavc_sched.simulation.experiments import run_experiment
+    from tavc_sched.simulation.experiments.running import run_experiment
 
     cache = ctx.shared("experiment-cache", dict)
     if seed is None:
@@ -89,7 +89,7 @@ def _horizon_ratio(parameters: str, name: str) -> float:
     >>> _horizon_ratio("paper", "base")
     1.0
     """
-    from tavc_sched.simulation.experiments import (
+    from tavc_sched.simulation.experiments.running import (
         EXPERIMENTS,
         _load,
         parameter_overrides,
@@ -117,7 +117,7 @@ def parameter_sets(ctx: Context, extra_seeds: Sequence[int] = (),
     earlier one does (the same overrides and horizon) is left out: its runs would be the
     same (see :func:`same_sets`).
     """
-    from tavc_sched.simulation.experiments import PARAMETERS_DIR
+    from tavc_sched.simulation.experiments.running import PARAMETERS_DIR
     from tavc_sched.simulation.scenario import read_toml
 
     out = [("paper", "paper", None)]
@@ -145,7 +145,7 @@ def same_sets(a: str, b: str, selection: str) -> bool:
     >>> same_sets("paper", "paper", "epsilon")
     True
     """
-    from tavc_sched.simulation.experiments import parameter_overrides
+    from tavc_sched.simulation.experiments.running import parameter_overrides
 
     pa, pb = parameter_overrides(a), parameter_overrides(b)
     return (pa[selection] == pb[selection]
@@ -158,7 +158,7 @@ def recorded_validation(source: str, experiment_name: str) -> list[Claim]:
     ``python -m paper_checks.horizon --validate --write FILE`` ran them; the rows say so.
     One row per learner claim: on how many seed sets it holds, and which fail.
     """
-    from tavc_sched.simulation.experiments import PARAMETERS_DIR
+    from tavc_sched.simulation.experiments.running import PARAMETERS_DIR
     from tavc_sched.simulation.scenario import read_toml
 
     path = PARAMETERS_DIR / "paper-horizon.toml"
@@ -197,8 +197,8 @@ def curve_horizons(ctx: Context, name: str) -> tuple[float, ...]:
     if ctx.quick:
         h = QUICK_HOURS[name]
         return (h, 2 * h, 4 * h)
-    from tavc_sched.simulation.curves import DEFAULT_HORIZONS
-    from tavc_sched.simulation.experiments import (
+    from tavc_sched.simulation.experiments.curves import DEFAULT_HORIZONS
+    from tavc_sched.simulation.experiments.running import (
         EXPERIMENTS,
         _load,
         parameter_overrides,
@@ -222,7 +222,7 @@ def curve(ctx: Context, name: str):
     Shared through the context (the curves of Tables 2 and 3 have runs in common) and
     stored under ``DIR/trials/<backend>/<mode>/curves/<name>`` (resumable).
     """
-    from tavc_sched.simulation.curves import learning_curve
+    from tavc_sched.simulation.experiments.curves import learning_curve
 
     cache = ctx.shared("experiment-cache", dict)
 
@@ -260,7 +260,7 @@ def curve_claims(source: str, c) -> list[Claim]:
 
 def learning_note() -> str:
     """The criterion every claim about the learners is judged by (stated before the numbers)."""
-    from tavc_sched.simulation.experiments import LEARNING_CRITERION
+    from tavc_sched.simulation.experiments.running import LEARNING_CRITERION
 
     return ("Criterion for claims about the learners: the paper's criterion " + LEARNING_CRITERION
             + ". The frozen twin runs the same scenario with the same seeds and learning rate "
@@ -312,7 +312,7 @@ def experiment_claims(source: str, result, *, skip: Set[str] = frozenset(),
 def frozen_table(result, run: str) -> pd.DataFrame:
     """Per state: the learning run beside its frozen twin, and the one-sided paired p of
     each direction (``p_learning_greater``: more time in the state with learning)."""
-    from tavc_sched.simulation.experiments import TWIN_STATE_TESTS, frozen_name
+    from tavc_sched.simulation.experiments.running import TWIN_STATE_TESTS, frozen_name
 
     twin = frozen_name(run)
     learn = result.run_table(run).set_index("state")
@@ -392,7 +392,7 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
         tables["base_end_structure"] = c.structure
     tables["convergence_fixed_vs_measured"] = c.convergence
     claims += curve_claims(source, c)
-    from tavc_sched.simulation.experiments import EXPERIMENTS, _load
+    from tavc_sched.simulation.experiments.running import EXPERIMENTS, _load
 
     spec = EXPERIMENTS[experiment_name]
     selection = _load(spec, spec.main, {}).learner.selection

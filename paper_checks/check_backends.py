@@ -17,7 +17,7 @@ from paper_checks._framework import CheckResult, Claim, Context, timed, verdict
 from paper_checks.check_predictions import pbr_distribution
 from tavc_sched.games import slot_report
 from tavc_sched.model import model_path
-from tavc_sched.simulation.metrics import (
+from tavc_sched.simulation.analysis.metrics import (
     measured_completion_frequencies,
     modal_state,
     total_variation,
@@ -34,7 +34,7 @@ OTHER_RUN = {True: (2, 2.0), False: (6, 10.0)}
 def _base(ctx: Context, backend: str):
     if backend == ctx.backend:
         return experiment(ctx, "base")
-    from tavc_sched.simulation.experiments import run_experiment
+    from tavc_sched.simulation.experiments.running import run_experiment
 
     trials, hours = OTHER_RUN[ctx.quick]
     out = trials_dir(ctx, backend, cross=True)

@@ -7,7 +7,7 @@ import pandas as pd
 from paper_checks import paper_data as P
 from paper_checks._experiments import experiment, quick_note
 from paper_checks._framework import CheckResult, Claim, Context, timed, verdict
-from tavc_sched.simulation.metrics import total_variation
+from tavc_sched.simulation.analysis.metrics import total_variation
 
 NAME = "baselines"
 TITLE = "Eqs. 12-13: random allocation is binomial; Eq. 9 measured"

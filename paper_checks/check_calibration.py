@@ -8,12 +8,12 @@ import pandas as pd
 from paper_checks import paper_data as P
 from paper_checks._framework import CheckResult, Claim, Context, timed, verdict
 from tavc_sched.model import model_path
-from tavc_sched.simulation.queueing_model import (
+from tavc_sched.simulation.scenario import load_scenario
+from tavc_sched.simulation.theory.queueing_model import (
     check_eq10_eq11,
     completion_frequencies,
     traversal_times,
 )
-from tavc_sched.simulation.scenario import load_scenario
 
 NAME = "calibration"
 TITLE = "Calibration: ~3000 traversals in 10 h and Eqs. 10-11 (MVA of the paper scenario)"

@@ -32,7 +32,7 @@ from paper_checks._experiments import (
     trials_dir,
 )
 from paper_checks._framework import CheckResult, Claim, Context, timed
-from tavc_sched.simulation import policies
+from tavc_sched.simulation.analysis import policies
 
 NAME = "learning"
 TITLE = "§4.4-4.5: what the learners learn -- policies, update counts, the lock-in mechanism"
@@ -150,8 +150,8 @@ def utility_correlation(ctx: Context, gamma: float) -> dict[str, float]:
     """
     from scipy import stats as sps
 
-    from tavc_sched.simulation.experiments import SCENARIO_DIR, run_seed
-    from tavc_sched.simulation.runner import run_trials
+    from tavc_sched.simulation.batch.runner import run_trials
+    from tavc_sched.simulation.experiments.running import SCENARIO_DIR, run_seed
     from tavc_sched.simulation.scenario import load_scenario
 
     sc = load_scenario(SCENARIO_DIR / "heterogeneous.toml").with_overrides(

@@ -22,13 +22,13 @@ from tavc_sched.games import (
 )
 from tavc_sched.games.slots import average_rewards
 from tavc_sched.model import model_path
-from tavc_sched.simulation.metrics import (
+from tavc_sched.simulation.analysis.metrics import (
     measured_completion_frequencies,
     modal_state,
     total_variation,
 )
-from tavc_sched.simulation.queueing_model import completion_frequencies
 from tavc_sched.simulation.scenario import load_scenario
+from tavc_sched.simulation.theory.queueing_model import completion_frequencies
 
 NAME = "predictions"
 TITLE = "Slot-value model and game predictions vs the learners (base, vacancy, no vacancy)"

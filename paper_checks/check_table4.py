@@ -22,7 +22,7 @@ SETS = ("working",)
 def run(ctx: Context) -> CheckResult:
     """3:0 above random and above its frozen twin; performance; Q-tables (§6.2); the largest
     relative increase (info), on the paper's parameters and the working set's softmax scale."""
-    from tavc_sched.simulation.experiments import largest_relative_increase
+    from tavc_sched.simulation.experiments.running import largest_relative_increase
 
     result = table_check(
         ctx, name=NAME, title=TITLE, experiment_name="heterogeneous", source="Table 4",

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from tavc_sched.cli import _args
-from tavc_sched.simulation._interrupt import interruptible
+from tavc_sched.simulation.batch._interrupt import interruptible
 
 #: The report's names of the checks (``--only`` takes these); kept here so that the parser
 #: does not import the checks.

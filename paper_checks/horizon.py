@@ -9,7 +9,7 @@ controls) is H hours long, as ``tavc experiment NAME --hours H`` runs it.
 Rule (:data:`RULE`), applied on the calibration seed set only (the scenarios' own seeds
 and the further validation sets are never used here): for each candidate horizon, run
 the experiments of Tables 1-3 (``base``, ``vacancy``, ``no-vacancy``) as a learning curve
-(:func:`tavc_sched.simulation.curves.learning_curve`). At each candidate, the *learner
+(:func:`tavc_sched.simulation.experiments.curves.learning_curve`). At each candidate, the *learner
 claims* of the three experiments must all hold once their tests are corrected together
 (:func:`holds_corrected`: Holm, family-wise 10 %, over every criterion and every learning
 effect behind them: 18 tests). H is the shortest candidate from which that is true at
@@ -105,7 +105,7 @@ def holds_corrected(claims: pd.DataFrame, alpha: float = 0.10) -> bool:
     >>> holds_corrected(c.assign(p=[0.01, 0.2]))
     False
     """
-    from tavc_sched.simulation.stats import holm
+    from tavc_sched.simulation.analysis.stats import holm
 
     tests: dict[tuple, float] = {}
     for row in claims.itertuples(index=False):
@@ -136,7 +136,7 @@ def horizon_from(curves: Sequence[Any]) -> tuple[float | None, pd.DataFrame]:
     >>> h, table["holds_corrected"].tolist()
     (50.0, [False, True])
     """
-    from tavc_sched.simulation.curves import onsets
+    from tavc_sched.simulation.experiments.curves import onsets
 
     frames = [learner_claims(curve.claims).assign(experiment=curve.experiment)
               for curve in curves]
@@ -156,7 +156,7 @@ def horizon_from(curves: Sequence[Any]) -> tuple[float | None, pd.DataFrame]:
 
 def claim_onsets(curves: Sequence[Any]) -> pd.DataFrame:
     """Per experiment and learner claim, its onset (one test at a time, for the report)."""
-    from tavc_sched.simulation.curves import onsets
+    from tavc_sched.simulation.experiments.curves import onsets
 
     rows = [onsets(learner_claims(c.claims)).assign(experiment=c.experiment) for c in curves]
     return pd.concat(rows, ignore_index=True)[["experiment", "claim", "onset_h", "holds_at_h"]]
@@ -165,7 +165,7 @@ def claim_onsets(curves: Sequence[Any]) -> pd.DataFrame:
 def choose(*, out: str | Path | None = None, jobs: int | None = None, progress: bool = True,
            seed: int = CALIBRATION_SEED) -> dict[str, Any]:
     """Run the calibration curves and apply the rule (epsilon-greedy and softmax)."""
-    from tavc_sched.simulation.curves import learning_curve
+    from tavc_sched.simulation.experiments.curves import learning_curve
 
     base = None if out is None else Path(out)
     cache: dict = {}
@@ -200,7 +200,7 @@ def validate(*, parameters: str = "paper-horizon", seeds: Sequence[int | None] =
     recorded in the parameter file by ``--validate --write`` and shown in the report
     as recorded (``tavc reproduce --seed N`` reruns everything on set N).
     """
-    from tavc_sched.simulation.experiments import run_experiments
+    from tavc_sched.simulation.experiments.running import run_experiments
 
     rows = []
     for seed in seeds:

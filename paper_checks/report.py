@@ -184,7 +184,7 @@ def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
     If the worker is lost (a check here stopped the shared pool, which ends it too), the
     checks it had not finished run here.
     """
-    from tavc_sched.simulation.runner import _jobs, shared_executor
+    from tavc_sched.simulation.batch.runner import _jobs, shared_executor
 
     results: dict[str, CheckResult] = {}
     for name in names:
@@ -269,8 +269,8 @@ class _Aside:
         """Stop the worker (interrupted or failed: its checks would run on for nobody)."""
         if not self.pending:
             return
-        from tavc_sched.simulation._interrupt import sigint_ignored
-        from tavc_sched.simulation.runner import _abandon
+        from tavc_sched.simulation.batch._interrupt import sigint_ignored
+        from tavc_sched.simulation.batch.runner import _abandon
 
         self.pending = False
         with sigint_ignored():  # a second Ctrl-C must not cut the clean-up short
@@ -281,11 +281,11 @@ class _Aside:
 
 def _result(future: Any) -> Any:
     """The future's result, waited for in short steps that a Ctrl-C may end between
-    (:func:`~tavc_sched.simulation._interrupt.sigint_deferred`)."""
+    (:func:`~tavc_sched.simulation.batch._interrupt.sigint_deferred`)."""
     from concurrent.futures import wait
 
-    from tavc_sched.simulation._interrupt import sigint_deferred
-    from tavc_sched.simulation.runner import _POLL_S
+    from tavc_sched.simulation.batch._interrupt import sigint_deferred
+    from tavc_sched.simulation.batch.runner import _POLL_S
 
     with sigint_deferred() as ctrl_c:
         while not future.done():
@@ -452,7 +452,7 @@ def _judged(claims: Any) -> list[Claim]:
 def _horizon_text() -> str:
     """``paper-horizon (H = 50 h)``, read from the parameter file."""
     try:
-        from tavc_sched.simulation.experiments import parameter_overrides
+        from tavc_sched.simulation.experiments.running import parameter_overrides
 
         h = parameter_overrides("paper-horizon")["horizon"].get("epsilon")
     except Exception:  # no file: the set is not reported anyway
@@ -472,7 +472,7 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
     data_dir = ctx.out / "data"
     data_dir.mkdir(parents=True, exist_ok=True)
     counts = tally(results)
-    from tavc_sched.simulation.stats import PAIRED_TEST
+    from tavc_sched.simulation.analysis.stats import PAIRED_TEST
 
     summary = summary_frame(results)
     summary.to_csv(data_dir / "summary.csv", index=False)

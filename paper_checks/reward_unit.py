@@ -27,7 +27,7 @@ HORIZONS = (10.0, 20.0, 30.0, 50.0, 100.0)
 def curves(scales: Sequence[float] = SCALES, *, experiment: str = "vacancy",
            jobs: int | None = None, progress: bool = True) -> dict[float, object]:
     """The learning curve of ``experiment`` at every reward scale."""
-    from tavc_sched.simulation.curves import learning_curve
+    from tavc_sched.simulation.experiments.curves import learning_curve
 
     cache: dict = {}
     return {s: learning_curve(experiment, horizons=HORIZONS, jobs=jobs, progress=progress,

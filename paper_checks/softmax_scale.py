@@ -113,7 +113,7 @@ def score(m: dict[str, float]) -> float:
 def choose(*, jobs: int | None = None, progress: bool = True,
            candidates: Sequence[float] = CANDIDATES, seed: int = CALIBRATION_SEED) -> pd.DataFrame:
     """Run the heterogeneous experiment at every candidate on the calibration seeds."""
-    from tavc_sched.simulation.experiments import run_experiment
+    from tavc_sched.simulation.experiments.running import run_experiment
 
     rows = []
     for k in candidates:

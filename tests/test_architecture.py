@@ -57,7 +57,7 @@ def import_graph() -> nx.DiGraph:
 def test_the_graph_sees_imports_inside_functions():
     # The check is only worth something if it sees the hidden kind.
     graph = import_graph()
-    assert graph.has_edge("tavc_sched.simulation.engine", "tavc_sched.simulation.engine_kernel")
+    assert graph.has_edge("tavc_sched.simulation.backends.queueing.engine", "tavc_sched.simulation.backends.queueing.kernel")
     assert graph.has_edge("tavc_sched.model.io", "tavc_sched.model.problem")
 
 
@@ -187,3 +187,48 @@ def test_each_part_imports_only_the_parts_below_it():
     base = sorted((a, b) for a, b in import_graph().edges()
                   if _part(a) in BASE - {"tavc_sched"} and _part(b) in LAYERS)
     assert base == [], f"base modules importing a part: {base}"
+
+
+#: The layers inside ``simulation`` (docs/architecture.md), lowest first: each imports
+#: only the ones before it. ``theory`` (MVA, the queueing model) stands on the input
+#: limits alone; the trial core on the learners; the backends on the trial core; runs of
+#: many trials on the backends; experiments on all of them.
+SIMULATION_LAYERS = ("_aliases", "_validate", "limits", "theory", "learners", "scenario",
+                     "trial", "backends", "batch", "analysis", "experiments", "contracts",
+                     "play", "__init__")
+
+
+def _simulation_group(module: str) -> str | None:
+    parts = module.split(".")
+    if parts[:2] != ["tavc_sched", "simulation"]:
+        return None
+    return parts[2] if len(parts) > 2 else "__init__"
+
+
+def _upward(edges) -> list[tuple[str, str]]:
+    rank = {g: i for i, g in enumerate(SIMULATION_LAYERS)}
+    return sorted((a, b) for a, b in edges
+                  if _simulation_group(a) and _simulation_group(b)
+                  and rank[_simulation_group(b)] > rank[_simulation_group(a)])
+
+
+def test_the_layer_scan_sees_an_upward_import():
+    assert _upward([("tavc_sched.simulation.theory.mva", "tavc_sched.simulation.trial.core"),
+                    ("tavc_sched.simulation.trial.core", "tavc_sched.simulation.learners")]) == [
+        ("tavc_sched.simulation.theory.mva", "tavc_sched.simulation.trial.core")]
+
+
+def test_simulation_layers_import_downwards():
+    graph = import_graph()
+    groups = {_simulation_group(m) for m in graph if _simulation_group(m)}
+    assert groups <= set(SIMULATION_LAYERS), f"unplaced: {groups - set(SIMULATION_LAYERS)}"
+    wrong = _upward(graph.edges())
+    assert wrong == [], "upward imports in simulation: " + "; ".join(f"{a} -> {b}" for a, b in wrong)
+
+
+def test_theory_imports_no_simulation():
+    # MVA and the queueing model are closed forms: only the input limits and validation.
+    edges = [(a, b) for a, b in import_graph().edges()
+             if _simulation_group(a) == "theory"
+             and _simulation_group(b) not in (None, "theory", "limits", "_validate")]
+    assert edges == []

@@ -279,7 +279,7 @@ def test_nash_idle_with_cost_payoffs_names_the_options(capsys):
     (["mva", SCENARIO, "-n", "100000"], "at most 10,000 robots per circuit"),
 ])
 def test_mva_refuses_too_large_or_inconsistent_populations(argv, words, capsys, monkeypatch):
-    from tavc_sched.simulation import mva as mva_module
+    from tavc_sched.simulation.theory import mva as mva_module
 
     def never(*args, **kwargs):
         raise AssertionError("the exact recursion started")

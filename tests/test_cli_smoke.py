@@ -24,7 +24,7 @@ import pytest
 from tavc_sched.cli import main
 from tavc_sched.model import load_problem
 from tavc_sched.model.kinds import file_kind
-from tavc_sched.simulation.experiments import experiment_names
+from tavc_sched.simulation.experiments.running import experiment_names
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 FILES = sorted(MODELS.rglob("*.toml"))

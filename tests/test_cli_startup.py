@@ -66,7 +66,7 @@ def test_spelled_out_choices_match_the_libraries():
     # backend names come from the library's registry itself, which the parser-building
     # tests above keep light.)
     from tavc_sched.cli.mva import METHODS as CLI_METHODS
-    from tavc_sched.simulation.mva import METHODS
+    from tavc_sched.simulation.theory.mva import METHODS
 
     assert CLI_METHODS == METHODS
 

@@ -162,7 +162,7 @@ def test_a_check_that_waits_for_the_worker_runs_after_it(tmp_path, monkeypatch):
         order.append(("here", name))
         return CheckResult(name, name, [])
 
-    monkeypatch.setattr("tavc_sched.simulation.runner.shared_executor", lambda jobs: Pool())
+    monkeypatch.setattr("tavc_sched.simulation.batch.runner.shared_executor", lambda jobs: Pool())
     monkeypatch.setattr(report, "_run_one", run_one)
     ctx = Context(out=tmp_path, jobs=2, quiet=True)
     names = ["check_table1", "check_table4", "check_baselines", "check_errata"]
@@ -178,7 +178,7 @@ def _fake_pool(monkeypatch, future):
             return future(names) if callable(future) else future
 
     pool = Pool()
-    monkeypatch.setattr("tavc_sched.simulation.runner.shared_executor", lambda jobs: pool)
+    monkeypatch.setattr("tavc_sched.simulation.batch.runner.shared_executor", lambda jobs: pool)
     return pool
 
 
@@ -223,7 +223,7 @@ def test_a_ctrl_c_while_the_worker_is_handed_its_checks_stops_the_pool(tmp_path,
 
     pool = _fake_pool(monkeypatch, interrupted)
     stopped = []
-    monkeypatch.setattr("tavc_sched.simulation.runner._abandon",
+    monkeypatch.setattr("tavc_sched.simulation.batch.runner._abandon",
                         lambda p, futures: stopped.append(p))
     ctx = Context(out=tmp_path, jobs=2, quiet=True)
     with pytest.raises(KeyboardInterrupt):

@@ -12,8 +12,8 @@ from tavc_sched.games.welfare import welfare_report
 from tavc_sched.model import load_problem, model_path
 from tavc_sched.scheduling.semantics import evaluate
 from tavc_sched.scheduling.solvers import solve
-from tavc_sched.simulation.experiments import run_experiment
-from tavc_sched.simulation.mva import load_network, mva
+from tavc_sched.simulation.experiments.running import run_experiment
+from tavc_sched.simulation.theory.mva import load_network, mva
 
 
 def _round_trips(d: dict) -> dict:

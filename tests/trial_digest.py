@@ -52,7 +52,7 @@ def log_digests(log: Any) -> dict[str, str]:
 
     Examples
     --------
-    >>> from tavc_sched.simulation.log import TrialLog
+    >>> from tavc_sched.simulation.trial.log import TrialLog
     >>> sorted(log_digests(TrialLog.empty())) == sorted(PARTS)
     True
     """

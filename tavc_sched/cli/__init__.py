@@ -216,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     2
     """
     command = "?"
-    from tavc_sched.simulation._interrupt import install_handler, stop_handling
+    from tavc_sched.simulation.batch._interrupt import install_handler, stop_handling
 
     previous = signal.getsignal(signal.SIGINT) if _main_thread() else None
     try:

@@ -470,8 +470,8 @@ def plain(text: str | None) -> str | None:
 
     Examples
     --------
-    >>> plain("The ``tavc`` command line; see :mod:`tavc_sched.simulation.spatial.calibrate`.")
-    'The tavc command line; see tavc_sched.simulation.spatial.calibrate.'
+    >>> plain("The ``tavc`` command line; see :mod:`tavc_sched.simulation.backends.spatial.calibrate`.")
+    'The tavc command line; see tavc_sched.simulation.backends.spatial.calibrate.'
     >>> plain(":func:`~tavc_sched.model.kinds.file_kind`")
     'file_kind'
     """

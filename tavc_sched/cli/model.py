@@ -66,7 +66,7 @@ def _scenario_summary(path: str) -> dict[str, Any]:
 
 
 def _network_summary(path: str) -> dict[str, Any]:
-    from tavc_sched.simulation.mva import load_network
+    from tavc_sched.simulation.theory.mva import load_network
 
     net = load_network(path)
     return {"name": net.name, "stations": [st.name for st in net.stations],
@@ -84,7 +84,7 @@ def _sweep_summary(path: str) -> dict[str, Any]:
 
 
 def _parameters_summary(path: str) -> dict[str, Any]:
-    from tavc_sched.simulation.experiments import load_parameter_set
+    from tavc_sched.simulation.experiments.running import load_parameter_set
 
     sets = load_parameter_set(path)
     text = "; ".join(f"[{rule}] " + (", ".join(f"{k} = {v}" for k, v in table.items()) or "none")
@@ -93,7 +93,7 @@ def _parameters_summary(path: str) -> dict[str, Any]:
 
 
 def _experiment_summary(path: str) -> dict[str, Any]:
-    from tavc_sched.simulation.experiment_spec import load_experiment
+    from tavc_sched.simulation.experiments.spec import load_experiment
 
     spec = load_experiment(path)
     return {"name": spec.name, "runs": list(spec.runs), "main": spec.main,

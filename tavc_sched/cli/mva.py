@@ -16,9 +16,9 @@ from typing import Any
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.cli import _args
-from tavc_sched.simulation._interrupt import NOTHING_WRITTEN, interruptible
+from tavc_sched.simulation.batch._interrupt import NOTHING_WRITTEN, interruptible
 
-#: ``--method`` choices (``tavc_sched.simulation.mva.METHODS``, spelled out so that the
+#: ``--method`` choices (``tavc_sched.simulation.theory.mva.METHODS``, spelled out so that the
 #: parser does not import pandas; tests/test_cli_startup.py checks they agree).
 METHODS = ("auto", "exact", "load-dependent", "schweitzer")
 
@@ -63,7 +63,7 @@ def _check_size(net: Any, pop: Any, method: str) -> None:
     """Refuse up front an exact recursion too long to finish: "auto" solves one class
     exactly at any size (multi-class "auto" switches to Schweitzer by itself, and "exact"
     refuses), so a single class of 10^9 customers would run for hours."""
-    from tavc_sched.simulation.mva import MAX_STATES, lattice_size
+    from tavc_sched.simulation.theory.mva import MAX_STATES, lattice_size
 
     counts = pop if isinstance(pop, list) else [pop]
     if not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in counts):
@@ -107,7 +107,7 @@ def _table(res: Any) -> str:
 
 
 def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
-    from tavc_sched.simulation.mva import load_network, mva
+    from tavc_sched.simulation.theory.mva import load_network, mva
 
     net = load_network(args.file)
     pop = args.population or data.get("network", {}).get("population")
@@ -151,8 +151,8 @@ def _run_network(args: argparse.Namespace, data: dict[str, Any]) -> int:
 
 
 def _run_scenario(args: argparse.Namespace) -> int:
-    from tavc_sched.simulation.queueing_model import as_layout, circuit_sweep
     from tavc_sched.simulation.scenario import load_scenario
+    from tavc_sched.simulation.theory.queueing_model import as_layout, circuit_sweep
 
     scenario = load_scenario(args.file)
     lay = as_layout(scenario)
@@ -199,7 +199,7 @@ def _run_scenario(args: argparse.Namespace) -> int:
 
 def _run_mixed(args: argparse.Namespace, scenario: Any, lay: Any) -> int:
     """Robots of several speeds: multi-class MVA for every mix, per circuit."""
-    from tavc_sched.simulation.queueing_model import mixed_traversal_table
+    from tavc_sched.simulation.theory.queueing_model import mixed_traversal_table
 
     if args.population:
         raise ModelError("robots differ in speed: mixes come from the scenario's robots; "

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from tavc_sched.cli import _args
-from tavc_sched.simulation._interrupt import interruptible, kept_message
+from tavc_sched.simulation.batch._interrupt import interruptible, kept_message
 
 
 def _kept(args: argparse.Namespace) -> str:
@@ -36,7 +36,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
-#: ``tavc_sched.simulation.experiments.PARAMETER_SETS``, spelled out so that building the
+#: ``tavc_sched.simulation.experiments.running.PARAMETER_SETS``, spelled out so that building the
 #: parser does not import the simulator (tests/test_cli_startup.py checks they agree).
 PARAMETER_SETS = ("paper", "paper-horizon", "working")
 
@@ -84,8 +84,8 @@ def _progress(args: argparse.Namespace) -> bool:
 
 @interruptible(_kept)
 def _simulate(args: argparse.Namespace) -> int:
-    from tavc_sched.simulation.experiments import run_summary, stable_window
-    from tavc_sched.simulation.runner import run_trials
+    from tavc_sched.simulation.batch.runner import run_trials
+    from tavc_sched.simulation.experiments.running import run_summary, stable_window
     from tavc_sched.simulation.scenario import load_scenario
 
     scenario = load_scenario(args.file)  # names a missing file, a directory, bad bytes
@@ -128,8 +128,8 @@ def _footer(summary: dict[str, Any]) -> str:
 
 @interruptible(_kept)
 def _experiment(args: argparse.Namespace) -> int:
-    from tavc_sched.simulation.experiment_spec import experiment_spec
-    from tavc_sched.simulation.experiments import EXPERIMENTS, run_experiment
+    from tavc_sched.simulation.experiments.running import EXPERIMENTS, run_experiment
+    from tavc_sched.simulation.experiments.spec import experiment_spec
 
     if args.name == "list":
         import pandas as pd
@@ -176,7 +176,7 @@ def _experiment(args: argparse.Namespace) -> int:
     print(_footer(data))
     effects = data.get("learning_effect", {})
     if effects:
-        from tavc_sched.simulation.stats import p_text
+        from tavc_sched.simulation.analysis.stats import p_text
 
         test = next(iter(effects.values()))["test"]
         print(f"\nlearning effect ({spec.main} against its frozen twin, same seeds, α = 0; "
@@ -198,8 +198,8 @@ def _experiment(args: argparse.Namespace) -> int:
 def _curve(args: argparse.Namespace) -> int:
     """``tavc experiment NAME --curve``: the learning curve, printed and (with --out) written."""
     from tavc_sched._errors import ModelError
-    from tavc_sched.simulation.curves import learning_curve
-    from tavc_sched.simulation.experiment_spec import experiment_spec
+    from tavc_sched.simulation.experiments.curves import learning_curve
+    from tavc_sched.simulation.experiments.spec import experiment_spec
 
     spec = experiment_spec(args.name)
     if args.hours is not None:

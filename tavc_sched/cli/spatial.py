@@ -2,7 +2,7 @@
 
 ``tavc calibrate SCENARIO`` measures ``c[k, n]`` and traversal times in the spatial
 simulation for ``n = 1..N`` robots dedicated to each circuit, fits the queueing model
-to them (:mod:`tavc_sched.simulation.spatial.calibrate`), checks the fitted model on
+to them (:mod:`tavc_sched.simulation.backends.spatial.calibrate`), checks the fitted model on
 the queueing backend and writes a model file: the scenario with the fitted
 ``[queueing]`` table (provenance, seed, version, fit error per ``n``, measured and
 modelled traversal times). With ``--tune-layout`` it first chooses ``[spatial] dwell`` and
@@ -22,7 +22,7 @@ from typing import Any
 
 from tavc_sched._errors import ModelError
 from tavc_sched.cli import _args
-from tavc_sched.simulation._interrupt import NOTHING_WRITTEN, interruptible
+from tavc_sched.simulation.batch._interrupt import NOTHING_WRITTEN, interruptible
 
 
 def _nothing(args: argparse.Namespace) -> str:
@@ -106,14 +106,14 @@ def _recorded_target(scenario: Any) -> float:
 def _calibrate(args: argparse.Namespace) -> int:
     import tomli_w
 
-    from tavc_sched.simulation.queueing_model import check_eq10_eq11
-    from tavc_sched.simulation.scenario import Scenario, load_scenario
-    from tavc_sched.simulation.spatial.calibrate import (
+    from tavc_sched.simulation.backends.spatial.calibrate import (
         fit_queueing,
         measure_circuits,
         tune_layout,
     )
-    from tavc_sched.simulation.spatial.params import SpatialParams
+    from tavc_sched.simulation.backends.spatial.params import SpatialParams
+    from tavc_sched.simulation.scenario import Scenario, load_scenario
+    from tavc_sched.simulation.theory.queueing_model import check_eq10_eq11
 
     if not args.tune_layout:
         for flag, value in (("--target-traversal", args.target_traversal),
@@ -179,8 +179,8 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 @interruptible(_nothing)
 def _render(args: argparse.Namespace) -> int:
+    from tavc_sched.simulation.backends.spatial.render import render_gif, render_png
     from tavc_sched.simulation.scenario import load_scenario
-    from tavc_sched.simulation.spatial.render import render_gif, render_png
 
     is_gif = Path(args.out).suffix.lower() == ".gif"
     if is_gif != bool(args.gif):

@@ -7,7 +7,7 @@ import sys
 from typing import Any
 
 from tavc_sched.cli import _args
-from tavc_sched.simulation._interrupt import NOTHING_WRITTEN, interruptible
+from tavc_sched.simulation.batch._interrupt import NOTHING_WRITTEN, interruptible
 
 #: Seconds to wait for a Dask scheduler given by --scheduler before saying it is not there.
 CONNECT_TIMEOUT_S = 5
@@ -126,7 +126,7 @@ def _store_kept(args: argparse.Namespace) -> str:
 
 @interruptible(_store_kept)
 def _sweep(args: argparse.Namespace) -> int:
-    from tavc_sched.simulation._interrupt import sigint_ignored
+    from tavc_sched.simulation.batch._interrupt import sigint_ignored
     from tavc_sched.sweeps.run import default_out, local_client, run_sweep
     from tavc_sched.sweeps.spec import load_sweep
 

@@ -3,11 +3,11 @@
 The names most scripts need are importable from here (loaded on first use, so that
 importing a submodule, as the command line does, pays for nothing else):
 
-* :func:`run_trials` (:mod:`.runner`): trials of a scenario in parallel processes,
+* :func:`run_trials` (:mod:`.batch.runner`): trials of a scenario in parallel processes,
   resumable with ``out``;
 * :func:`load_scenario`, :class:`Scenario` (:mod:`.scenario`);
 * :func:`get_backend` (:mod:`.backends`): a backend's own ``run_trials(scenario, seeds)``;
-* :func:`run_experiment` (:mod:`.experiments`): one of the paper's experiments.
+* :func:`run_experiment` (:mod:`.experiments.running`): one of the paper's experiments.
 
 Examples
 --------
@@ -24,13 +24,17 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from tavc_sched.simulation import _aliases
+
+_aliases.install()  # the module paths from before the split into subpackages
+
 #: Public name -> the submodule that defines it.
 _EXPORTS = {
-    "run_trials": "runner",
+    "run_trials": "batch.runner",
     "load_scenario": "scenario",
     "Scenario": "scenario",
     "get_backend": "backends",
-    "run_experiment": "experiments",
+    "run_experiment": "experiments.running",
 }
 
 __all__ = list(_EXPORTS)

@@ -114,7 +114,7 @@ def _check_state_round_trip(spec: LearnerSpec) -> None:
 
 
 def _check_kernel_opt_in(spec: LearnerSpec) -> None:
-    from tavc_sched.simulation.engine import simulate
+    from tavc_sched.simulation.backends.queueing.engine import simulate
     from tavc_sched.simulation.scenario import Scenario
 
     learner = _build(spec, 2, [0], 0)
@@ -185,7 +185,7 @@ def check_learner(spec: LearnerSpec) -> None:
 
 
 # ---- steppers ------------------------------------------------------------------------------
-#: The methods a :class:`~tavc_sched.simulation.core.Stepper` has.
+#: The methods a :class:`~tavc_sched.simulation.trial.core.Stepper` has.
 STEPPER_METHODS = ("advance", "add", "remove", "set_value", "hold_breakdown", "ask", "dispatch",
                    "last_circuit", "pick", "columns")
 
@@ -225,7 +225,7 @@ class _Recorder:
 def _stepper_trial(make: Callable[[Any], Any], scenario: Any, *, hours: float = 0.5,
                    seed: int = 4, **core_options: Any) -> tuple[Any, Any, Any]:
     """Run a trial of ``scenario`` on ``make(core)``: (core, recorder, log)."""
-    from tavc_sched.simulation.core import TrialCore
+    from tavc_sched.simulation.trial.core import TrialCore
 
     core = TrialCore(scenario, seed, horizon=hours * 3600.0, **core_options)
     recorder = _Recorder(make(core))
@@ -234,7 +234,7 @@ def _stepper_trial(make: Callable[[Any], Any], scenario: Any, *, hours: float = 
 
 
 def _check_stepper_protocol(make: Callable[[Any], Any]) -> None:
-    from tavc_sched.simulation.core import TrialCore
+    from tavc_sched.simulation.trial.core import TrialCore
 
     stepper = make(TrialCore(_stepper_scenario(), 0, horizon=60.0))
     missing = [m for m in STEPPER_METHODS if not callable(getattr(stepper, m, None))]
@@ -243,7 +243,7 @@ def _check_stepper_protocol(make: Callable[[Any], Any]) -> None:
 
 
 def _check_stepper_run(make: Callable[[Any], Any]) -> None:
-    from tavc_sched.simulation import core as C
+    from tavc_sched.simulation.trial import core as C
 
     for learner in ({"kind": "q"}, {"kind": "wolf-phc"}):  # kernel and Python decisions
         core, rec, log = _stepper_trial(make, _stepper_scenario(learner=learner))
@@ -300,7 +300,7 @@ def _check_stepper_events(make: Callable[[Any], Any]) -> None:
 
 
 def _check_stepper_held_breakdown(make: Callable[[Any], Any]) -> None:
-    from tavc_sched.simulation import core as C
+    from tavc_sched.simulation.trial import core as C
 
     # Every robot is fixed to circuit a (so none is dedicated to b) until 0.3 h, then
     # goes to b: the breakdown on b at 0.1 h waits for the first of them to visit b.
@@ -370,8 +370,8 @@ STEPPER_CHECKS: dict[str, Callable[[Callable[[Any], Any]], None]] = {
 def check_stepper(make: Callable[[Any], Any]) -> None:
     """Check that the stepper ``make(core)`` builds keeps every promise of the trial core.
 
-    ``make`` is a :class:`~tavc_sched.simulation.core.Stepper` class (or any callable
-    taking a :class:`~tavc_sched.simulation.core.TrialCore`). In order
+    ``make`` is a :class:`~tavc_sched.simulation.trial.core.Stepper` class (or any callable
+    taking a :class:`~tavc_sched.simulation.trial.core.TrialCore`). In order
     (:data:`STEPPER_CHECKS`): it has the stepper's methods; a trial on two circuits runs
     to ``DONE`` in order of time, with well-formed columns, rewards ``value /
     duration`` that end at a visit to the sink, and ``OBSERVE`` stops that are the

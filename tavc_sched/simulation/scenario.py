@@ -228,14 +228,14 @@ class Scenario:
 
     @functools.cached_property
     def queueing_params(self):  # -> QueueingParams (imported lazily)
-        """The validated :class:`~tavc_sched.simulation.queueing_model.QueueingParams`.
+        """The validated :class:`~tavc_sched.simulation.theory.queueing_model.QueueingParams`.
 
         Parsed once: :func:`_build` stores the parameters its validation built, and any
         other scenario parses ``[queueing]`` on first access (the cache lives in the
         instance ``__dict__``, outside the dataclass fields, so equality, hashing and
         :meth:`to_mapping` do not see it).
         """
-        from tavc_sched.simulation.queueing_model import QueueingParams
+        from tavc_sched.simulation.theory.queueing_model import QueueingParams
 
         return QueueingParams.from_mapping(
             self.queueing, file=self.file, key="queueing", circuits=list(self.circuit_names)
@@ -807,9 +807,9 @@ def _validate_backend_params(
     """
     params = None
     try:
-        qm = importlib.import_module("tavc_sched.simulation.queueing_model")
+        qm = importlib.import_module("tavc_sched.simulation.theory.queueing_model")
     except ModuleNotFoundError as exc:
-        if exc.name != "tavc_sched.simulation.queueing_model":
+        if exc.name != "tavc_sched.simulation.theory.queueing_model":
             raise
     else:
         params = qm.QueueingParams.from_mapping(queueing, file=file, key="queueing",
@@ -817,9 +817,9 @@ def _validate_backend_params(
     if not spatial:
         return params
     try:
-        sp = importlib.import_module("tavc_sched.simulation.spatial.params")
+        sp = importlib.import_module("tavc_sched.simulation.backends.spatial.params")
     except ModuleNotFoundError as exc:
-        if exc.name != "tavc_sched.simulation.spatial.params":
+        if exc.name != "tavc_sched.simulation.backends.spatial.params":
             raise
     else:
         sp.SpatialParams.from_mapping(spatial, file=file, key="spatial")

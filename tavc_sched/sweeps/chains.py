@@ -1,7 +1,7 @@
 """Experiment sweeps: where, in parameter space, the learners produce vacancy chains.
 
 A sweep file with ``[sweep] experiment = NAME`` runs, at each point and for each trial
-index, the *learning chain* of that experiment (``tavc_sched.simulation.experiments``):
+index, the *learning chain* of that experiment (``tavc_sched.simulation.experiments.running``):
 its learning runs in dependency order (for ``no-vacancy``: base, then the vacancy and
 the no-vacancy continuations of that base trial) and the frozen twin of each (same
 scenario and seeds, learning rate 0). The point's overrides apply to every run of the
@@ -36,7 +36,7 @@ import pandas as pd
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_text
 from tavc_sched._rng import child_seeds
-from tavc_sched.simulation.experiment_spec import frozen_name, shipped_experiments
+from tavc_sched.simulation.experiments.spec import frozen_name, shipped_experiments
 from tavc_sched.sweeps.spec import HORIZON_KEY, chain_experiments, load_sweep
 
 __all__ = ["chain_runs", "chain_trial", "chain_table", "select_working_set", "chain_heatmaps",
@@ -107,9 +107,9 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
     """
     from dataclasses import replace
 
-    from tavc_sched.simulation import metrics, policies
+    from tavc_sched.simulation.analysis import metrics, policies
     from tavc_sched.simulation.backends import get_backend
-    from tavc_sched.simulation.experiments import run_seed, stable_window
+    from tavc_sched.simulation.experiments.running import run_seed, stable_window
     from tavc_sched.simulation.scenario import load_scenario
     run_backend = get_backend(backend)
     experiment_spec = shipped_experiments()[experiment]
@@ -209,7 +209,11 @@ def chain_table(results: pd.DataFrame, parameters: Sequence[str], *,
     >>> t[["learner.gamma", "base_effect", "all_hold"]].values.tolist()
     [[0.0, True, True], [0.9, False, False]]
     """
-    from tavc_sched.simulation.stats import benjamini_hochberg, learning_effect, modal_margin
+    from tavc_sched.simulation.analysis.stats import (
+        benjamini_hochberg,
+        learning_effect,
+        modal_margin,
+    )
 
     runs = _runs_in(results)
     out = []

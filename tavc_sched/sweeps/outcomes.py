@@ -1,7 +1,7 @@
 """What a sweep records per trial, and what the model predicts per sweep point.
 
 Prediction (per point, :func:`predict`). ``c[k, n]`` comes from exact MVA of the
-scenario's circuits (:func:`tavc_sched.simulation.queueing_model.completion_frequencies`)
+scenario's circuits (:func:`tavc_sched.simulation.theory.queueing_model.completion_frequencies`)
 for the robots present when the stable window starts (robots of the scenario plus
 ``add_robot`` minus ``remove_robot`` events up to then). From it,
 :mod:`tavc_sched.games.slots` gives the *slot-optimal* allocation (largest
@@ -12,7 +12,7 @@ single ``c[k, n]``; their points get no prediction (empty state, NaN shares).
 
 Outcomes (per trial, :func:`trial_outcomes`). States are ``h:l`` counts of robots per
 circuit by the circuit of their last target (``by="circuit"`` of
-:mod:`tavc_sched.simulation.metrics`, also for groups of robots). Over the stable window
+:mod:`tavc_sched.simulation.analysis.metrics`, also for groups of robots). Over the stable window
 ``[convergence_hours, hours)``:
 
 * ``modal_state`` — the state with the largest share of time;
@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from tavc_sched.simulation import metrics
+from tavc_sched.simulation.analysis import metrics
 from tavc_sched.sweeps.spec import ConvergenceSpec
 
 #: The default convergence parameters (1-hour window, 10-point band).
@@ -130,7 +130,7 @@ def predict(scenario: Any, *, at_hours: float | None = None) -> Prediction:
     Two identical circuits worth 2200 and 2000, six robots of one speed:
 
     >>> from tavc_sched.simulation.scenario import Scenario
-    >>> from tavc_sched.simulation.queueing_model import CircuitGeometry, first_principles_params
+    >>> from tavc_sched.simulation.theory.queueing_model import CircuitGeometry, first_principles_params
     >>> circuits = [{"name": "high", "value": 2200.0, "source": [2, 6], "sink": [2.5, 1.5]},
     ...             {"name": "low", "value": 2000.0, "source": [10, 6], "sink": [9.5, 1.5]}]
     >>> model = first_principles_params([CircuitGeometry(**c) for c in circuits],
@@ -142,7 +142,7 @@ def predict(scenario: Any, *, at_hours: float | None = None) -> Prediction:
     ('3:3', ('3:3',))
     """
     from tavc_sched.games.slots import equilibrium_allocations, optimal_allocation
-    from tavc_sched.simulation.queueing_model import completion_frequencies
+    from tavc_sched.simulation.theory.queueing_model import completion_frequencies
 
     at = scenario.convergence_hours if at_hours is None else float(at_hours)
     n, speeds = _robots_at(scenario, at)
@@ -188,7 +188,7 @@ def convergence_time(
     It cannot be resolved below ``W``: a trial in band from the first window on gets
     ``W``. Sweeps use the stable window's modal state as ``target``.
 
-    ``intervals`` is :func:`tavc_sched.simulation.metrics.state_intervals` of the trial.
+    ``intervals`` is :func:`tavc_sched.simulation.analysis.metrics.state_intervals` of the trial.
 
     Examples
     --------
@@ -235,7 +235,7 @@ def _n_circuits(log: Any) -> int:
 def _window_shares(iv: pd.DataFrame, a: float, b: float, n_circuits: int) -> dict[str, float]:
     """Percent of the defined time in ``[a, b]`` per state, every possible state listed.
 
-    The same distribution as :func:`tavc_sched.simulation.metrics.state_time` over that
+    The same distribution as :func:`tavc_sched.simulation.analysis.metrics.state_time` over that
     window (tested), from intervals already computed for the whole trial.
     """
     lo = np.maximum(iv["start_s"].to_numpy(float), a)

@@ -31,8 +31,8 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation._interrupt import sigint_blocked, sigint_ignored
-from tavc_sched.simulation.runner import Progress
+from tavc_sched.simulation.batch._interrupt import sigint_blocked, sigint_ignored
+from tavc_sched.simulation.batch.runner import Progress
 from tavc_sched.sweeps.outcomes import Prediction, predict, trial_outcomes
 from tavc_sched.sweeps.spec import (
     ConvergenceSpec,

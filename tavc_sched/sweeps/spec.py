@@ -59,7 +59,7 @@ import numpy as np
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.backends import BACKENDS
-from tavc_sched.simulation.experiment_spec import shipped_experiments
+from tavc_sched.simulation.experiments.spec import shipped_experiments
 from tavc_sched.simulation.scenario import Scenario, load_scenario, read_toml
 
 __all__ = [

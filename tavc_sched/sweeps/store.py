@@ -39,7 +39,7 @@ import pyarrow.parquet as pq
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_json
 from tavc_sched._provenance import code_version
-from tavc_sched.simulation.runner import scenario_hash
+from tavc_sched.simulation.batch.runner import scenario_hash
 from tavc_sched.sweeps.spec import SweepSpec, canonical_json
 
 __all__ = ["ResultStore", "MANIFEST", "TIMING_COLUMNS", "code_version", "load_results",

@@ -67,14 +67,14 @@ def random_share(states: str) -> float:
     """Percent of time robots choosing uniformly at random spend in ``states`` (Eq. 12).
 
     ``states`` is one ``h:l`` label or several joined by ``|``; the baseline is the
-    multinomial of :func:`tavc_sched.simulation.metrics.binomial_baseline`. NaN for "".
+    multinomial of :func:`tavc_sched.simulation.analysis.metrics.binomial_baseline`. NaN for "".
 
     Examples
     --------
     >>> round(random_share("3:3"), 4), round(random_share("2:4|4:2"), 4)   # 20/64, 30/64
     (31.25, 46.875)
     """
-    from tavc_sched.simulation.metrics import binomial_baseline
+    from tavc_sched.simulation.analysis.metrics import binomial_baseline
 
     labels = [s for s in states.split("|") if s]
     if not labels:

@@ -29,24 +29,24 @@ import numpy as np
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.learners import dedicated_circuit, make_learner, observe_in
 from tavc_sched.simulation.limits import trial_horizon_s
-from tavc_sched.simulation.log import TrialLog
-from tavc_sched.simulation.trial import (
+from tavc_sched.simulation.trial.log import TrialLog
+from tavc_sched.simulation.trial.rules import (
     _BLOCK,
     _build_log,
     breakdown_candidates,
     parse_end_state,
     trial_streams,
 )
-from tavc_sched.simulation.trial import EXTERNAL as _EXTERNAL
-from tavc_sched.simulation.trial import FREE_LEG as _FREE_LEG
-from tavc_sched.simulation.trial import GONE as _GONE
-from tavc_sched.simulation.trial import IN_SERVICE as _IN_SERVICE
-from tavc_sched.simulation.trial import LEG as _LEG
-from tavc_sched.simulation.trial import ON_LEG as _ON_LEG
-from tavc_sched.simulation.trial import QUEUED as _QUEUED
-from tavc_sched.simulation.trial import SERVICE as _SERVICE
-from tavc_sched.simulation.trial import SNAPSHOT as _SNAPSHOT
-from tavc_sched.simulation.trial import START as _START
+from tavc_sched.simulation.trial.rules import EXTERNAL as _EXTERNAL
+from tavc_sched.simulation.trial.rules import FREE_LEG as _FREE_LEG
+from tavc_sched.simulation.trial.rules import GONE as _GONE
+from tavc_sched.simulation.trial.rules import IN_SERVICE as _IN_SERVICE
+from tavc_sched.simulation.trial.rules import LEG as _LEG
+from tavc_sched.simulation.trial.rules import ON_LEG as _ON_LEG
+from tavc_sched.simulation.trial.rules import QUEUED as _QUEUED
+from tavc_sched.simulation.trial.rules import SERVICE as _SERVICE
+from tavc_sched.simulation.trial.rules import SNAPSHOT as _SNAPSHOT
+from tavc_sched.simulation.trial.rules import START as _START
 
 
 def reference_simulate(scenario: Any, seed: Any, *, hours: float | None = None,

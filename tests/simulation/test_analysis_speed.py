@@ -7,7 +7,9 @@ import pandas as pd
 import pytest
 from layouts import two_circuits
 
-from tavc_sched.simulation import experiments, metrics, policies, runner
+from tavc_sched.simulation.analysis import metrics, policies
+from tavc_sched.simulation.batch import runner
+from tavc_sched.simulation.experiments import running as experiments
 from tavc_sched.simulation.scenario import Scenario
 
 
@@ -101,7 +103,7 @@ def test_shared_pool_is_reused_and_gives_the_in_process_logs():
 def test_memo_entry_goes_with_the_logs():
     import gc
 
-    from tavc_sched.simulation.log import TrialLog
+    from tavc_sched.simulation.trial.log import TrialLog
 
     logs = [TrialLog.empty()]
     experiments._memo(("gone",), logs, lambda: 1)
@@ -145,7 +147,7 @@ _GROUPS = Scenario.from_mapping({
 def test_distribution_equals_the_per_trial_state_times_bit_for_bit(window, by):
     # Robots of two groups (group states by default), one removed mid-trial, windows
     # inside, across and beyond the trial: every float must be the per-trial one.
-    from tavc_sched.simulation.engine import simulate
+    from tavc_sched.simulation.backends.queueing.engine import simulate
 
     logs = [simulate(_GROUPS, seed, hours=0.5) for seed in range(4)]
     logs.append(logs[0].truncated(0.05))  # a short trial: states the others lack

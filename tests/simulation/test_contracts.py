@@ -77,10 +77,10 @@ def test_a_broken_learner_fails_the_promise_it_breaks(cls, check):
 # ---- steppers: the motion and service of a backend, behind the shared trial core ------------
 from tavc_sched.simulation import contracts  # noqa: E402
 from tavc_sched.simulation.backends import BACKENDS, get_stepper  # noqa: E402
+from tavc_sched.simulation.backends.queueing.kernel import QueueingStepper  # noqa: E402
+from tavc_sched.simulation.backends.spatial.backend import SpatialStepper  # noqa: E402
 from tavc_sched.simulation.contracts import check_stepper  # noqa: E402
-from tavc_sched.simulation.core import SNAPSHOT, Stop  # noqa: E402
-from tavc_sched.simulation.engine_kernel import QueueingStepper  # noqa: E402
-from tavc_sched.simulation.spatial.backend import SpatialStepper  # noqa: E402
+from tavc_sched.simulation.trial.core import SNAPSHOT, Stop  # noqa: E402
 
 
 @pytest.mark.parametrize("backend", sorted(BACKENDS))

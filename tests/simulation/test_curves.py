@@ -13,11 +13,11 @@ import pandas as pd
 import pytest
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation import metrics
-from tavc_sched.simulation.convergence import mser_statistics, mser_truncation
-from tavc_sched.simulation.curves import _band, learning_curve, onsets
-from tavc_sched.simulation.experiments import SCENARIO_DIR, run_experiment
-from tavc_sched.simulation.runner import run_trials
+from tavc_sched.simulation.analysis import metrics
+from tavc_sched.simulation.analysis.convergence import mser_statistics, mser_truncation
+from tavc_sched.simulation.batch.runner import run_trials
+from tavc_sched.simulation.experiments.curves import _band, learning_curve, onsets
+from tavc_sched.simulation.experiments.running import SCENARIO_DIR, run_experiment
 from tavc_sched.simulation.scenario import load_scenario
 
 

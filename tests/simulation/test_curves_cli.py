@@ -31,7 +31,7 @@ def test_curve_flags_are_checked(capsys):
 
 def test_parameter_sets_of_the_cli_are_the_library_s():
     from tavc_sched.cli.simulation import PARAMETER_SETS as cli
-    from tavc_sched.simulation.experiments import PARAMETER_SETS
+    from tavc_sched.simulation.experiments.running import PARAMETER_SETS
 
     assert cli == PARAMETER_SETS
 

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.engine import simulate as queueing
+from tavc_sched.simulation.backends.queueing.engine import simulate as queueing
+from tavc_sched.simulation.backends.spatial.backend import SpatialTrial
+from tavc_sched.simulation.backends.spatial.backend import simulate as spatial
 from tavc_sched.simulation.scenario import load_scenario
-from tavc_sched.simulation.spatial.backend import SpatialTrial
-from tavc_sched.simulation.spatial.backend import simulate as spatial
-from tavc_sched.simulation.trial import parse_end_state, trial_streams
+from tavc_sched.simulation.trial.rules import parse_end_state, trial_streams
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
 Q = [[0.5, 0.1], [0.2, 0.6], [0.3, 0.3]]  # (circuits + 1) x circuits

@@ -11,7 +11,7 @@ from ctmc_oracle import ctmc_oracle
 from scipy import stats
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.engine import run_trials, simulate
+from tavc_sched.simulation.backends.queueing.engine import run_trials, simulate
 from tavc_sched.simulation.scenario import Scenario
 
 # One circuit whose legs are 5 m apart, i.e. 4 m effective with the default 1 m reach.
@@ -191,7 +191,7 @@ def test_three_robots_match_exact_ctmc(beta):
 
 def test_ctmc_oracle_agrees_with_mva():
     # Second method for the oracle itself: the MVA engineer's completion_frequencies.
-    qm = pytest.importorskip("tavc_sched.simulation.queueing_model")
+    qm = pytest.importorskip("tavc_sched.simulation.theory.queueing_model")
     q = {"distribution": "exponential", "congestion": 0.5, "service": {"a": {"source": 10.0, "sink": 8.0}}}
     sc = scenario({"count": 3, "speed": 0.25}, queueing=q)
     c = qm.completion_frequencies(sc, 3)
@@ -238,7 +238,7 @@ def _initial_policies(sc, seed):
     # Oracle for the breakdown rule: the same trial without events. Its time-0 Q snapshot
     # holds every robot's initial table (the learner's stream is its own, so the event's
     # draw from the timing stream does not change the tables).
-    from tavc_sched.simulation.policies import greedy_policies
+    from tavc_sched.simulation.analysis.policies import greedy_policies
 
     plain = simulate(sc.with_overrides({"events": []}), seed, hours=0.01)
     pol = greedy_policies([plain], 0.0)
@@ -380,8 +380,8 @@ def test_events_after_the_end_and_unmatched_removals():
 
 def test_get_backend():
     from tavc_sched._errors import SolverError
-    from tavc_sched.simulation import engine
     from tavc_sched.simulation.backends import get_backend
+    from tavc_sched.simulation.backends.queueing import engine
 
     assert get_backend("queueing") is engine
     with pytest.raises(ModelError, match="backend"):

@@ -1,7 +1,7 @@
 """Bit-identity of the queueing engine: every trial log pinned by a SHA-256 hash.
 
 The expected hashes were computed with the pure-Python event loop *before* the compiled
-kernel (``tavc_sched.simulation.engine_kernel``) existed, so they pin "today's" results
+kernel (``tavc_sched.simulation.backends.queueing.kernel``) existed, so they pin "today's" results
 for the same seed: any change of a draw, of the order of events or of a float operation
 changes a digest (``trial_digest.py``: one per table, from raw values, so a failure
 names the tables that changed and a pandas release cannot break them). Every case runs
@@ -24,9 +24,9 @@ import pytest
 from reference_engine import reference_simulate
 from trial_digest import changed, log_digests
 
-from tavc_sched.simulation.engine import simulate
-from tavc_sched.simulation.log import TrialLog
+from tavc_sched.simulation.backends.queueing.engine import simulate
 from tavc_sched.simulation.scenario import load_scenario
+from tavc_sched.simulation.trial.log import TrialLog
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
 
@@ -271,7 +271,7 @@ def test_paths_agree_on_more_seeds():
 
 
 def test_the_kernel_decides_only_for_learners_that_opt_in():
-    from tavc_sched.simulation import engine_kernel as ek
+    from tavc_sched.simulation.backends.queueing import kernel as ek
     from tavc_sched.simulation.learners import (
         QLearner,
         WolfPHCLearner,

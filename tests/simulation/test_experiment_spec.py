@@ -10,7 +10,8 @@ import pytest
 
 from tavc_sched._errors import ModelError
 from tavc_sched.cli import main
-from tavc_sched.simulation.experiment_spec import (
+from tavc_sched.simulation.experiments.running import run_experiment
+from tavc_sched.simulation.experiments.spec import (
     CLAIM_KINDS,
     EXPERIMENTS_DIR,
     experiment_from_mapping,
@@ -18,7 +19,6 @@ from tavc_sched.simulation.experiment_spec import (
     load_experiment,
     shipped_experiments,
 )
-from tavc_sched.simulation.experiments import run_experiment
 
 SCENARIOS = EXPERIMENTS_DIR.parent / "scenarios"
 

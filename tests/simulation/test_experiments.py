@@ -11,7 +11,7 @@ import pytest
 from cli_helpers import cli_json
 
 from tavc_sched.cli import main
-from tavc_sched.simulation import experiments as ex
+from tavc_sched.simulation.experiments import running as ex
 from tavc_sched.simulation.scenario import load_scenario
 
 matplotlib.use("Agg")
@@ -169,7 +169,7 @@ def test_cli_experiment_list_and_errors(capsys):
 
 def test_a_parameter_set_refuses_unknown_keys(tmp_path):
     from tavc_sched._errors import ModelError
-    from tavc_sched.simulation.experiments import load_parameter_set
+    from tavc_sched.simulation.experiments.running import load_parameter_set
 
     path = tmp_path / "p.toml"
     path.write_text('[parameters]\nname = "mine"\nfoo = 1\n[epsilon]\n"learner.epsilon" = 0.2\n')
@@ -180,7 +180,7 @@ def test_a_parameter_set_refuses_unknown_keys(tmp_path):
     path.write_text('[parameters]\nname = "mine"\n[epsilon]\n"learner.epsilon" = 0.2\n')
     assert load_parameter_set(path)["epsilon"] == {"learner.epsilon": 0.2}
     # the shipped set passes
-    from tavc_sched.simulation.experiments import PARAMETERS_DIR
+    from tavc_sched.simulation.experiments.running import PARAMETERS_DIR
 
     working = load_parameter_set(PARAMETERS_DIR / "working.toml")
     assert working["epsilon"] or working["horizon"]   # the reselected set changes the horizon

@@ -12,12 +12,12 @@ import pytest
 from scipy import stats as sps
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation import experiments as ex
-from tavc_sched.simulation.engine import simulate
+from tavc_sched.simulation.analysis.policies import classify_policy, greedy_policies, policy_census
+from tavc_sched.simulation.analysis.stats import learning_effect
+from tavc_sched.simulation.backends.queueing.engine import simulate
+from tavc_sched.simulation.experiments import running as ex
 from tavc_sched.simulation.learners import QLearner
-from tavc_sched.simulation.policies import classify_policy, greedy_policies, policy_census
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario, load_scenario
-from tavc_sched.simulation.stats import learning_effect
 
 # --------------------------------------------------------------------------- the frozen twin
 
@@ -239,7 +239,7 @@ def test_every_breakdown_trial_ends_with_five_robots(backend):
 
 def test_trial_gaps_are_the_per_trial_q_summary():
     # Oracle: metrics.q_summary of each trial alone (circuit states only), fast minus slow.
-    from tavc_sched.simulation import metrics
+    from tavc_sched.simulation.analysis import metrics
 
     r = ex.run_experiment("heterogeneous", trials=3, hours=1.0, jobs=1, progress=False)
     logs = r.logs["heterogeneous"]

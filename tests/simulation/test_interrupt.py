@@ -8,7 +8,7 @@ import threading
 
 import pytest
 
-from tavc_sched.simulation import _interrupt
+from tavc_sched.simulation.batch import _interrupt
 
 
 @pytest.fixture(autouse=True)

@@ -227,8 +227,8 @@ def test_a_q_update_that_overflows_stops_naming_reward_scale():
 
 @pytest.mark.parametrize("how", ["kernel", "python-loop", "spatial"])
 def test_no_backend_reports_a_result_from_non_finite_q_tables(how):
-    from tavc_sched.simulation.engine import simulate
-    from tavc_sched.simulation.spatial.backend import simulate as spatial
+    from tavc_sched.simulation.backends.queueing.engine import simulate
+    from tavc_sched.simulation.backends.spatial.backend import simulate as spatial
 
     mapping = {**BASE_TWO, "learner": {"reward_scale": 1e308}}
     sc = Scenario.from_mapping(mapping, file="s.toml")  # validates: the values are finite

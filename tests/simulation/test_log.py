@@ -12,9 +12,9 @@ import pytest
 from layouts import two_circuits
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.engine import simulate
-from tavc_sched.simulation.log import COLUMNS, TrialLog, frame
+from tavc_sched.simulation.backends.queueing.engine import simulate
 from tavc_sched.simulation.scenario import Scenario
+from tavc_sched.simulation.trial.log import COLUMNS, TrialLog, frame
 
 SC = Scenario.from_mapping(
     {
@@ -132,7 +132,7 @@ def test_load_errors_and_validation(tmp_path):
 def test_a_trial_saved_by_two_processes_at_once_keeps_one_whole_copy(log, tmp_path):
     # Two runs sharing a store (tavc reproduce's checks in two processes) may finish the
     # same trial together: the second rename finds the first's trial in place.
-    from tavc_sched.simulation.log import _move_in
+    from tavc_sched.simulation.trial.log import _move_in
 
     target = tmp_path / "trial_0000"
     log.save(target)

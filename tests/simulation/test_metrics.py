@@ -10,8 +10,8 @@ import pytest
 from layouts import two_circuits
 from scipy import stats as sps
 
-from tavc_sched.simulation import metrics
-from tavc_sched.simulation.log import TrialLog, frame
+from tavc_sched.simulation.analysis import metrics
+from tavc_sched.simulation.trial.log import TrialLog, frame
 
 H = 1 / 3600.0  # one second, in hours (windows are given in hours)
 
@@ -192,8 +192,8 @@ def test_completion_frequency_time_method_by_hand():
 def test_measured_frequencies_match_mva_for_dedicated_exponential_robots():
     """Independent oracle: exact MVA of the same closed network (exponential times)."""
     from tavc_sched.simulation.backends import get_backend
-    from tavc_sched.simulation.queueing_model import completion_frequencies
     from tavc_sched.simulation.scenario import Scenario
+    from tavc_sched.simulation.theory.queueing_model import completion_frequencies
 
     sc = Scenario.from_mapping({
         "scenario": {"hours": 10.0},

@@ -3,7 +3,7 @@
 The independent oracle is the continuous-time Markov chain of the network (state =
 customers of each class at each station), built from routing matrices and per-visit
 service times, and solved with scipy. It knows nothing of MVA: it shares no code with
-``tavc_sched.simulation.mva`` beyond the test's own network description.
+``tavc_sched.simulation.theory.mva`` beyond the test's own network description.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import pytest
 from ctmc_oracle import ctmc_oracle
 
 from tavc_sched._errors import ModelError, SolverError, TooLargeError
-from tavc_sched.simulation.mva import (
+from tavc_sched.simulation.theory.mva import (
     ClosedNetwork,
     Station,
     load_network,
@@ -202,7 +202,7 @@ def test_schweitzer_reports_non_convergence_and_refuses_ld():
 
 
 def test_large_lattice_is_refused_before_any_work(monkeypatch):
-    from tavc_sched.simulation import mva as mva_module
+    from tavc_sched.simulation.theory import mva as mva_module
 
     net = ClosedNetwork([Station("a", demand=[1.0] * 4)], classes=list("abcd"))
 
@@ -298,8 +298,8 @@ def test_cli_json_for_network_and_scenario(capsys):
     # The calibrated model gives t3 within 2 % of the paper's 72 s (calibration target
     # of the spatial layout it was fitted to) and the CLI reports the library's MVA.
     assert rows[2]["t"] == pytest.approx(72.0, rel=0.02)
-    from tavc_sched.simulation.queueing_model import traversal_times
     from tavc_sched.simulation.scenario import load_scenario
+    from tavc_sched.simulation.theory.queueing_model import traversal_times
     assert rows[2]["t"] == pytest.approx(traversal_times(load_scenario(scenario), 4)[0, 3],
                                          rel=1e-12)
     assert rows[0]["c"] == pytest.approx(3600 / rows[0]["t"])
@@ -312,7 +312,7 @@ def test_interactive_system_textbook_exercise():
     #   n = 1: R = 0.5,                X = 1 / 1.5   = 0.6667, Q = 0.3333
     #   n = 2: R = 0.5 * 1.3333 = 0.6667, X = 2 / 1.6667 = 1.2,    Q = 0.8
     #   n = 3: R = 0.5 * 1.8    = 0.9,    X = 3 / 1.9    = 30/19 = 1.5789
-    from tavc_sched.simulation.mva import ClosedNetwork, Station, mva
+    from tavc_sched.simulation.theory.mva import ClosedNetwork, Station, mva
 
     net = ClosedNetwork([Station("think", kind="delay", demand=1.0), Station("cpu", kind="fcfs", demand=0.5)])
     res = mva(net, 3, method="exact")

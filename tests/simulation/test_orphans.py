@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 PARENT = textwrap.dedent("""
     import sys, time
-    from tavc_sched.simulation.runner import make_executor
+    from tavc_sched.simulation.batch.runner import make_executor
 
     def main():
         pool = make_executor(2)

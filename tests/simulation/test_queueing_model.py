@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.queueing_model import (
+from tavc_sched.simulation.theory.queueing_model import (
     CircuitGeometry,
     CircuitLayout,
     QueueingParams,

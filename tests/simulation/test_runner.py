@@ -18,8 +18,8 @@ from layouts import two_circuits
 from subprocesses import checkout_env, default_sigint
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation import runner
 from tavc_sched.simulation.backends import get_backend
+from tavc_sched.simulation.batch import runner
 from tavc_sched.simulation.scenario import Scenario
 
 MAPPING = {
@@ -113,7 +113,7 @@ def test_progress_line_counts_trials(scenario):
 
 KILL_SCRIPT = textwrap.dedent("""
     import sys
-    from tavc_sched.simulation.runner import run_trials
+    from tavc_sched.simulation.batch.runner import run_trials
     from tavc_sched.simulation.scenario import Scenario
     import json
     if __name__ == "__main__":

@@ -222,7 +222,7 @@ def test_spatial_table_kept():
 
 
 def test_spatial_table_validated_by_its_owner():
-    pytest.importorskip("tavc_sched.simulation.spatial.params")
+    pytest.importorskip("tavc_sched.simulation.backends.spatial.params")
     with pytest.raises(ModelError) as info:
         Scenario.from_mapping({**MINIMAL, "spatial": {"dtt": 0.1}}, file="s.toml")
     assert info.value.key == "spatial.dtt"

@@ -18,9 +18,9 @@ from subprocesses import checkout_env
 from tavc_sched._errors import ModelError
 from tavc_sched.model import model_path
 from tavc_sched.simulation import limits
-from tavc_sched.simulation.engine import run_trials as queueing_run_trials
-from tavc_sched.simulation.engine import simulate
-from tavc_sched.simulation.runner import run_trials
+from tavc_sched.simulation.backends.queueing.engine import run_trials as queueing_run_trials
+from tavc_sched.simulation.backends.queueing.engine import simulate
+from tavc_sched.simulation.batch.runner import run_trials
 from tavc_sched.simulation.scenario import Scenario
 
 MINIMAL = {
@@ -103,7 +103,7 @@ def test_a_snapshot_every_microsecond_is_refused():
 
 
 def test_the_paper_scenarios_are_well_inside_the_limits():
-    from tavc_sched.simulation.experiments import RUNS, SCENARIO_DIR
+    from tavc_sched.simulation.experiments.running import RUNS, SCENARIO_DIR
     from tavc_sched.simulation.scenario import load_scenario
 
     for run in RUNS.values():

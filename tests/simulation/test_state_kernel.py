@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tavc_sched.simulation import metrics
-from tavc_sched.simulation.experiments import SCENARIO_DIR
-from tavc_sched.simulation.runner import run_trials
+from tavc_sched.simulation.analysis import metrics
+from tavc_sched.simulation.batch.runner import run_trials
+from tavc_sched.simulation.experiments.running import SCENARIO_DIR
 from tavc_sched.simulation.scenario import load_scenario
 
 

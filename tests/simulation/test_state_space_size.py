@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation import metrics
-from tavc_sched.simulation.metrics import MAX_LISTED_STATES, StateSpace, possible_states
+from tavc_sched.simulation.analysis import metrics
+from tavc_sched.simulation.analysis.metrics import MAX_LISTED_STATES, StateSpace, possible_states
 
 
 def test_size_is_the_number_of_labels():

@@ -10,7 +10,7 @@ import pytest
 from scipy import stats as sps
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation import stats
+from tavc_sched.simulation.analysis import stats
 
 
 def test_student_two_sample_by_hand():

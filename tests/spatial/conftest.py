@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tavc_sched.simulation.spatial import kernel as K
-from tavc_sched.simulation.spatial.params import SpatialParams
-from tavc_sched.simulation.spatial.world import World
+from tavc_sched.simulation.backends.spatial import kernel as K
+from tavc_sched.simulation.backends.spatial.params import SpatialParams
+from tavc_sched.simulation.backends.spatial.world import World
 
 
 class Harness:

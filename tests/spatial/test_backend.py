@@ -7,9 +7,9 @@ import pytest
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.backends import get_backend
-from tavc_sched.simulation.log import COLUMNS, TrialLog
+from tavc_sched.simulation.backends.spatial.backend import SpatialTrial, run_trials
 from tavc_sched.simulation.scenario import Scenario
-from tavc_sched.simulation.spatial.backend import SpatialTrial, run_trials
+from tavc_sched.simulation.trial.log import COLUMNS, TrialLog
 
 TWO = {
     "scenario": {"name": "two", "snapshot_minutes": 5.0},

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from tavc_sched.model import model_path
-from tavc_sched.simulation.experiments import run_summary, stable_window
-from tavc_sched.simulation.runner import run_trials
+from tavc_sched.simulation.batch.runner import run_trials
+from tavc_sched.simulation.experiments.running import run_summary, stable_window
 from tavc_sched.simulation.scenario import load_scenario
 
 TRIALS, HOURS = 20, 5.0

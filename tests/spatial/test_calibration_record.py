@@ -15,17 +15,17 @@ import pandas as pd
 import pytest
 
 from tavc_sched.model import model_path
-from tavc_sched.simulation.queueing_model import (
-    QueueingParams,
-    circuit_geometries,
-    first_principles_params,
-)
-from tavc_sched.simulation.scenario import Scenario, load_scenario
-from tavc_sched.simulation.spatial.calibrate import (
+from tavc_sched.simulation.backends.spatial.calibrate import (
     CircuitMeasurement,
     fit_queueing,
     measure_circuits,
     with_queueing,
+)
+from tavc_sched.simulation.scenario import Scenario, load_scenario
+from tavc_sched.simulation.theory.queueing_model import (
+    QueueingParams,
+    circuit_geometries,
+    first_principles_params,
 )
 
 PAPER_BASE = model_path("scenarios/paper_base.toml")

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from tavc_sched.simulation.spatial.behaviours import beam_directions
-from tavc_sched.simulation.spatial.sensing import (
+from tavc_sched.simulation.backends.spatial.behaviours import beam_directions
+from tavc_sched.simulation.backends.spatial.sensing import (
     INF,
     build_grid,
     gather,

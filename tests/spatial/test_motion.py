@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from tavc_sched.simulation.spatial import kernel as K
-from tavc_sched.simulation.spatial.behaviours import MODE_LOCATION, MODE_WALL
-from tavc_sched.simulation.spatial.params import SpatialParams
-from tavc_sched.simulation.spatial.sensing import min_clearance
-from tavc_sched.simulation.spatial.world import World, place_robots
+from tavc_sched.simulation.backends.spatial import kernel as K
+from tavc_sched.simulation.backends.spatial.behaviours import MODE_LOCATION, MODE_WALL
+from tavc_sched.simulation.backends.spatial.params import SpatialParams
+from tavc_sched.simulation.backends.spatial.sensing import min_clearance
+from tavc_sched.simulation.backends.spatial.world import World, place_robots
 
 # Noise-free motion and odometry, so the geometry can be derived by hand.
 QUIET = SpatialParams(motor_noise=0.0, odom_trans_sigma=0.0, odom_rot_sigma=0.0)

@@ -10,15 +10,15 @@ import pytest
 
 from tavc_sched._errors import ModelError
 from tavc_sched.cli import main
-from tavc_sched.simulation.queueing_model import (
+from tavc_sched.simulation.backends.spatial.calibrate import CircuitMeasurement, fit_queueing
+from tavc_sched.simulation.backends.spatial.params import EQUAL_AREA_RADIUS, SpatialParams
+from tavc_sched.simulation.scenario import Scenario
+from tavc_sched.simulation.theory.queueing_model import (
     CircuitGeometry,
     CircuitLayout,
     QueueingParams,
     completion_frequencies,
 )
-from tavc_sched.simulation.scenario import Scenario
-from tavc_sched.simulation.spatial.calibrate import CircuitMeasurement, fit_queueing
-from tavc_sched.simulation.spatial.params import EQUAL_AREA_RADIUS, SpatialParams
 
 ONE = {
     "scenario": {"name": "one"},
@@ -60,7 +60,7 @@ def test_fit_recovers_known_queueing_parameters():
 
 def test_render_png_and_gif(tmp_path):
     pytest.importorskip("PIL")
-    from tavc_sched.simulation.spatial.render import render_gif, render_png
+    from tavc_sched.simulation.backends.spatial.render import render_gif, render_png
 
     sc = Scenario.from_mapping({**ONE, "robots": {"count": 3, "speed": 0.25}})
     png = render_png(sc, tmp_path / "a.png", seconds=10, rng=1)
@@ -105,7 +105,7 @@ def test_cli_render_and_errors(tmp_path):
 
 
 def test_deterministic_fit_runs_on_the_queueing_backend_and_bad_backend_is_refused():
-    from tavc_sched.simulation.spatial.calibrate import measure_circuits, with_queueing
+    from tavc_sched.simulation.backends.spatial.calibrate import measure_circuits, with_queueing
 
     # Deterministic times, one robot: a traversal is exactly 2 legs + 2 services,
     # legs (5 m - 1 m reach) / 0.25 m/s = 16 s each, services 5 s: 42 s, c = 3600/42.

@@ -32,16 +32,15 @@ import numpy as np
 import pytest
 from trial_digest import table_digest
 
-from tavc_sched.simulation.scenario import Scenario, load_scenario
-from tavc_sched.simulation.spatial.backend import simulate
-from tavc_sched.simulation.spatial.behaviours import (
+from tavc_sched.simulation.backends.spatial.backend import simulate
+from tavc_sched.simulation.backends.spatial.behaviours import (
     beam_angle,
     beam_directions,
     corridor_free,
     hit_points,
     steer,
 )
-from tavc_sched.simulation.spatial.params import (
+from tavc_sched.simulation.backends.spatial.params import (
     P_AVOID_LOOKAHEAD,
     P_AVOID_MARGIN,
     P_LASER_FOV,
@@ -49,7 +48,13 @@ from tavc_sched.simulation.spatial.params import (
     P_RADIUS,
     SpatialParams,
 )
-from tavc_sched.simulation.spatial.sensing import cast, line_of_sight_near, near_walls, scan
+from tavc_sched.simulation.backends.spatial.sensing import (
+    cast,
+    line_of_sight_near,
+    near_walls,
+    scan,
+)
+from tavc_sched.simulation.scenario import Scenario, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
 

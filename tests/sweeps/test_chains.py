@@ -9,7 +9,7 @@ import pytest
 from layouts import two_circuits
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.experiments import SCENARIO_DIR
+from tavc_sched.simulation.experiments.running import SCENARIO_DIR
 from tavc_sched.simulation.scenario import Scenario, load_scenario
 from tavc_sched.sweeps.chains import _left_state, chain_runs, chain_table, chain_trial
 

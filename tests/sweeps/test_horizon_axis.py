@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.experiments import run_experiment
+from tavc_sched.simulation.experiments.running import run_experiment
 from tavc_sched.sweeps.chains import chain_trial, working_set
 from tavc_sched.sweeps.run import predictions, trial_tasks
 from tavc_sched.sweeps.spec import sweep_from_mapping

@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tavc_sched.simulation.log import TrialLog, frame
-from tavc_sched.simulation.queueing_model import completion_frequencies
 from tavc_sched.simulation.scenario import load_scenario
+from tavc_sched.simulation.theory.queueing_model import completion_frequencies
+from tavc_sched.simulation.trial.log import TrialLog, frame
 from tavc_sched.sweeps.outcomes import Prediction, convergence_time, predict, trial_outcomes
 from tavc_sched.sweeps.spec import ConvergenceSpec
 
@@ -151,7 +151,7 @@ def test_predict_counts_robots_after_events_and_declines_mixed_speeds(sweep_dir)
 
 
 def test_stable_window_distribution_equals_metrics_state_time_on_a_simulated_trial(sweep_dir):
-    from tavc_sched.simulation import metrics
+    from tavc_sched.simulation.analysis import metrics
     from tavc_sched.simulation.backends import get_backend
 
     sc = load_scenario(sweep_dir / "base.toml").with_overrides(

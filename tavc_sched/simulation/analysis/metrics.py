@@ -566,7 +566,7 @@ def _window_keys(log: Any, space: StateSpace, start_h: float, end_h: float | Non
     """The state key of every defined interval of the window (``None``: no changes),
     from one compiled pass (:func:`_state_kernel.state_keys`) that keys every change by
     an integer instead of building a label per interval."""
-    from tavc_sched.simulation._state_kernel import state_keys
+    from tavc_sched.simulation.analysis._state_kernel import state_keys
 
     a, b = _window(log, start_h, end_h)
     times, who, codes = _location_arrays(log)

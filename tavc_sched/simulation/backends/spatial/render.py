@@ -25,11 +25,11 @@ from matplotlib.patches import Circle, FancyArrowPatch, Polygon  # noqa: E402
 
 from tavc_sched._errors import SolverError  # noqa: E402
 from tavc_sched._rng import RngLike  # noqa: E402
+from tavc_sched.simulation.backends.spatial import kernel as K  # noqa: E402
+from tavc_sched.simulation.backends.spatial.backend import SpatialTrial  # noqa: E402
+from tavc_sched.simulation.backends.spatial.params import PIONEER_LENGTH, PIONEER_WIDTH  # noqa: E402
+from tavc_sched.simulation.backends.spatial.world import World  # noqa: E402
 from tavc_sched.simulation.scenario import Scenario  # noqa: E402
-from tavc_sched.simulation.spatial import kernel as K  # noqa: E402
-from tavc_sched.simulation.spatial.backend import SpatialTrial  # noqa: E402
-from tavc_sched.simulation.spatial.params import PIONEER_LENGTH, PIONEER_WIDTH  # noqa: E402
-from tavc_sched.simulation.spatial.world import World  # noqa: E402
 
 __all__ = ["Recording", "record", "draw_world", "render_png", "render_gif"]
 

@@ -1,10 +1,10 @@
 """Simulation backends behind one protocol: ``run_trials(scenario, seeds, ...)``.
 
 * ``"queueing"``: the discrete-event queueing simulator (:mod:`.engine`);
-* ``"spatial"``: the 2-D robot simulator, :mod:`tavc_sched.simulation.spatial.backend`,
+* ``"spatial"``: the 2-D robot simulator, :mod:`tavc_sched.simulation.backends.spatial.backend`,
   imported only when asked for.
 
-Both return a list of :class:`~tavc_sched.simulation.log.TrialLog`, so metrics and
+Both return a list of :class:`~tavc_sched.simulation.trial.log.TrialLog`, so metrics and
 experiments never depend on which backend ran.
 """
 
@@ -19,22 +19,22 @@ from tavc_sched._errors import ModelError, SolverError
 if TYPE_CHECKING:  # the protocol's types only: the registry itself imports no simulator,
     # so the command line reads its names (cli._args.BACKEND_NAMES) for free.
     from tavc_sched._rng import RngLike
-    from tavc_sched.simulation.log import TrialLog
     from tavc_sched.simulation.scenario import LearnerSpec, Scenario
+    from tavc_sched.simulation.trial.log import TrialLog
 
 __all__ = ["Backend", "BACKENDS", "STEPPERS", "get_backend", "get_stepper"]
 
 #: Backend name -> module that defines ``run_trials``.
 BACKENDS = {
-    "queueing": "tavc_sched.simulation.engine",
-    "spatial": "tavc_sched.simulation.spatial.backend",
+    "queueing": "tavc_sched.simulation.backends.queueing.engine",
+    "spatial": "tavc_sched.simulation.backends.spatial.backend",
 }
 
-#: Backend name -> (module, class) of its :class:`~tavc_sched.simulation.core.Stepper`
+#: Backend name -> (module, class) of its :class:`~tavc_sched.simulation.trial.core.Stepper`
 #: (the motion and service the shared trial core drives).
 STEPPERS = {
-    "queueing": ("tavc_sched.simulation.engine_kernel", "QueueingStepper"),
-    "spatial": ("tavc_sched.simulation.spatial.backend", "SpatialStepper"),
+    "queueing": ("tavc_sched.simulation.backends.queueing.kernel", "QueueingStepper"),
+    "spatial": ("tavc_sched.simulation.backends.spatial.backend", "SpatialStepper"),
 }
 
 
@@ -83,7 +83,7 @@ def get_backend(name: str) -> Backend:
 
 
 def get_stepper(name: str) -> Any:
-    """The :class:`~tavc_sched.simulation.core.Stepper` class of backend ``name``.
+    """The :class:`~tavc_sched.simulation.trial.core.Stepper` class of backend ``name``.
 
     Examples
     --------

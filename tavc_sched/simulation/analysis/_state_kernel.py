@@ -4,8 +4,8 @@
 robots per group and circuit, and gives every change one integer key for the state after
 it (the counts as digits in base ``R + 1``, ``R`` the number of robots), the number of
 robots present without a target, and a key for the robots present. It is the loop that
-:func:`tavc_sched.simulation.metrics._count_matrix` writes with numpy arrays of one row
-per change; :func:`tavc_sched.simulation.metrics.state_time` uses it because it needs
+:func:`tavc_sched.simulation.analysis.metrics._count_matrix` writes with numpy arrays of one row
+per change; :func:`tavc_sched.simulation.analysis.metrics.state_time` uses it because it needs
 no such arrays (``tests/simulation/test_state_kernel.py`` checks both agree).
 """
 

@@ -11,10 +11,10 @@ exact interference network, the spatial backend's 2-D arena. So a backend implem
 * the learner and its calls, in order: ``observe`` when a traversal ends, ``choose`` when
   the stepper asks for a decision;
 * the external events (one rule for values, named removals, breakdowns, additions:
-  :func:`~tavc_sched.simulation.trial.breakdown_candidates`) and their log rows;
+  :func:`~tavc_sched.simulation.trial.rules.breakdown_candidates`) and their log rows;
 * the Q-table snapshot rows;
-* the one typed end state it starts from (:func:`~tavc_sched.simulation.trial.parse_end_state`)
-  and the :class:`~tavc_sched.simulation.log.TrialLog` it ends with.
+* the one typed end state it starts from (:func:`~tavc_sched.simulation.trial.rules.parse_end_state`)
+  and the :class:`~tavc_sched.simulation.trial.log.TrialLog` it ends with.
 
 The loop, in the spirit of SimPy's core: the stepper runs until Python is needed and
 says why in a :class:`Stop`; the core acts on it (calling the stepper back) and asks
@@ -24,7 +24,7 @@ decisions itself and stops only for what it cannot do.
 
 Examples
 --------
->>> from tavc_sched.simulation.engine import simulate
+>>> from tavc_sched.simulation.backends.queueing.engine import simulate
 >>> from tavc_sched.simulation.scenario import Scenario
 >>> sc = Scenario.from_mapping({
 ...     "circuits": [{"name": "a", "value": 1.0, "source": [1, 1], "sink": [6, 1]}],
@@ -46,8 +46,8 @@ import numpy as np
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike
 from tavc_sched.simulation.learners import Learner, dedicated_circuit, make_learner, observe_in
-from tavc_sched.simulation.log import TrialLog
-from tavc_sched.simulation.trial import (
+from tavc_sched.simulation.trial.log import TrialLog
+from tavc_sched.simulation.trial.rules import (
     RobotStart,
     _build_log,
     added_detail,
@@ -144,7 +144,7 @@ class TrialCore:
     scenario
         The scenario (circuits, robots, learner, events).
     seed
-        The trial seed; :func:`~tavc_sched.simulation.trial.trial_streams` gives the
+        The trial seed; :func:`~tavc_sched.simulation.trial.rules.trial_streams` gives the
         timing stream (:attr:`rng`, the stepper's) and the learner's.
     horizon
         The trial's length in seconds.

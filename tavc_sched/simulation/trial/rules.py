@@ -23,7 +23,7 @@ import pandas as pd
 
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, child_seeds, seed_record
-from tavc_sched.simulation.log import COLUMNS, TrialLog
+from tavc_sched.simulation.trial.log import COLUMNS, TrialLog
 
 __all__ = ["trial_streams", "check_starts", "breakdown_candidates", "EndState", "RobotStart",
            "parse_end_state"]
@@ -239,7 +239,7 @@ def _table(table: str, rows: Any) -> pd.DataFrame:
 
     Examples
     --------
-    >>> from tavc_sched.simulation.log import frame
+    >>> from tavc_sched.simulation.trial.log import frame
     >>> rows = [(1.5, 0, 1, "sink"), (2.0, 1, 0, None)]
     >>> _table("visits", rows).equals(frame("visits", rows))
     True

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation import metrics
+from tavc_sched.simulation.analysis import metrics
 
 __all__ = ["mser_truncation", "mser_statistics", "measured_convergence", "CONVERGENCE_RULE"]
 
@@ -76,7 +76,7 @@ def measured_convergence(logs: Sequence[Any], *, end_h: float, bin_h: float = 0.
 
     Examples
     --------
-    >>> from tavc_sched.simulation.experiments import run_experiment
+    >>> from tavc_sched.simulation.experiments.running import run_experiment
     >>> r = run_experiment("base", trials=2, hours=2.0, jobs=1, progress=False, lean=True)
     >>> 0.0 <= measured_convergence(r.logs["base"], end_h=2.0) <= 1.0
     True

@@ -9,7 +9,7 @@ Target services have mean ``service[circuit][target] * reference_speed / speed``
 
 With exponential times the circuit is a closed product-form network: each leg is a
 load-dependent station with completion rate ``mu(n) = n / (D (1 + beta (n - 1)))`` and
-each target an FCFS queue, so Mean Value Analysis (:mod:`tavc_sched.simulation.mva`)
+each target an FCFS queue, so Mean Value Analysis (:mod:`tavc_sched.simulation.theory.mva`)
 gives ``c[k, n]`` and ``t[k, n]`` exactly; for other distributions it is the usual
 product-form approximation (exact for the legs while ``congestion == 0``, by the
 insensitivity of delay stations).
@@ -33,7 +33,7 @@ import pandas as pd
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.limits import MAX_ARENA_M, MAX_SECONDS, SPEED_RANGE
-from tavc_sched.simulation.mva import ClosedNetwork, MVAResult, Station, mva, mva_sweep
+from tavc_sched.simulation.theory.mva import ClosedNetwork, MVAResult, Station, mva, mva_sweep
 
 #: Distributions of base leg and service times; every one is parametrised by its mean
 #: and (except ``exponential`` and ``deterministic``) its coefficient of variation.
@@ -622,7 +622,7 @@ def circuit_geometries(circuits: Sequence[Any]) -> tuple[CircuitGeometry, ...]:
 
     Examples
     --------
-    >>> from tavc_sched.simulation.experiments import SCENARIO_DIR
+    >>> from tavc_sched.simulation.experiments.running import SCENARIO_DIR
     >>> from tavc_sched.simulation.scenario import load_scenario
     >>> sc = load_scenario(SCENARIO_DIR / "paper_base.toml")   # the paper's layout
     >>> [(c.name, c.value) for c in circuit_geometries(sc.circuits)]
@@ -655,7 +655,7 @@ def first_principles_params(circuits: Sequence[CircuitGeometry], *,
     --------
     The paper's layout, fitted to its ~3000 traversals by six robots in 10 h (72 s):
 
-    >>> from tavc_sched.simulation.experiments import SCENARIO_DIR
+    >>> from tavc_sched.simulation.experiments.running import SCENARIO_DIR
     >>> from tavc_sched.simulation.scenario import load_scenario
     >>> sc = load_scenario(SCENARIO_DIR / "paper_base.toml")
     >>> p = first_principles_params(circuit_geometries(sc.circuits), target_traversal_s=72.0)
@@ -704,7 +704,7 @@ def first_principles_params(circuits: Sequence[CircuitGeometry], *,
               f"{target_traversal_s:g} s"
               if extra > 0 else "nothing fitted")
     provenance = (
-        "first_principles_params (tavc_sched.simulation.queueing_model, docs/mva.md): "
+        "first_principles_params (tavc_sched.simulation.theory.queueing_model, docs/mva.md): "
         f"legs = (|p-q| - {reach:g} m) / {ph.speed:g} m/s; target service = v/a "
         f"({ph.speed / ph.accel:.2f} s, a = {ph.accel:g} m/s^2 assumed) + half turn "
         f"({math.pi / math.radians(ph.turn_rate_deg):.2f} s at {ph.turn_rate_deg:g} deg/s "

@@ -1,13 +1,13 @@
 """Exact discrete-event simulation of the queueing interference model: one trial.
 
-The network and its semantics are fixed by :mod:`tavc_sched.simulation.queueing_model`:
+The network and its semantics are fixed by :mod:`tavc_sched.simulation.theory.queueing_model`:
 a traversal of circuit ``k`` is leg (last sink -> source_k), FCFS single-server service
 at source_k, leg (source_k -> sink_k), FCFS service at sink_k. While ``n`` robots are on
 the same directed leg each progresses at rate ``1 / (base * (1 + beta (n - 1)))``.
 
 :func:`simulate` prepares a trial (random streams, robots from the scenario or from an
 ``end_state``, the learner) and hands it to the one event loop, the compiled kernel of
-:mod:`~tavc_sched.simulation.engine_kernel`, which says how the rate semantics is
+:mod:`~tavc_sched.simulation.backends.queueing.kernel`, which says how the rate semantics is
 simulated exactly (virtual leg clocks). A learner that opts in (``kernel_kind()``,
 ``to_arrays()``, ``from_arrays()``: the built-in ``q``, ``random`` and ``fixed``) has its
 decisions taken in the kernel; any other is called in Python at each decision, inside
@@ -34,11 +34,11 @@ from typing import Any
 
 from tavc_sched._rng import RngLike
 from tavc_sched.simulation._validate import check_seeds
-from tavc_sched.simulation.core import TrialCore
 from tavc_sched.simulation.limits import trial_horizon_s
-from tavc_sched.simulation.log import TrialLog
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
-from tavc_sched.simulation.trial import breakdown_candidates, check_starts, trial_streams
+from tavc_sched.simulation.trial.core import TrialCore
+from tavc_sched.simulation.trial.log import TrialLog
+from tavc_sched.simulation.trial.rules import breakdown_candidates, check_starts, trial_streams
 
 __all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown_candidates"]
 
@@ -55,7 +55,7 @@ def simulate(
 ) -> TrialLog:
     """Simulate one trial of ``scenario`` with the queueing backend.
 
-    The event loop is the compiled kernel of :mod:`~tavc_sched.simulation.engine_kernel`
+    The event loop is the compiled kernel of :mod:`~tavc_sched.simulation.backends.queueing.kernel`
     whatever the learner. A built-in learner that names its rule (``kernel_kind()``,
     see ``docs/architecture.md``) has its decisions taken in the kernel too; any other
     learner (WoLF-PHC, a plug-in, a subclass that changes ``choose``) is asked in Python
@@ -92,7 +92,7 @@ def simulate(
     18.0
     """
     # Imported here: numba loads only when a trial needs it (CLI start-up time).
-    from tavc_sched.simulation.engine_kernel import QueueingStepper
+    from tavc_sched.simulation.backends.queueing.kernel import QueueingStepper
 
     core = TrialCore(scenario, seed, horizon=trial_horizon_s(scenario, hours, start),
                      start=start, learner=learner)

@@ -37,14 +37,14 @@ from tavc_sched._errors import ModelError
 from tavc_sched._io import write_json
 from tavc_sched._provenance import code_version
 from tavc_sched._rng import as_seed_sequence, child_seeds, seed_record
-from tavc_sched.simulation._interrupt import (
+from tavc_sched.simulation._validate import check_count, check_seed
+from tavc_sched.simulation.batch._interrupt import (
     ignore_sigint,
     sigint_blocked,
     sigint_deferred,
     sigint_ignored,
     stop_pool,
 )
-from tavc_sched.simulation._validate import check_count, check_seed
 from tavc_sched.simulation.limits import trial_horizon_s, trial_hours
 
 __all__ = [
@@ -227,7 +227,7 @@ def make_executor(jobs: int | None = None) -> Executor | None:
     """A process pool of ``jobs`` workers (default: all cores); ``None`` for ``jobs=1``.
 
     Workers are started with ``spawn`` and never take a Ctrl-C (see :class:`_Pool`);
-    stop the pool with :func:`~tavc_sched.simulation._interrupt.stop_pool` to end
+    stop the pool with :func:`~tavc_sched.simulation.batch._interrupt.stop_pool` to end
     running work at once.
 
     Examples
@@ -380,7 +380,7 @@ def _open_manifest(out: Path, head: dict[str, Any]) -> dict[str, Any]:
 def _clean_temporaries(out: Path) -> None:
     # Left behind by a process killed while saving; never a finished trial. A live
     # process's (another run writing to the same store) is in use: left alone.
-    from tavc_sched.simulation.log import temporary_owner
+    from tavc_sched.simulation.trial.log import temporary_owner
 
     for stale in out.glob(".trial_*"):
         owner = temporary_owner(stale)
@@ -404,7 +404,7 @@ def load_run(out: str | os.PathLike[str], trials: int | None = None) -> list[Any
 
     Raises ``ModelError`` if a trial below ``trials`` is missing.
     """
-    from tavc_sched.simulation.log import TrialLog
+    from tavc_sched.simulation.trial.log import TrialLog
 
     out = Path(out)
     found = sorted(p for p in out.glob("trial_[0-9][0-9][0-9][0-9]") if p.is_dir())
@@ -451,7 +451,7 @@ def _stored_trials(out_path: Path, manifest: dict[str, Any], seeds: Sequence[Any
                    starts: Sequence[Any] | None) -> dict[int, Any]:
     """The trials a store already holds (a resumed run), checked against their starts;
     the manifest records any a killed run finished without recording."""
-    from tavc_sched.simulation.log import TrialLog
+    from tavc_sched.simulation.trial.log import TrialLog
 
     results: dict[int, Any] = {}
     for i in range(len(seeds)):

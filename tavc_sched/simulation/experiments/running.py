@@ -40,8 +40,9 @@ import pandas as pd
 from tavc_sched._errors import ModelError
 from tavc_sched._io import save_figure, write_text, write_with
 from tavc_sched._plot import pyplot
-from tavc_sched.simulation import metrics, policies, stats
-from tavc_sched.simulation.experiment_spec import (
+from tavc_sched.simulation.analysis import metrics, policies, stats
+from tavc_sched.simulation.batch.runner import run_trials, scenario_hash, shared_executor
+from tavc_sched.simulation.experiments.spec import (
     ClaimSpec,
     ExperimentSpec,
     RunSpec,
@@ -50,7 +51,6 @@ from tavc_sched.simulation.experiment_spec import (
     shipped_experiments,
     shipped_runs,
 )
-from tavc_sched.simulation.runner import run_trials, scenario_hash, shared_executor
 
 __all__ = [
     "RunSpec",
@@ -70,7 +70,7 @@ __all__ = [
 ]
 
 #: Where the ready-made scenario files live (``models/scenarios`` of the repository).
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / "models" / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "models" / "scenarios"
 
 
 #: The paper's experiments, read from ``models/experiments/*.toml`` (see
@@ -653,7 +653,7 @@ def _measured_windows(spec: ExperimentSpec, logs: Mapping[str, list[Any]],
     The learning run's performance decides, as in the paper; its twin and its controls
     get the same window, so the comparisons stay like for like.
     """
-    from tavc_sched.simulation.convergence import CONVERGENCE_RULE, measured_convergence
+    from tavc_sched.simulation.analysis.convergence import CONVERGENCE_RULE, measured_convergence
 
     end = windows[spec.main][1]
     measured = measured_convergence(logs[spec.main], end_h=end)
@@ -796,7 +796,7 @@ def _memo(what: tuple, run_logs: Sequence[Any], compute: Any, *more: Sequence[An
 
     Examples
     --------
-    >>> from tavc_sched.simulation.log import TrialLog
+    >>> from tavc_sched.simulation.trial.log import TrialLog
     >>> logs = [TrialLog.empty()]
     >>> _memo(("x",), logs, lambda: 1), _memo(("x",), logs, lambda: 2)
     (1, 1)

@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from tavc_sched.simulation.spatial.behaviours import (
+from tavc_sched.simulation.backends.spatial.behaviours import (
     MODE_AVOID,
     MODE_LOCATION,
     MODE_VISIBLE,
@@ -44,7 +44,7 @@ from tavc_sched.simulation.spatial.behaviours import (
     wall_follow_heading,
     wrap,
 )
-from tavc_sched.simulation.spatial.params import (
+from tavc_sched.simulation.backends.spatial.params import (
     P_AVOID_COMMIT,
     P_BEAMS,
     P_CELL,
@@ -62,7 +62,7 @@ from tavc_sched.simulation.spatial.params import (
     P_STUCK_AFTER,
     P_TURN_RATE,
 )
-from tavc_sched.simulation.spatial.sensing import (
+from tavc_sched.simulation.backends.spatial.sensing import (
     build_grid,
     gather,
     line_of_sight,

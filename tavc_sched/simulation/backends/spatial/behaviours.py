@@ -30,7 +30,7 @@ import math
 
 from numba import njit
 
-from tavc_sched.simulation.spatial.params import (
+from tavc_sched.simulation.backends.spatial.params import (
     P_AVOID_LOOKAHEAD,
     P_AVOID_MARGIN,
     P_HEADWAY,

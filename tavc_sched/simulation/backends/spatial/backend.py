@@ -6,7 +6,7 @@ ends; Python then makes the learner calls (the same learners as the queueing bac
 from :func:`~tavc_sched.simulation.learners.make_learner`), applies events and logs, and
 the kernel continues. Trials run in a thread pool: the kernel releases the GIL, so two
 cores run two trials at once, and every trial has its own random streams
-(:func:`~tavc_sched.simulation.engine.trial_streams`), so results do not depend on the
+(:func:`~tavc_sched.simulation.backends.queueing.engine.trial_streams`), so results do not depend on the
 number of threads.
 
 A traversal of circuit ``k`` runs from the robot's last delivery (or its start) to its
@@ -25,7 +25,13 @@ import numpy as np
 
 from tavc_sched._rng import RngLike
 from tavc_sched.simulation._validate import check_seeds
-from tavc_sched.simulation.core import (
+from tavc_sched.simulation.backends.spatial import kernel as K
+from tavc_sched.simulation.backends.spatial.params import SpatialParams
+from tavc_sched.simulation.backends.spatial.sensing import min_clearance
+from tavc_sched.simulation.backends.spatial.world import World, place_robots
+from tavc_sched.simulation.limits import trial_horizon_s
+from tavc_sched.simulation.scenario import LearnerSpec, Scenario
+from tavc_sched.simulation.trial.core import (
     DECIDE,
     DONE,
     EVENT,
@@ -36,14 +42,8 @@ from tavc_sched.simulation.core import (
     Stop,
     TrialCore,
 )
-from tavc_sched.simulation.limits import trial_horizon_s
-from tavc_sched.simulation.log import TrialLog
-from tavc_sched.simulation.scenario import LearnerSpec, Scenario
-from tavc_sched.simulation.spatial import kernel as K
-from tavc_sched.simulation.spatial.params import SpatialParams
-from tavc_sched.simulation.spatial.sensing import min_clearance
-from tavc_sched.simulation.spatial.world import World, place_robots
-from tavc_sched.simulation.trial import check_starts
+from tavc_sched.simulation.trial.log import TrialLog
+from tavc_sched.simulation.trial.rules import check_starts
 
 __all__ = ["run_trials", "simulate", "SpatialTrial", "SpatialStepper"]
 
@@ -52,7 +52,7 @@ _VISIT_BUFFER = 4096
 
 
 class SpatialStepper:
-    """The spatial backend's :class:`~tavc_sched.simulation.core.Stepper`: the arena,
+    """The spatial backend's :class:`~tavc_sched.simulation.trial.core.Stepper`: the arena,
     the robots' bodies, and the compiled motion kernel (:mod:`.kernel`).
 
     The kernel moves every robot in steps of ``dt`` until a visit, a due event or
@@ -63,7 +63,7 @@ class SpatialStepper:
     Parameters
     ----------
     core
-        The trial's :class:`~tavc_sched.simulation.core.TrialCore`.
+        The trial's :class:`~tavc_sched.simulation.trial.core.TrialCore`.
     params
         The spatial parameters (default the scenario's ``[spatial]``).
     """
@@ -275,7 +275,7 @@ class SpatialStepper:
 
 class SpatialTrial:
     """One trial of the spatial simulation, advanced in chunks (for logs and pictures):
-    a :class:`~tavc_sched.simulation.core.TrialCore` around a :class:`SpatialStepper`.
+    a :class:`~tavc_sched.simulation.trial.core.TrialCore` around a :class:`SpatialStepper`.
 
     Parameters
     ----------

@@ -1,7 +1,7 @@
 """The queueing engine's event loop: one numba kernel, for every learner.
 
-:func:`tavc_sched.simulation.engine.simulate` builds a trial's
-:class:`~tavc_sched.simulation.core.TrialCore` and runs it on the :class:`QueueingStepper`
+:func:`tavc_sched.simulation.backends.queueing.engine.simulate` builds a trial's
+:class:`~tavc_sched.simulation.trial.core.TrialCore` and runs it on the :class:`QueueingStepper`
 defined here: the trial core's motion and service for this backend. The kernel is the simulation the pure-Python loop of
 ``tests/simulation/reference_engine.py`` spells out -- the same heap order (time, then
 a global sequence number), the same virtual leg clocks, the same float operations in the
@@ -25,7 +25,7 @@ down the Python decision path too, which is how the pinned hashes prove the two 
 What else stays in Python, and why:
 
 * External events (``remove_robot``, ``add_robot``, ``set_value``). They are rare, need
-  strings, names and the shared rule :func:`~tavc_sched.simulation.trial.breakdown_candidates`,
+  strings, names and the shared rule :func:`~tavc_sched.simulation.trial.rules.breakdown_candidates`,
   and they draw from the random streams in a different pattern (breakdown picks,
   fresh Q-tables). The kernel returns at each one (an ``EVENT`` stop); the trial core
   applies it, calling the stepper back (``remove``, ``add``, ``ask``, ``set_value``),
@@ -38,7 +38,7 @@ What else stays in Python, and why:
   at an external event it rewinds the generator to the state just after the last block
   the kernel actually started, which is the state the reference loop has then.
 * The roster, the learner's calls, the snapshot rows of a Python learner and the trial
-  log: the trial core's (:mod:`~tavc_sched.simulation.core`).
+  log: the trial core's (:mod:`~tavc_sched.simulation.trial.core`).
 
 The kernel keeps its state in preallocated arrays (robots, global heap, per-leg heaps,
 queues, logs). When an array could overflow during the next event, the kernel returns
@@ -55,29 +55,29 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from tavc_sched.simulation.core import DECIDE as DECIDE_STOP
-from tavc_sched.simulation.core import DONE as DONE_STOP
-from tavc_sched.simulation.core import EVENT as EVENT_STOP
-from tavc_sched.simulation.core import OBSERVE as OBSERVE_STOP
-from tavc_sched.simulation.core import REMOVED as REMOVED_STOP
-from tavc_sched.simulation.core import SNAPSHOT as SNAPSHOT_STOP
-from tavc_sched.simulation.core import ZERO_TRAVERSAL as ZERO_STOP
-from tavc_sched.simulation.core import Stop
 from tavc_sched.simulation.learners import non_finite_q
+from tavc_sched.simulation.trial.core import DECIDE as DECIDE_STOP
+from tavc_sched.simulation.trial.core import DONE as DONE_STOP
+from tavc_sched.simulation.trial.core import EVENT as EVENT_STOP
+from tavc_sched.simulation.trial.core import OBSERVE as OBSERVE_STOP
+from tavc_sched.simulation.trial.core import REMOVED as REMOVED_STOP
+from tavc_sched.simulation.trial.core import SNAPSHOT as SNAPSHOT_STOP
+from tavc_sched.simulation.trial.core import ZERO_TRAVERSAL as ZERO_STOP
+from tavc_sched.simulation.trial.core import Stop
 
 # Event codes and robot phases: one definition (trial.py), shared with the oracle; the
 # underscore keeps the event code _EXTERNAL apart from the return code EXTERNAL below.
-from tavc_sched.simulation.trial import _BLOCK
-from tavc_sched.simulation.trial import EXTERNAL as _EXTERNAL
-from tavc_sched.simulation.trial import FREE_LEG as _FREE_LEG
-from tavc_sched.simulation.trial import GONE as _GONE
-from tavc_sched.simulation.trial import IN_SERVICE as _IN_SERVICE
-from tavc_sched.simulation.trial import LEG as _LEG
-from tavc_sched.simulation.trial import ON_LEG as _ON_LEG
-from tavc_sched.simulation.trial import QUEUED as _QUEUED
-from tavc_sched.simulation.trial import SERVICE as _SERVICE
-from tavc_sched.simulation.trial import SNAPSHOT as _SNAPSHOT
-from tavc_sched.simulation.trial import START as _START
+from tavc_sched.simulation.trial.rules import _BLOCK
+from tavc_sched.simulation.trial.rules import EXTERNAL as _EXTERNAL
+from tavc_sched.simulation.trial.rules import FREE_LEG as _FREE_LEG
+from tavc_sched.simulation.trial.rules import GONE as _GONE
+from tavc_sched.simulation.trial.rules import IN_SERVICE as _IN_SERVICE
+from tavc_sched.simulation.trial.rules import LEG as _LEG
+from tavc_sched.simulation.trial.rules import ON_LEG as _ON_LEG
+from tavc_sched.simulation.trial.rules import QUEUED as _QUEUED
+from tavc_sched.simulation.trial.rules import SERVICE as _SERVICE
+from tavc_sched.simulation.trial.rules import SNAPSHOT as _SNAPSHOT
+from tavc_sched.simulation.trial.rules import START as _START
 
 __all__ = ["QueueingStepper"]
 
@@ -577,13 +577,13 @@ def _kind(lrn: Any, python: bool) -> int:
 
 
 class QueueingStepper:
-    """The queueing backend's :class:`~tavc_sched.simulation.core.Stepper`: the kernel
+    """The queueing backend's :class:`~tavc_sched.simulation.trial.core.Stepper`: the kernel
     arrays of one trial, advanced by the kernel.
 
     Parameters
     ----------
     core
-        The trial's :class:`~tavc_sched.simulation.core.TrialCore` (its robots and
+        The trial's :class:`~tavc_sched.simulation.trial.core.TrialCore` (its robots and
         learner already made).
     python_decisions
         Every decision by the learner object in Python, even one the kernel could take
@@ -593,7 +593,7 @@ class QueueingStepper:
 
     Examples
     --------
-    >>> from tavc_sched.simulation.core import DONE, TrialCore
+    >>> from tavc_sched.simulation.trial.core import DONE, TrialCore
     >>> from tavc_sched.simulation.scenario import Scenario
     >>> sc = Scenario.from_mapping({
     ...     "circuits": [{"name": "a", "value": 1.0, "source": [1, 1], "sink": [6, 1]}],

@@ -98,7 +98,7 @@ def ignore_sigint() -> None:
     Examples
     --------
     >>> import subprocess, sys
-    >>> code = "from tavc_sched.simulation._interrupt import *; import signal; " \\
+    >>> code = "from tavc_sched.simulation.batch._interrupt import *; import signal; " \\
     ...        "ignore_sigint(); print(signal.getsignal(signal.SIGINT) is signal.SIG_IGN)"
     >>> subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout
     'True\\n'

@@ -44,16 +44,16 @@ from scipy.optimize import brentq, least_squares
 from tavc_sched._errors import ModelError
 from tavc_sched._rng import RngLike, as_seed_sequence
 from tavc_sched.simulation.backends import get_backend
-from tavc_sched.simulation.engine import simulate
-from tavc_sched.simulation.queueing_model import (
+from tavc_sched.simulation.backends.queueing.engine import simulate
+from tavc_sched.simulation.backends.spatial.backend import SpatialTrial
+from tavc_sched.simulation.backends.spatial.params import SpatialParams
+from tavc_sched.simulation.scenario import Scenario
+from tavc_sched.simulation.theory.queueing_model import (
     CircuitLayout,
     QueueingParams,
     circuit_geometries,
     completion_frequencies,
 )
-from tavc_sched.simulation.scenario import Scenario
-from tavc_sched.simulation.spatial.backend import SpatialTrial
-from tavc_sched.simulation.spatial.params import SpatialParams
 
 __all__ = [
     "CircuitMeasurement",

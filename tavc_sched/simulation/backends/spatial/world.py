@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.spatial.params import SpatialParams
-from tavc_sched.simulation.spatial.sensing import point_segment_distance
+from tavc_sched.simulation.backends.spatial.params import SpatialParams
+from tavc_sched.simulation.backends.spatial.sensing import point_segment_distance
 
 
 @dataclass(frozen=True)

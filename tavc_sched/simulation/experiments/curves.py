@@ -107,7 +107,7 @@ class LearningCurve:
 
     def to_json(self) -> dict[str, Any]:
         """JSON-able dict: settings, then every table as a list of records."""
-        from tavc_sched.simulation.experiments import _records
+        from tavc_sched.simulation.experiments.running import _records
 
         return {
             "experiment": self.experiment, "predicted": self.predicted,
@@ -203,7 +203,7 @@ def end_structure(base_logs: Sequence[Any], predicted: str, *, at_h: float) -> d
     >>> end_structure([log([0, 0, 1]), log([0, 1, 1])], "2:1", at_h=0.0)["trials_with"]
     1
     """
-    from tavc_sched.simulation.policies import greedy_policies
+    from tavc_sched.simulation.analysis.policies import greedy_policies
 
     want = [int(x) for x in predicted.split(":")]
     census = greedy_policies(base_logs, at_h)
@@ -243,8 +243,8 @@ def _control_logs(spec: Any, *, horizons: Sequence[float], trials: int, backend:
     ``cache`` shares them between the curves of one process (the vacancy and no-vacancy
     curves have base-random in common).
     """
-    from tavc_sched.simulation.experiments import _load, run_seed
-    from tavc_sched.simulation.runner import run_trials
+    from tavc_sched.simulation.batch.runner import run_trials
+    from tavc_sched.simulation.experiments.running import _load, run_seed
 
     short, long_h = min(horizons), max(horizons)
     controls = [r for r in spec.runs if spec.run(r).role in ("random", "hand-coded")]
@@ -281,7 +281,7 @@ def _structure_rows(spec: Any, result: Any, h: float) -> list[dict[str, Any]]:
     """The structure of the base end states a continuation started from, and which rule
     picked each breakdown (none unless the main run continues the main run of a shipped
     experiment with a predicted state)."""
-    from tavc_sched.simulation.experiments import EXPERIMENTS
+    from tavc_sched.simulation.experiments.running import EXPERIMENTS
 
     dep = spec.run(spec.main).depends_on
     if dep is None:
@@ -298,7 +298,7 @@ def _structure_rows(spec: Any, result: Any, h: float) -> list[dict[str, Any]]:
 
 def _convergence_rows(result: Any, runs: Sequence[str], h: float) -> list[dict[str, Any]]:
     """Each run's fixed convergence period beside the measured one."""
-    from tavc_sched.simulation.convergence import measured_convergence
+    from tavc_sched.simulation.analysis.convergence import measured_convergence
 
     rows = []
     for run in runs:
@@ -348,15 +348,15 @@ def learning_curve(
     >>> sorted(c.points["horizon_h"].unique().tolist()), list(c.onset.columns)
     ([0.5, 1.0], ['claim', 'onset_h', 'holds_at_h'])
     """
-    from tavc_sched.simulation.experiment_spec import experiment_spec
-    from tavc_sched.simulation.experiments import (
+    from tavc_sched.simulation.analysis.stats import modal_margin
+    from tavc_sched.simulation.experiments.running import (
         _load,
         _perf,
         _share,
         frozen_name,
         run_experiment,
     )
-    from tavc_sched.simulation.stats import modal_margin
+    from tavc_sched.simulation.experiments.spec import experiment_spec
 
     spec = experiment_spec(name)
     if not spec.run(spec.main).learns:

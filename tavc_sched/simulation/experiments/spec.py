@@ -82,10 +82,10 @@ __all__ = [
 ROLES = ("tavc", "frozen", "random", "hand-coded")
 
 #: Where the shipped experiment files live (``models/experiments`` of the repository).
-EXPERIMENTS_DIR = Path(__file__).resolve().parents[1] / "models" / "experiments"
+EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "models" / "experiments"
 
 #: The claim vocabulary: kind -> (what it checks, its parameters). Every test is at
-#: :data:`tavc_sched.simulation.stats.ALPHA` (the paper's 90 %); a claim about the
+#: :data:`tavc_sched.simulation.analysis.stats.ALPHA` (the paper's 90 %); a claim about the
 #: learners also needs its paired learning effect (``experiments.LEARNING_CRITERION``).
 CLAIM_KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
     "modal": ("the predicted state beats the runner-up within trials (paired)", ()),
