@@ -6,7 +6,7 @@ compiled kernel (``simulate``, the default); the same kernel loop with every dec
 made by the learner object in Python (``simulate(..., fast=False)``: the path of every
 plug-in learner); on the learning trial, a plug-in learner proper (WoLF-PHC, which the
 kernel does not know); the pure-Python loop the kernel replaced (the oracle in
-``tests/simulation/reference_engine.py``); and ``simpy_circuits.simpy_trial``
+``tests/reference_engine.py``); and ``simpy_circuits.simpy_trial``
 (processes, ``simpy.Resource`` servers, plain timeouts; see that module). For
 
 * the bare simulation -- a fixed 3:3 allocation, no learner (``hand_coded.toml``;

@@ -6,7 +6,7 @@ Usage::
                                        [--repeat K] [--no-reference]
     python benchmarks/bench_spatial.py --scaling
 
-Runs ``N`` trials of ``H`` simulated hours through :func:`run_trials` (default
+Runs ``N`` trials of ``H`` simulated hours through :func:`run_seeds` (default
 scenario: ``models/scenarios/base.toml``, the base run of ``tavc reproduce --backend
 spatial``) with the current kernel and with :func:`reference_advance`, the kernel as it
 was before the speed-up of issue 14 item 3 (kept below), alternately ``K`` times, and
@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 
 from tavc_sched.simulation.backends.spatial import kernel
-from tavc_sched.simulation.backends.spatial.backend import run_trials
+from tavc_sched.simulation.backends.spatial.backend import run_seeds
 from tavc_sched.simulation.backends.spatial.behaviours import (
     beam_angle,
     beam_directions,
@@ -414,10 +414,10 @@ def scaling() -> None:
             "scenario": {"name": f"scale{n_circ}", "seed": 1},
             "arena": {"width": width, "height": 12.0}, "circuits": circuits,
             "robots": {"count": 8 * n_circ, "speed": 0.25}})
-        run_trials(sc, [0], hours=0.002, workers=1)
+        run_seeds(sc, [0], hours=0.002, workers=1)
         hours = 0.1
         t0 = time.perf_counter()
-        run_trials(sc, [1], hours=hours, workers=1)
+        run_seeds(sc, [1], hours=hours, workers=1)
         wall = time.perf_counter() - t0
         steps = hours * 3600.0 / 0.1 * 8 * n_circ
         print(f"{n_circ:8d} {8 * n_circ:7d} {width:6.0f} x 12 {1e6 * wall / steps:14.2f}")
@@ -447,7 +447,7 @@ def main() -> None:
     for name, advance in kernels.items():  # compile, or load the numba cache
         t0 = time.perf_counter()
         with using(advance):
-            run_trials(sc, [0], hours=0.01, workers=1)
+            run_seeds(sc, [0], hours=0.01, workers=1)
         startup[name] = time.perf_counter() - t0
     seeds = list(range(1, args.trials + 1))
     walls: dict[str, list[float]] = {name: [] for name in kernels}
@@ -457,7 +457,7 @@ def main() -> None:
         for name, advance in kernels.items():
             with using(advance):
                 t0 = time.perf_counter()
-                logs = run_trials(sc, seeds, hours=args.hours, workers=args.workers)
+                logs = run_seeds(sc, seeds, hours=args.hours, workers=args.workers)
                 walls[name].append(time.perf_counter() - t0)
             prints.setdefault(name, fingerprint(logs))
             traversals = sum(len(log.traversals) for log in logs)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tavc_sched.simulation.backends.queueing.engine import run_trials
+from tavc_sched.simulation.backends.queueing.engine import run_seeds
 from tavc_sched.simulation.learners import softmax_probabilities
 from tavc_sched.simulation.scenario import load_scenario
 
@@ -31,7 +31,7 @@ def main() -> None:
     for scale in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5):
         sc = base.with_overrides({"learner.reward_scale": scale})
         explore, fast, slow = [], [], []
-        for log in run_trials(sc, range(args.trials)):
+        for log in run_seeds(sc, range(args.trials)):
             q = log.q_snapshots[log.q_snapshots.time_s == log.q_snapshots.time_s.max()]
             for _, qq in q.groupby("robot"):
                 table = qq.pivot(index="state", columns="action", values="q")

@@ -18,7 +18,7 @@ from tavc_sched.simulation.batch.runner import trial_seeds
 from tavc_sched.simulation.scenario import load_scenario
 
 scenario = load_scenario(model_path("scenarios/paper_base.toml"))
-logs = get_backend("queueing").run_trials(scenario, trial_seeds(1, 4), hours=5.0)
+logs = get_backend("queueing").run_seeds(scenario, trial_seeds(1, 4), hours=5.0)
 dist = state_time_distribution(logs, start_h=1.0)
 print(summarize_state_time(dist).round(1))
 print("random allocation (Eq. 12):", binomial_baseline(6).round(1).to_dict())

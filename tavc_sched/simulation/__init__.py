@@ -6,7 +6,7 @@ importing a submodule, as the command line does, pays for nothing else):
 * :func:`run_trials` (:mod:`.batch.runner`): trials of a scenario in parallel processes,
   resumable with ``out``;
 * :func:`load_scenario`, :class:`Scenario` (:mod:`.scenario`);
-* :func:`get_backend` (:mod:`.backends`): a backend's own ``run_trials(scenario, seeds)``;
+* :func:`get_backend` (:mod:`.backends`): a backend's own ``run_seeds(scenario, seeds)``;
 * :func:`run_experiment` (:mod:`.experiments.running`): one of the paper's experiments.
 
 Examples

@@ -70,7 +70,7 @@ def check_seed(seed: Any, name: str = "seed") -> Any:
 
 
 def check_seeds(seeds: Any) -> list[Any]:
-    """The per-trial seeds of a backend's ``run_trials``: a sequence of seeds.
+    """The per-trial seeds of a backend's ``run_seeds``: a sequence of seeds.
 
     Examples
     --------

@@ -130,7 +130,7 @@ def chain_trial(experiment: str, overrides: Mapping[str, Any], seed: int, index:
         kwargs: dict[str, Any] = {"starts": None if start is None else [start], "hours": hours}
         if learner is not None:
             kwargs["learner"] = learner
-        (log,) = run_backend.run_trials(scenario, [trial_seed], **kwargs)
+        (log,) = run_backend.run_seeds(scenario, [trial_seed], **kwargs)
         ends[run] = log.end_state
         a, b = stable_window(scenario, hours)
         dist = metrics.state_time_distribution([log], start_h=a, end_h=b)

@@ -105,7 +105,7 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
     if task.experiment is not None:
         return _chain_row(task, started)
     seed = trial_seed(task.seed, task.point, task.index)
-    (log,) = get_backend(task.backend).run_trials(task.scenario, [seed], hours=task.hours)
+    (log,) = get_backend(task.backend).run_seeds(task.scenario, [seed], hours=task.hours)
     row: dict[str, Any] = dict(task.params)
     row.update(
         backend=task.backend,

@@ -18,7 +18,7 @@ from subprocesses import checkout_env
 from tavc_sched._errors import ModelError
 from tavc_sched.model import model_path
 from tavc_sched.simulation import limits
-from tavc_sched.simulation.backends.queueing.engine import run_trials as queueing_run_trials
+from tavc_sched.simulation.backends.queueing.engine import run_seeds as queueing_run_seeds
 from tavc_sched.simulation.backends.queueing.engine import simulate
 from tavc_sched.simulation.batch.runner import run_trials
 from tavc_sched.simulation.scenario import Scenario
@@ -115,7 +115,7 @@ def test_the_paper_scenarios_are_well_inside_the_limits():
 
 @pytest.mark.parametrize("call", [
     lambda sc, h: simulate(sc, 1, hours=h),
-    lambda sc, h: queueing_run_trials(sc, [1], hours=h),
+    lambda sc, h: queueing_run_seeds(sc, [1], hours=h),
     lambda sc, h: run_trials(sc, 1, hours=h, jobs=1, progress=False),
 ])
 def test_an_hours_override_says_the_limit(call):
@@ -174,10 +174,10 @@ def test_a_backend_takes_a_list_of_seeds_not_a_string_of_them():
     sc = Scenario.from_mapping(MINIMAL)
     with pytest.raises(TypeError, match=r"seeds: expected a list of per-trial seeds .* got str "
                                         r"'abc'; for one trial pass seeds=\['abc'\]"):
-        queueing_run_trials(sc, "abc")
+        queueing_run_seeds(sc, "abc")
     with pytest.raises(TypeError, match=r"seeds\[1\]: expected None, a non-negative integer"):
-        queueing_run_trials(sc, [1, 2.5])
-    assert len(queueing_run_trials(sc, np.array([1, 2]), hours=0.1)) == 2
+        queueing_run_seeds(sc, [1, 2.5])
+    assert len(queueing_run_seeds(sc, np.array([1, 2]), hours=0.1)) == 2
 
 
 def test_run_trials_is_importable_from_the_package_as_documented():

@@ -156,7 +156,7 @@ def test_stable_window_distribution_equals_metrics_state_time_on_a_simulated_tri
 
     sc = load_scenario(sweep_dir / "base.toml").with_overrides(
         {"events": [{"at_hours": 0.4, "kind": "remove_robot", "circuit": "high"}]})
-    (log,) = get_backend("queueing").run_trials(sc, [3], hours=1.0)
+    (log,) = get_backend("queueing").run_seeds(sc, [3], hours=1.0)
     out = trial_outcomes(log, prediction=predict(sc), stable_from_h=0.25, end_h=1.0,
                          outcomes=["modal_state", "state_time", "convergence"])
     want = metrics.state_time(log, start_h=0.25, end_h=1.0, by="circuit")

@@ -6,7 +6,7 @@ it (the counts as digits in base ``R + 1``, ``R`` the number of robots), the num
 robots present without a target, and a key for the robots present. It is the loop that
 :func:`tavc_sched.simulation.analysis.metrics._count_matrix` writes with numpy arrays of one row
 per change; :func:`tavc_sched.simulation.analysis.metrics.state_time` uses it because it needs
-no such arrays (``tests/simulation/test_state_kernel.py`` checks both agree).
+no such arrays (``tests/simulation/analysis/test_state_kernel.py`` checks both agree).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Simulation backends behind one protocol: ``run_trials(scenario, seeds, ...)``.
+"""Simulation backends behind one protocol: ``run_seeds(scenario, seeds, ...)``.
 
 * ``"queueing"``: the discrete-event queueing simulator (:mod:`.engine`);
 * ``"spatial"``: the 2-D robot simulator, :mod:`tavc_sched.simulation.backends.spatial.backend`,
@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # the protocol's types only: the registry itself imports no s
 
 __all__ = ["Backend", "BACKENDS", "STEPPERS", "get_backend", "get_stepper"]
 
-#: Backend name -> module that defines ``run_trials``.
+#: Backend name -> module that defines ``run_seeds``.
 BACKENDS = {
     "queueing": "tavc_sched.simulation.backends.queueing.engine",
     "spatial": "tavc_sched.simulation.backends.spatial.backend",
@@ -41,7 +41,7 @@ STEPPERS = {
 class Backend(Protocol):
     """What :func:`get_backend` returns (a module or any object with this function)."""
 
-    def run_trials(
+    def run_seeds(
         self,
         scenario: Scenario,
         seeds: Sequence[RngLike],
@@ -57,8 +57,8 @@ def get_backend(name: str) -> Backend:
 
     Examples
     --------
-    >>> get_backend("queueing").run_trials.__name__
-    'run_trials'
+    >>> get_backend("queueing").run_seeds.__name__
+    'run_seeds'
     >>> get_backend("warp")
     Traceback (most recent call last):
     ...
@@ -77,9 +77,19 @@ def get_backend(name: str) -> Backend:
                 f"the {name} backend is not available ({module_name} is not installed)"
             ) from None
         raise
-    if not callable(getattr(module, "run_trials", None)):
-        raise SolverError(f"the {name} backend ({module_name}) defines no run_trials")
-    return module
+    if callable(getattr(module, "run_seeds", None)):
+        return module
+    legacy = getattr(module, "run_trials", None)
+    if not callable(legacy):
+        raise SolverError(f"the {name} backend ({module_name}) defines no run_seeds")
+    # A backend written before the protocol's function was renamed (one run_trials in
+    # the package: the runner's): still run, with a warning.
+    import warnings
+    from types import SimpleNamespace
+
+    warnings.warn(f"the {name} backend ({module_name}) defines run_trials(scenario, seeds); "
+                  "the backend protocol calls it run_seeds", DeprecationWarning, stacklevel=2)
+    return SimpleNamespace(run_seeds=legacy, __name__=module_name)
 
 
 def get_stepper(name: str) -> Any:

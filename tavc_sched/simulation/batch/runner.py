@@ -194,7 +194,7 @@ def _run_task(task: _Task) -> tuple[int, Any]:
         kwargs["starts"] = [task.start]
     if task.learner is not None:
         kwargs["learner"] = task.learner
-    [log] = backend.run_trials(task.scenario, [task.seed], **kwargs)
+    [log] = backend.run_seeds(task.scenario, [task.seed], **kwargs)
     if task.out is not None:
         # Atomic (temp dir + os.replace); a copy another run has just put there is kept.
         log.save(_trial_dir(task.out, task.index), replace=False)

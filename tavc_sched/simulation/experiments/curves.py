@@ -18,7 +18,7 @@ at every horizon (a continuation needs its base trial's end state at exactly H).
 controls do not learn: random robots and the hand-coded allocation are run once, at the
 longest horizon, and cut at each H (:meth:`TrialLog.truncated`). A trial's first H
 hours do not depend on how long it runs (the engine draws its random numbers as events
-happen; ``tests/simulation/test_curves.py`` checks it), so a cut control *is* the
+happen; ``tests/simulation/experiments/test_curves.py`` checks it), so a cut control *is* the
 control that a run of H hours gives; the controls' own dependencies (base-random before
 vacancy-random) run at the shortest horizon, so the curve's first point is exactly the
 experiment at that horizon. The horizons are fixed before any run (default

@@ -4,7 +4,7 @@ about a trial: its random streams, the end state it may continue from (one typed
 
 One place for each rule, so the backends cannot drift apart on them (issue 19's one
 trial core); ``engine`` re-exports the public names it always had. The rules of a
-continued trial, the same on both backends (``tests/simulation/test_end_state_parity.py``):
+continued trial, the same on both backends (``tests/simulation/trial/test_end_state_parity.py``):
 
 * robots keep their ids and names; new robots are numbered from ``next_robot`` on;
 * circuit values are the continuation's scenario's, not the end state's (the scenario
@@ -56,7 +56,7 @@ def trial_streams(seed: RngLike) -> tuple[np.random.SeedSequence, np.random.Seed
 
 
 def check_starts(seeds: Sequence[Any], starts: Sequence[Any] | None) -> None:
-    """Check that ``starts`` is ``None`` or has one entry per seed (the ``run_trials``
+    """Check that ``starts`` is ``None`` or has one entry per seed (the ``run_seeds``
     protocol that both backends follow).
 
     Examples

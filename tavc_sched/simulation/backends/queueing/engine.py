@@ -11,7 +11,7 @@ the same directed leg each progresses at rate ``1 / (base * (1 + beta (n - 1)))`
 simulated exactly (virtual leg clocks). A learner that opts in (``kernel_kind()``,
 ``to_arrays()``, ``from_arrays()``: the built-in ``q``, ``random`` and ``fixed``) has its
 decisions taken in the kernel; any other is called in Python at each decision, inside
-the same loop. ``tests/simulation/reference_engine.py`` keeps the pure-Python loop the
+the same loop. ``tests/reference_engine.py`` keeps the pure-Python loop the
 pinned trial-log hashes were first computed with, as the oracle the kernel is checked
 against.
 
@@ -40,7 +40,7 @@ from tavc_sched.simulation.trial.core import TrialCore
 from tavc_sched.simulation.trial.log import TrialLog
 from tavc_sched.simulation.trial.rules import breakdown_candidates, check_starts, trial_streams
 
-__all__ = ["simulate", "run_trials", "trial_streams", "check_starts", "breakdown_candidates"]
+__all__ = ["simulate", "run_seeds", "trial_streams", "check_starts", "breakdown_candidates"]
 
 
 
@@ -77,7 +77,7 @@ def simulate(
     fast
         ``False``: every decision is made by the learner object in Python, even one the
         kernel could take (the log is bit-identical; the reference of the pinned hashes
-        in ``tests/simulation/test_engine_identity.py``).
+        in ``tests/simulation/backends/queueing/test_engine_identity.py``).
 
     Examples
     --------
@@ -101,7 +101,7 @@ def simulate(
     return core.log(stepper, now=core.horizon)
 
 
-def run_trials(
+def run_seeds(
     scenario: Scenario,
     seeds: Sequence[RngLike],
     *,
@@ -119,7 +119,7 @@ def run_trials(
     >>> sc = Scenario.from_mapping({
     ...     "circuits": [{"name": "a", "value": 1.0, "source": [1, 1], "sink": [6, 1]}],
     ...     "robots": {"count": 2, "speed": 0.25}})
-    >>> logs = run_trials(sc, [1, 2], hours=0.5)
+    >>> logs = run_seeds(sc, [1, 2], hours=0.5)
     >>> [len(log.robots) for log in logs]
     [2, 2]
     """
@@ -129,3 +129,14 @@ def run_trials(
         simulate(scenario, s, hours=hours, start=None if starts is None else starts[i], learner=learner)
         for i, s in enumerate(seeds)
     ]
+
+
+def run_trials(*args: Any, **kwargs: Any) -> list[TrialLog]:
+    """Deprecated name of :func:`run_seeds` (the backend protocol's function before
+    there was one ``run_trials``, the runner's ``run_trials(scenario, trials, seed=)``)."""
+    import warnings
+
+    warnings.warn("the backend's run_trials(scenario, seeds) is now run_seeds; "
+                  "tavc_sched.simulation.run_trials(scenario, trials, seed=) runs trials",
+                  DeprecationWarning, stacklevel=2)
+    return run_seeds(*args, **kwargs)

@@ -3,10 +3,10 @@
 :func:`tavc_sched.simulation.backends.queueing.engine.simulate` builds a trial's
 :class:`~tavc_sched.simulation.trial.core.TrialCore` and runs it on the :class:`QueueingStepper`
 defined here: the trial core's motion and service for this backend. The kernel is the simulation the pure-Python loop of
-``tests/simulation/reference_engine.py`` spells out -- the same heap order (time, then
+``tests/reference_engine.py`` spells out -- the same heap order (time, then
 a global sequence number), the same virtual leg clocks, the same float operations in the
 same order -- so a trial log is bit-identical to that oracle's for the same seed
-(``tests/simulation/test_engine_identity.py`` pins both to hashes).
+(``tests/simulation/backends/queueing/test_engine_identity.py`` pins both to hashes).
 
 Decisions. A learner that opts in (``kernel_kind()`` names one of
 ``learners.KERNEL_KINDS``: ``q`` with ε-greedy, uniform or per-task exploration, or

@@ -1,4 +1,4 @@
-"""The spatial backend: ``run_trials(scenario, seeds, ...) -> list[TrialLog]``.
+"""The spatial backend: ``run_seeds(scenario, seeds, ...) -> list[TrialLog]``.
 
 Each trial is a :class:`SpatialTrial`: the compiled kernel (:mod:`.kernel`) moves the
 robots until one delivers at a sink, an event or a Q-snapshot is due, or the trial
@@ -45,7 +45,7 @@ from tavc_sched.simulation.trial.core import (
 from tavc_sched.simulation.trial.log import TrialLog
 from tavc_sched.simulation.trial.rules import check_starts
 
-__all__ = ["run_trials", "simulate", "SpatialTrial", "SpatialStepper"]
+__all__ = ["run_seeds", "simulate", "SpatialTrial", "SpatialStepper"]
 
 _TARGET = ("source", "sink")
 _VISIT_BUFFER = 4096
@@ -374,7 +374,7 @@ def simulate(scenario: Scenario, seed: RngLike, *, hours: float | None = None,
     return trial.finish()
 
 
-def run_trials(scenario: Scenario, seeds: Sequence[RngLike], *, hours: float | None = None,
+def run_seeds(scenario: Scenario, seeds: Sequence[RngLike], *, hours: float | None = None,
                starts: Sequence[Mapping[str, Any] | None] | None = None,
                learner: LearnerSpec | None = None,
                workers: int | None = None) -> list[TrialLog]:
@@ -389,7 +389,7 @@ def run_trials(scenario: Scenario, seeds: Sequence[RngLike], *, hours: float | N
     >>> sc = Scenario.from_mapping({
     ...     "circuits": [{"name": "a", "value": 1.0, "source": [2, 6], "sink": [2, 2]}],
     ...     "robots": {"count": 2, "speed": 0.25}})
-    >>> logs = run_trials(sc, [1, 2], hours=0.02)
+    >>> logs = run_seeds(sc, [1, 2], hours=0.02)
     >>> [len(log.robots) for log in logs]
     [2, 2]
     """
@@ -405,3 +405,14 @@ def run_trials(scenario: Scenario, seeds: Sequence[RngLike], *, hours: float | N
         return [one(i) for i in range(len(seeds))]
     with ThreadPoolExecutor(max_workers=min(workers, len(seeds))) as pool:
         return list(pool.map(one, range(len(seeds))))
+
+
+def run_trials(*args: Any, **kwargs: Any) -> list[TrialLog]:
+    """Deprecated name of :func:`run_seeds` (the backend protocol's function before
+    there was one ``run_trials``, the runner's ``run_trials(scenario, trials, seed=)``)."""
+    import warnings
+
+    warnings.warn("the backend's run_trials(scenario, seeds) is now run_seeds; "
+                  "tavc_sched.simulation.run_trials(scenario, trials, seed=) runs trials",
+                  DeprecationWarning, stacklevel=2)
+    return run_seeds(*args, **kwargs)

@@ -62,7 +62,7 @@ def test_results_do_not_depend_on_the_number_of_workers(scenario):
     two = runner.run_trials(scenario, trials=4, jobs=2, progress=False)
     same_logs(one, two)
     # and trial i is the backend's trial with stream i, run on its own
-    direct = get_backend("queueing").run_trials(scenario, [runner.trial_seeds(99, 4)[2]])
+    direct = get_backend("queueing").run_seeds(scenario, [runner.trial_seeds(99, 4)[2]])
     same_logs([one[2]], direct)
 
 
@@ -96,7 +96,7 @@ def test_continuations_record_their_start_states(tmp_path, scenario):
     starts = [log.end_state for log in base]
     out = tmp_path / "cont"
     cont = runner.run_trials(scenario, trials=2, jobs=1, starts=starts, out=out, progress=False)
-    direct = get_backend("queueing").run_trials(
+    direct = get_backend("queueing").run_seeds(
         scenario, [runner.trial_seeds(99, 2)[1]], starts=[starts[1]])
     same_logs([cont[1]], direct)
     with pytest.raises(ModelError, match="different start"):
@@ -152,7 +152,7 @@ def test_interrupted_run_resumes_without_losing_finished_trials(tmp_path, scenar
     assert not list(out.glob(".trial_*"))  # no half-written leftovers
     # the resumed run equals an uninterrupted one (first finished and last new trial)
     seeds = runner.trial_seeds(sc.seed, trials)
-    fresh = get_backend("queueing").run_trials(sc, [seeds[0], seeds[-1]])
+    fresh = get_backend("queueing").run_seeds(sc, [seeds[0], seeds[-1]])
     same_logs([logs[0], logs[-1]], fresh)
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from tavc_sched._errors import ModelError
 from tavc_sched.simulation.backends import get_backend
-from tavc_sched.simulation.backends.spatial.backend import SpatialTrial, run_trials
+from tavc_sched.simulation.backends.spatial.backend import SpatialTrial, run_seeds
 from tavc_sched.simulation.scenario import Scenario
 from tavc_sched.simulation.trial.log import COLUMNS, TrialLog
 
@@ -25,7 +25,7 @@ def scenario(**extra) -> Scenario:
 
 def test_logs_follow_the_contract():
     sc = scenario()
-    (log,) = get_backend("spatial").run_trials(sc, [3], hours=0.2)
+    (log,) = get_backend("spatial").run_seeds(sc, [3], hours=0.2)
     for name, cols in COLUMNS.items():
         df = getattr(log, name)
         assert list(df.columns)[: len(cols)] == list(cols)
@@ -50,8 +50,8 @@ def test_logs_follow_the_contract():
 
 def test_same_seed_same_log_and_threads_do_not_matter():
     sc = scenario()
-    a = run_trials(sc, [1, 2], hours=0.1, workers=1)
-    b = run_trials(sc, [1, 2], hours=0.1, workers=2)
+    a = run_seeds(sc, [1, 2], hours=0.1, workers=1)
+    b = run_seeds(sc, [1, 2], hours=0.1, workers=2)
     for x, y in zip(a, b, strict=True):
         assert x.traversals.equals(y.traversals)
         assert x.q_snapshots.equals(y.q_snapshots)
@@ -64,7 +64,7 @@ def test_remove_and_add_robot_and_set_value():
         {"at_hours": 0.05, "kind": "set_value", "circuit": "low", "value": 1000.0},
         {"at_hours": 0.1, "kind": "add_robot", "speed": 0.3, "name": "new", "circuit": "low"},
     ])
-    (log,) = run_trials(sc, [5], hours=0.2)
+    (log,) = run_seeds(sc, [5], hours=0.2)
     assert list(log.events["kind"]) == ["remove_robot", "set_value", "add_robot"]
     gone = int(log.events["robot"].iloc[0])
     assert log.robots.loc[gone, "removed_s"] == pytest.approx(180.0)
@@ -82,7 +82,7 @@ def test_continue_from_end_state():
     trial = SpatialTrial(sc, 9, hours=0.1)
     trial.run_until(trial.horizon_step)
     first = trial.finish()
-    (second,) = run_trials(sc, [10], hours=0.05, starts=[first.end_state])
+    (second,) = run_seeds(sc, [10], hours=0.05, starts=[first.end_state])
     # Same robots, Q-tables carried over, bodies where they were.
     assert list(second.robots["name"]) == list(first.robots["name"])
     q0 = second.q_snapshots[second.q_snapshots.time_s == 0.0]
@@ -100,7 +100,7 @@ def test_continue_from_end_state():
 
 
 def test_end_state_is_json_and_log_round_trips(tmp_path):
-    (log,) = run_trials(scenario(), [4], hours=0.05)
+    (log,) = run_seeds(scenario(), [4], hours=0.05)
     log.save(tmp_path / "t")
     back = TrialLog.load(tmp_path / "t")
     assert back.traversals.equals(log.traversals)
@@ -110,8 +110,8 @@ def test_end_state_is_json_and_log_round_trips(tmp_path):
 def test_bad_starts_and_hours_are_model_errors():
     sc = scenario()
     with pytest.raises(ModelError, match="starts"):
-        run_trials(sc, [1, 2], hours=0.01, starts=[None])
+        run_seeds(sc, [1, 2], hours=0.01, starts=[None])
     with pytest.raises(ModelError, match="hours"):
-        run_trials(sc, [1], hours=-1.0)
+        run_seeds(sc, [1], hours=-1.0)
     with pytest.raises(ModelError, match="circuits"):
-        run_trials(sc, [1], hours=0.01, starts=[{"robots": [], "circuits": ["x"]}])
+        run_seeds(sc, [1], hours=0.01, starts=[{"robots": [], "circuits": ["x"]}])

@@ -24,7 +24,7 @@ from tavc_sched.simulation.theory.mva import (
     network_from_mapping,
 )
 
-NETWORKS = Path(__file__).resolve().parents[2] / "models" / "networks"
+NETWORKS = Path(__file__).resolve().parents[3] / "models" / "networks"
 
 
 # ---------------------------------------------------------------------------------------

@@ -32,7 +32,7 @@ from tavc_sched.simulation.theory.queueing_model import (
     traversal_times,
 )
 
-PAPER_BASE = Path(__file__).resolve().parents[2] / "models" / "scenarios" / "paper_base.toml"
+PAPER_BASE = Path(__file__).resolve().parents[3] / "models" / "scenarios" / "paper_base.toml"
 
 
 def normalising_constant(demands, kinds, population, congestion=0.0):
@@ -224,7 +224,7 @@ def test_calibration_hits_its_target_and_reports_the_prediction():
 
 
 def test_paper_base_file_keeps_the_paper_setup():
-    # Its [queueing] table is the spatial fit (tests/spatial/test_calibration_record.py).
+    # Its [queueing] table is the spatial fit (tests/simulation/backends/spatial/test_calibration_record.py).
     data = tomllib.loads(PAPER_BASE.read_text())
     assert data["scenario"]["name"] == "paper-base"
     assert [c["value"] for c in data["circuits"]] == [2200.0, 2000.0]

@@ -11,7 +11,7 @@ from ctmc_oracle import ctmc_oracle
 from scipy import stats
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.backends.queueing.engine import run_trials, simulate
+from tavc_sched.simulation.backends.queueing.engine import run_seeds, simulate
 from tavc_sched.simulation.scenario import Scenario
 
 # One circuit whose legs are 5 m apart, i.e. 4 m effective with the default 1 m reach.
@@ -151,7 +151,7 @@ def _ctmc_throughput(n, d_leg, s_src, s_snk, beta):
 def _replicated_rate(sc, seeds, warmup_h, hours):
     """Completions per hour after a warm-up, one value per independent replication."""
     out = []
-    for log in run_trials(sc, seeds, hours=hours):
+    for log in run_seeds(sc, seeds, hours=hours):
         late = log.traversals[log.traversals.end_s > warmup_h * 3600]
         out.append(len(late) / (hours - warmup_h))
     return np.array(out)
@@ -346,7 +346,7 @@ def test_bad_trial_length_and_starts():
     with pytest.raises(ModelError):
         simulate(sc, 1, hours=-1.0)
     with pytest.raises(ModelError):
-        run_trials(sc, [1, 2], starts=[None])
+        run_seeds(sc, [1, 2], starts=[None])
     with pytest.raises(ModelError):
         simulate(sc, 1, start={"robots": "nope"})
 
@@ -391,7 +391,7 @@ def test_get_backend():
     except SolverError:
         pass  # not installed: a clear error
     else:
-        assert callable(spatial.run_trials)
+        assert callable(spatial.run_seeds)
 
 
 def test_log_invariants_with_events():

@@ -1,6 +1,6 @@
 """Verdicts of the deterministic paper checks, and the trial directories of the checks.
 
-``tests/test_reproduce.py`` accepts either exit status of ``tavc reproduce`` (a paper
+``tests/paper/test_reproduce.py`` accepts either exit status of ``tavc reproduce`` (a paper
 claim may fail in a quick run); the checks below need no simulation, so their verdicts
 are fixed and a wrong one is a bug.
 """

@@ -23,7 +23,7 @@ from tavc_sched.simulation.backends.spatial.backend import simulate as spatial
 from tavc_sched.simulation.scenario import load_scenario
 from tavc_sched.simulation.trial.rules import parse_end_state, trial_streams
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[3] / "models" / "scenarios"
 Q = [[0.5, 0.1], [0.2, 0.6], [0.3, 0.3]]  # (circuits + 1) x circuits
 
 END_STATE = {

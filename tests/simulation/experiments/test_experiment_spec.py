@@ -211,7 +211,7 @@ def test_a_missing_scenario_and_an_unknown_name_are_refused(tmp_path, capsys):
 
 def test_the_documented_example_is_a_valid_file():
     # docs/experiments.md, "An experiment of your own": the file a reader copies.
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "experiments.md").read_text("utf-8")
+    doc = (Path(__file__).resolve().parents[3] / "docs" / "experiments.md").read_text("utf-8")
     section = doc.split("## An experiment of your own", 1)[1]
     block = section.split("```toml\n", 1)[1].split("```", 1)[0]
     spec = experiment_from_mapping(tomllib.loads(block), folder=EXPERIMENTS_DIR)

@@ -205,7 +205,7 @@ def test_measured_frequencies_match_mva_for_dedicated_exponential_robots():
                      "service": {"high": {"source": 8.0, "sink": 8.0},
                                  "low": {"source": 8.0, "sink": 8.0}}},
     })
-    logs = get_backend("queueing").run_trials(sc, [11, 12, 13, 14, 15, 16])
+    logs = get_backend("queueing").run_seeds(sc, [11, 12, 13, 14, 15, 16])
     per_trial = np.array([metrics.measured_completion_frequencies([lg], start_h=0.5)[:, 3]
                           for lg in logs])
     mva = completion_frequencies(sc, 3)[:, 3]

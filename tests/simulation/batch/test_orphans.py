@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 from subprocesses import checkout_env
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 PARENT = textwrap.dedent("""
     import sys, time

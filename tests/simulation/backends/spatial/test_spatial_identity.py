@@ -56,7 +56,7 @@ from tavc_sched.simulation.backends.spatial.sensing import (
 )
 from tavc_sched.simulation.scenario import Scenario, load_scenario
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[4] / "models" / "scenarios"
 
 WALLED = {
     "scenario": {"name": "walled", "snapshot_minutes": 2.0},

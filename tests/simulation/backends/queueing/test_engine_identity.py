@@ -28,7 +28,7 @@ from tavc_sched.simulation.backends.queueing.engine import simulate
 from tavc_sched.simulation.scenario import load_scenario
 from tavc_sched.simulation.trial.log import TrialLog
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "models" / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[4] / "models" / "scenarios"
 
 
 def _sc(name: str, overrides: dict | None = None):
