@@ -21,6 +21,7 @@ import importlib.machinery
 import importlib.util
 import sys
 from types import ModuleType
+from typing import Any
 
 _BASE = "tavc_sched.simulation"
 
@@ -82,6 +83,27 @@ class _Finder(importlib.abc.MetaPathFinder):
         if new is None:
             return None
         return importlib.util.spec_from_loader(name, _Alias(new))
+
+
+def names_of(package: str, module: str) -> Any:
+    """A package ``__getattr__`` that serves every name of its submodule ``module`` (an
+    old module that became a package keeps offering its names, loaded on first use).
+
+    Examples
+    --------
+    >>> get = names_of("tavc_sched.simulation.trial", "rules")
+    >>> get("trial_streams").__name__
+    'trial_streams'
+    """
+
+    def __getattr__(name: str) -> Any:
+        target = importlib.import_module(f"{package}.{module}")
+        try:
+            return getattr(target, name)
+        except AttributeError:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
+
+    return __getattr__
 
 
 def install() -> None:

@@ -58,6 +58,7 @@ from typing import Any
 import numpy as np
 
 from tavc_sched._errors import ModelError
+from tavc_sched.simulation._validate import _check_keys, _integer, _number, _table
 from tavc_sched.simulation.backends import BACKENDS
 from tavc_sched.simulation.experiments.spec import shipped_experiments
 from tavc_sched.simulation.scenario import Scenario, load_scenario, read_toml
@@ -398,38 +399,8 @@ def _type_error(expected: str, value: Any, *, file: str | None, key: str) -> Mod
     return ModelError(f"expected {expected}, got {value!r}", file=file, key=key)
 
 
-def _number(value: Any, *, file: str | None, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise _type_error("a finite number", value, file=file, key=key)
-    return float(value)
-
-
 def _positive(value: Any, *, file: str | None, key: str) -> float:
-    x = _number(value, file=file, key=key)
-    if x <= 0:
-        raise _type_error("a positive number", value, file=file, key=key)
-    return x
-
-
-def _integer(value: Any, *, file: str | None, key: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise _type_error(f"an integer >= {minimum}", value, file=file, key=key)
-    return int(value)
-
-
-def _table(value: Any, *, file: str | None, key: str) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise _type_error("a table", type(value).__name__, file=file, key=key)
-    return value
-
-
-def _check_keys(data: Mapping[str, Any], allowed: Sequence[str], *, file: str | None,
-                key: str) -> None:
-    for name in data:
-        if name not in allowed:
-            where = f"{key}.{name}" if key else str(name)
-            raise ModelError(f"unknown key; expected one of {', '.join(allowed)}", file=file,
-                             key=where)
+    return _number(value, file=file, key=key, minimum=0.0, strict=True)
 
 
 def _value_key(key: str) -> str:

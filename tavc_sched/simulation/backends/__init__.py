@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # the protocol's types only: the registry itself imports no s
     from tavc_sched.simulation.scenario import LearnerSpec, Scenario
     from tavc_sched.simulation.trial.log import TrialLog
 
-__all__ = ["Backend", "BACKENDS", "STEPPERS", "get_backend", "get_stepper"]
+__all__ = ["Backend", "BACKENDS", "STEPPERS", "get_backend", "get_stepper", "renamed_run_seeds"]
 
 #: Backend name -> module that defines ``run_seeds``.
 BACKENDS = {
@@ -103,3 +103,31 @@ def get_stepper(name: str) -> Any:
     get_backend(name)  # the same error for an unknown or missing backend
     module, cls = STEPPERS[name]
     return getattr(importlib.import_module(module), cls)
+
+
+def renamed_run_seeds(run_seeds: Any) -> Any:
+    """``run_seeds`` under the protocol's old name ``run_trials``, warning at each call.
+
+    There is one ``run_trials`` in the package, the runner's ``run_trials(scenario,
+    trials, *, seed=)``; a backend module keeps its old name for scripts written to it.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> old = renamed_run_seeds(lambda scenario, seeds: list(seeds))
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     old(None, [1, 2]), caught[0].category.__name__
+    ([1, 2], 'DeprecationWarning')
+    """
+
+    def run_trials(*args: Any, **kwargs: Any) -> Any:
+        import warnings
+
+        warnings.warn("the backend's run_trials(scenario, seeds) is now run_seeds; "
+                      "tavc_sched.simulation.run_trials(scenario, trials, seed=) runs trials",
+                      DeprecationWarning, stacklevel=2)
+        return run_seeds(*args, **kwargs)
+
+    run_trials.__doc__ = f"Deprecated name of ``run_seeds``.\n\n{run_seeds.__doc__ or ''}"
+    return run_trials

@@ -17,14 +17,8 @@ Examples
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from tavc_sched.simulation._aliases import names_of
 
-
-def __getattr__(name: str) -> Any:
-    # The names of the rules module, as ``simulation.trial`` always offered them.
-    rules = importlib.import_module(f"{__name__}.rules")
-    try:
-        return getattr(rules, name)
-    except AttributeError:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+# The names of the rules module, as the old module of this name offered them (loaded on
+# first use).
+__getattr__ = names_of(__name__, "rules")

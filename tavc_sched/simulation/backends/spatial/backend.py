@@ -25,6 +25,7 @@ import numpy as np
 
 from tavc_sched._rng import RngLike
 from tavc_sched.simulation._validate import check_seeds
+from tavc_sched.simulation.backends import renamed_run_seeds
 from tavc_sched.simulation.backends.spatial import kernel as K
 from tavc_sched.simulation.backends.spatial.params import SpatialParams
 from tavc_sched.simulation.backends.spatial.sensing import min_clearance
@@ -407,12 +408,5 @@ def run_seeds(scenario: Scenario, seeds: Sequence[RngLike], *, hours: float | No
         return list(pool.map(one, range(len(seeds))))
 
 
-def run_trials(*args: Any, **kwargs: Any) -> list[TrialLog]:
-    """Deprecated name of :func:`run_seeds` (the backend protocol's function before
-    there was one ``run_trials``, the runner's ``run_trials(scenario, trials, seed=)``)."""
-    import warnings
-
-    warnings.warn("the backend's run_trials(scenario, seeds) is now run_seeds; "
-                  "tavc_sched.simulation.run_trials(scenario, trials, seed=) runs trials",
-                  DeprecationWarning, stacklevel=2)
-    return run_seeds(*args, **kwargs)
+#: The protocol's function under its name before there was one ``run_trials`` (warns).
+run_trials = renamed_run_seeds(run_seeds)
