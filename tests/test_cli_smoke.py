@@ -69,6 +69,16 @@ def test_validate(path, capsys):
     _run(["validate", str(path)], capsys)
 
 
+@pytest.mark.parametrize("path", PROBLEMS, ids=_rel)
+def test_convert(path, tmp_path, capsys):
+    from tavc_sched.model.io import problem_to_mapping
+
+    out = tmp_path / "model.toml"
+    _run(["convert", str(path), "--out", str(out)], capsys)
+    # The written model is the same problem (the round trip of a shipped file).
+    assert problem_to_mapping(load_problem(out)) == problem_to_mapping(LOADED[path])
+
+
 @pytest.mark.parametrize("command", ["classify", "nash"])
 @pytest.mark.parametrize("path", PROBLEMS, ids=_rel)
 def test_problem_commands(command, path, capsys):

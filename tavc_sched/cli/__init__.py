@@ -43,6 +43,7 @@ PLUGIN_GROUP = "tavc_sched.commands"
 #: it is found by building the full parser.
 _COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("model", "check a problem, scenario, network or sweep file (TOML)"),
+    "convert": ("model", "write a problem file (TOML or UPMSP-TWCT .xlsx) as the project's TOML model"),
     "classify": ("scheduling", "α|β|γ class and known complexity of a problem file"),
     "solve": ("scheduling", "solve a problem file exactly (minimise Σ w C)"),
     "gantt": ("scheduling", "solve and draw the optimal schedule with allocation slices"),

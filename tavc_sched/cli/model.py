@@ -1,4 +1,5 @@
-"""``tavc validate``: read a toolkit file and report what it describes, or what is wrong.
+"""``tavc validate``: read a toolkit file and report what it describes, or what is wrong;
+``tavc convert``: write a problem file as the project's TOML model.
 
 The file's kind (problem, scenario, network or sweep) is told by its top-level tables,
 by the one rule in :func:`tavc_sched.model.kinds.file_kind`.
@@ -10,7 +11,10 @@ import argparse
 import sys
 from typing import Any
 
-from tavc_sched.cli._args import dumps
+from tavc_sched.cli._args import dumps, out_file
+
+#: The line of ``tavc --help`` for ``convert`` (cli._COMMANDS holds the same).
+CONVERT_HELP = "write a problem file (TOML or UPMSP-TWCT .xlsx) as the project's TOML model"
 
 
 def _n(count: int, word: str) -> str:
@@ -31,6 +35,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (on an invalid file: valid false, error, key)")
     p.set_defaults(func=_validate)
+    c = sub.add_parser(
+        "convert", help=CONVERT_HELP,
+        description="Read a problem file -- the project's TOML model, or an instance workbook "
+                    "of the public UPMSP-TWCT benchmark (.xlsx: sheets 'Weights' and "
+                    "'Processing times'; needs pip install \"tavc-sched[benchmarks]\") -- and "
+                    "write it as the project's TOML model (to --out, else to standard output).")
+    c.add_argument("file", help="problem file (TOML or .xlsx)")
+    c.add_argument("--out", metavar="FILE", type=out_file((".toml",)),
+                   help="where to write the TOML model (default: standard output)")
+    c.set_defaults(func=_convert)
 
 
 def _problem_summary(path: str) -> dict[str, Any]:
@@ -132,4 +146,17 @@ def _validate(args: argparse.Namespace) -> int:
     print(f"  {text}")
     if summary.get("description"):
         print(f"  {summary['description']}")
+    return 0
+
+
+def _convert(args: argparse.Namespace) -> int:
+    from tavc_sched.model import load_problem
+    from tavc_sched.model.io import dump_problem
+
+    problem = load_problem(args.file)
+    text = dump_problem(problem, args.out)
+    if args.out is None:
+        print(text, end="")
+    else:
+        print(f"{args.file}: {problem.m} machines, {problem.n} jobs -> {args.out}")
     return 0

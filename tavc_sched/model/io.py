@@ -367,7 +367,7 @@ def problem_from_mapping(data: Mapping, *, file: str | None = None) -> Problem:
 
 
 def load_problem(path: str | Path) -> Problem:
-    """Read and validate a problem model file.
+    """Read and validate a problem model file (TOML, or a UPMSP-TWCT ``.xlsx`` instance).
 
     Examples
     --------
@@ -379,6 +379,10 @@ def load_problem(path: str | Path) -> Problem:
     from tavc_sched.model.kinds import read_toml
 
     path = Path(path)
+    if path.suffix.lower() == ".xlsx":  # a UPMSP-TWCT benchmark instance (model.upmsp)
+        from tavc_sched.model.upmsp import read_instance
+
+        return read_instance(path)
     return problem_from_mapping(read_toml(path), file=str(path))
 
 

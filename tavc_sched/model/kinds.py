@@ -114,6 +114,8 @@ def file_kind(path: str | Path) -> FileKind:
     ...  "networks/two_queues.toml", "sweeps/discount_grid.toml")]
     ['problem', 'scenario', 'network', 'sweep']
     """
+    if Path(path).suffix.lower() == ".xlsx":  # only problems come as workbooks (model.upmsp)
+        return "problem"
     return kind_of_mapping(read_toml(path), file=str(path))
 
 
