@@ -162,6 +162,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
         write_text(args.write_schedule,
                    tomli_w.dumps({"schedule": result.schedule.to_mapping(problem)}))
+    if args.certificate:
+        from tavc_sched._io import write_text
+        from tavc_sched.scheduling.certificate import certificate
+
+        write_text(args.certificate, json.dumps(certificate(problem, result)))
     status = EXIT_INTERRUPTED if result.status == "interrupted" else 0
     if args.json:
         out: dict[str, Any] = {"problem": problem.name, **result.to_dict()}
@@ -261,7 +266,7 @@ def register(subparsers: Any) -> None:
             "Ctrl-C, 0 after a time or node limit."
         ),
     )
-    p.add_argument("file", help="problem model file (TOML)")
+    p.add_argument("file", help="problem model file (TOML, or a UPMSP-TWCT .xlsx instance)")
     _solver_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
@@ -270,6 +275,15 @@ def register(subparsers: Any) -> None:
         default=None,
         type=_args.out_file(("toml",)),
         help="also write the schedule in the format `tavc evaluate` reads",
+    )
+    p.add_argument(
+        "--certificate",
+        metavar="JSON",
+        default=None,
+        type=_args.out_file(("json",)),
+        help="also write a certificate of optimality (branch and price, integer times): the "
+             "schedule, its exact evaluation and the duals that prove the bound; recheck it "
+             "with python -m tavc_sched.scheduling.certificate FILE",
     )
     p.set_defaults(func=_cmd_solve)
 

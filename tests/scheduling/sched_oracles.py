@@ -23,3 +23,21 @@ SEEDS = st.integers(0, 2**32 - 1)
 def random_unrelated(rng: np.random.Generator, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
     """Integer p_ij in [1, 20] and weights in [1, 5]."""
     return rng.integers(1, 21, (n, m)).astype(float), rng.integers(1, 6, n).astype(float)
+
+
+#: Seeds (found by search) of :func:`branching_instance` whose root LP is fractional: with
+#: its heuristics off, branch and price can only reach the optimum by branching.
+BRANCHING_SEEDS = (75, 179, 189, 235, 245, 317)
+
+
+def branching_instance(seed: int):
+    """A small R2 or P2 instance of ``seed`` (5-8 jobs, times 1-5, weights 1-3)."""
+    from tavc_sched.scheduling.reductions import identical_problem, unrelated_problem
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 9))
+    if seed % 2:
+        return identical_problem(
+            rng.integers(1, 6, n).astype(float), rng.integers(1, 4, n).astype(float), m=2
+        )
+    return unrelated_problem(rng.integers(1, 6, (n, 2)).astype(float), rng.integers(1, 4, n))

@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sched_oracles import SEEDS, brute_force_classical, random_unrelated
+from sched_oracles import (
+    BRANCHING_SEEDS,
+    SEEDS,
+    branching_instance,
+    brute_force_classical,
+    random_unrelated,
+)
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched.scheduling.instances import random_twct_problem
@@ -152,21 +158,11 @@ def test_node_limit_and_refusals():
         solve_branch_price(unrelated_problem(np.full((3, 2), 1 / 3), [1.0, 2.0, 3.0]))
 
 
-def _branching_instance(seed):
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(5, 9))
-    if seed % 2:
-        return identical_problem(
-            rng.integers(1, 6, n).astype(float), rng.integers(1, 4, n).astype(float), m=2
-        )
-    return unrelated_problem(rng.integers(1, 6, (n, 2)).astype(float), rng.integers(1, 4, n))
-
-
-@pytest.mark.parametrize("seed", [75, 179, 189, 235, 245, 317])
+@pytest.mark.parametrize("seed", BRANCHING_SEEDS)
 def test_branching_without_heuristics_matches_enumeration(seed):
     # Seeds (found by search) whose root LP is fractional: with the heuristics off, the
     # optimum can only come from branching down to an integral LP.
-    prob = _branching_instance(seed)
+    prob = branching_instance(seed)
     expected = solve(prob, "enumerate").objective
     r = solve_branch_price(prob, heuristics=False)
     assert r.nodes > 1 and r.status == "optimal"

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from tavc_sched.scheduling.schedule import Schedule
@@ -56,6 +56,10 @@ class Result:
     nodes: int
     runtime: float
     schedule_class: str
+    #: The proof of optimality a third party can recheck (branch and price, optimal only):
+    #: the search tree and, per node, job duals whose Lagrangian bound closes it (see
+    #: :mod:`tavc_sched.scheduling.certificate`). Not part of :meth:`to_dict`.
+    certificate: dict[str, Any] | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:

@@ -124,16 +124,9 @@ def solve_branch_price(
     schedule, cost = schedule_from_assignment(p, w, search.best_assign)
     status = limits.hit or "optimal"
     bound = cost if status == "optimal" else min(cost, search.bound())
-    return Result(
-        cost,
-        status,
-        bound,
-        schedule,
-        "branch_price",
-        search.nodes,
-        limits.elapsed(),
-        CLASSICAL_CLASS,
-    )
+    proof = search.certificate() if status == "optimal" and scale == 1.0 else None
+    return Result(cost, status, bound, schedule, "branch_price", search.nodes, limits.elapsed(),
+                  CLASSICAL_CLASS, certificate=proof)
 
 
 class _Master:
@@ -239,6 +232,12 @@ class _BranchPrice:
         self.open: list[tuple[float, int, int, np.ndarray]] = []
         self.current = -math.inf  # bound of the node being solved
         self.center: np.ndarray | None = None  # duals of the best bound of the current node
+        # The search tree, for the certificate: node -> (parent, job, machine, side) of the
+        # decision that made it (side 1: the job only on that machine, 0: not on it), and
+        # node -> the job duals of its best Lagrangian bound (nodes that were solved).
+        self.tree: dict[int, tuple[int, int, int, int] | None] = {0: None}
+        self.duals: dict[int, np.ndarray] = {}
+        self.node_id = 0
 
     # ------------------------------------------------------------ bounds and incumbent
     def rounded(self, bound: float) -> float:
@@ -248,6 +247,16 @@ class _BranchPrice:
 
     def prunable(self, bound: float) -> bool:
         return self.rounded(bound) >= self.best - 1e-9 * max(1.0, abs(self.best))
+
+    def certificate(self) -> dict[str, Any]:
+        """The tree and the duals that prove the optimum (``scheduling.certificate``)."""
+        nodes = []
+        for node, made in sorted(self.tree.items()):
+            duals = self.duals.get(node)
+            nodes.append({"id": node, "parent": None if made is None else made[0],
+                          "branch": None if made is None else list(made[1:]),
+                          "duals": None if duals is None else [float(v) for v in duals]})
+        return {"integral": self.integral, "nodes": nodes}
 
     def bound(self) -> float:
         """Least bound over the open nodes and the node in progress (valid at any time)."""
@@ -300,6 +309,7 @@ class _BranchPrice:
             lb, neg_depth, node_seq, allowed = heapq.heappop(self.open)
             self.current = lb
             self.nodes += 1
+            self.node_id = node_seq
             outcome = self.solve_node(allowed, lb)
             if outcome is None:  # stopped by a limit: the node stays open
                 # Its own sequence number: ``seq`` may be a queued child's, and a tie on
@@ -318,8 +328,9 @@ class _BranchPrice:
             one[i, j] = True
             zero = allowed.copy()
             zero[i, j] = False
-            for child in (zero, one):  # `one` popped first among equal bounds (deeper, later)
+            for side, child in ((0, zero), (1, one)):  # `one` popped first among equal bounds
                 seq += 1
+                self.tree[seq] = (node_seq, int(i), int(j), side)
                 heapq.heappush(self.open, (lb, neg_depth - 1, seq, child))
         self.open.clear()
 
@@ -355,6 +366,7 @@ class _BranchPrice:
                 lagrangian = float(sep.sum() + best.sum())
                 if lagrangian > center_value:
                     center, center_value = sep.copy(), lagrangian
+                    self.duals[self.node_id] = center
                 if lagrangian > lb:
                     lb = lagrangian
                     self.current = lb
