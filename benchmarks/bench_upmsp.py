@@ -29,6 +29,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
+from tavc_sched._errors import ModelError
 from tavc_sched._io import write_text
 from tavc_sched.model.upmsp import read_instance, read_result, size_of
 
@@ -60,7 +61,11 @@ def published(results: Path | None, row: dict[str, Any]) -> dict[str, Any]:
     path = results / f"{row['m']}_{row['n']}_result_{row['k']}.xlsx"
     if not path.is_file():
         return {"published_objective": "", "published_s": "", "matches_published": ""}
-    pub = read_result(path)
+    try:
+        pub = read_result(path, strict=False)  # only the objective and time are used
+    except ModelError as exc:
+        print(f"bench_upmsp: published result left out: {exc}", file=sys.stderr)
+        return {"published_objective": "", "published_s": "", "matches_published": ""}
     proven = row["status"] == "optimal"
     return {"published_objective": pub.objective, "published_s": pub.time_s,
             "matches_published": (abs(row["objective"] - pub.objective) < 1e-6) if proven else ""}

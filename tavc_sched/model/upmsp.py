@@ -170,11 +170,18 @@ class PublishedResult:
 
     objective: float
     time_s: float
-    sequences: tuple[tuple[int, ...], ...]  # per machine, its jobs (1-based) in order
+    #: Per machine, its jobs (1-based) in order; ``None`` for a cell that is no job list
+    #: (read with ``strict=False``: some published cells were turned into dates).
+    sequences: tuple[tuple[int, ...] | None, ...]
 
 
-def read_result(path: str | Path) -> PublishedResult:
+def read_result(path: str | Path, *, strict: bool = True) -> PublishedResult:
     """The :class:`PublishedResult` of a result workbook (``M_N_result_K.xlsx``).
+
+    ``strict=False`` keeps a job-list cell that does not read as one as ``None`` instead
+    of raising (the published ``16_80_result_11.xlsx`` holds a date there, as a
+    spreadsheet program turned a list such as ``3, 15, 2031`` into one); the objective
+    and time are always checked.
 
     Examples
     --------
@@ -203,8 +210,13 @@ def read_result(path: str | Path) -> PublishedResult:
     for r, row in enumerate(_rows(sheets[SEQUENCES]), start=1):
         text = "" if len(row) < 2 or row[1] is None else str(row[1])
         try:
+            if not isinstance(row[1] if len(row) > 1 else None, int | str | type(None)):
+                raise ValueError(text)
             sequences.append(tuple(int(t) for t in text.replace(" ", "").split(",") if t))
         except ValueError:
+            if not strict:
+                sequences.append(None)
+                continue
             raise ModelError(f"expected a comma-separated job list, got {text!r}", file=file,
                              key=f"{SEQUENCES}!B{r}") from None
     return PublishedResult(values[0], values[1], tuple(sequences))

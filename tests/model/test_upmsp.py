@@ -6,6 +6,7 @@ Every workbook here is built by the test (the shared instances' licence is not s
 from __future__ import annotations
 
 import builtins
+import datetime
 import importlib.util
 import json
 import sys
@@ -138,9 +139,16 @@ def test_a_result_file_reads_and_a_bad_one_is_named(tmp_path):
     good = _result(tmp_path / "2_3_result_1.xlsx", 22, 0.25, ["1, 2", "3"])
     r = read_result(good)
     assert (r.objective, r.time_s, r.sequences) == (22.0, 0.25, ((1, 2), (3,)))
-    bad = _result(tmp_path / "bad.xlsx", 22, 0.25, ["1, two"])
+    bad = _result(tmp_path / "bad.xlsx", 22, 0.25, ["1, two", "3"])
     with pytest.raises(ModelError, match=r"Processed Jobs!B1: expected a comma-separated job list"):
         read_result(bad)
+    assert read_result(bad, strict=False).sequences == (None, (3,))  # the objective still read
+    dated = _result(tmp_path / "dated.xlsx", 22, 0.25, [datetime.datetime(2031, 3, 15), "3"])
+    with pytest.raises(ModelError, match=r"Processed Jobs!B1"):
+        read_result(dated)  # a list a spreadsheet turned into a date is no job list
+    no_time = _result(tmp_path / "no_time.xlsx", 22, "fast", ["1"])
+    with pytest.raises(ModelError, match=r"Solution Details!B2: expected a positive time"):
+        read_result(no_time, strict=False)
     assert size_of(good) == (2, 3, 1) and size_of(tmp_path / "x.xlsx") is None
 
 
