@@ -176,6 +176,9 @@ def bench_twct(n: int, m: int, instances: int, seed: int, ref: str, ref_limit: f
 
 
 ROWS = ("classical12", "classical20", "twct40", "interaction")
+#: (m, n) of the ``frontier`` row (not run by default: it takes minutes): how far bnb
+#: proves R_ID|sc|ΣwC with count-based interaction.
+FRONTIER = ((3, 8), (3, 10), (3, 12), (4, 8), (4, 10), (4, 12), (4, 16))
 
 
 def main() -> None:
@@ -184,7 +187,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cp-limit", type=float, default=20.0, help="CP-SAT time limit (s)")
     parser.add_argument(
-        "--rows", default=",".join(ROWS), help=f"comma-separated rows to run ({', '.join(ROWS)})"
+        "--rows", default=",".join(ROWS),
+        help=f"comma-separated rows to run ({', '.join(ROWS)}; also frontier)"
     )
     parser.add_argument(
         "--ref", default="milp", choices=("milp", "enumerate"), help="reference for twct40"
@@ -209,6 +213,10 @@ def main() -> None:
         print("R_ID count-based, 3 machines, 8 jobs (target <= 10 s):")
         bench_interaction(8, 3, args.instances, args.seed + 2, (1.0, 1.6), "mild")
         bench_interaction(8, 3, args.instances, args.seed + 3, (1.0, 3.0), "strong")
+    if "frontier" in rows:
+        print("R_ID count-based frontier, mild interference, bnb with a 60 s limit (aim: 4 x 16):")
+        for m, n in FRONTIER:
+            bench_interaction(n, m, args.instances, args.seed + 2, (1.0, 1.6), "mild")
 
 
 if __name__ == "__main__":

@@ -102,7 +102,9 @@ def summary(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         by[(int(r["m"]), int(r["n"]))].append(r)
     lines = [f"{'class':<9} {'proven':>7} {'median s':>9} {'max s':>8} {'published':>10} "
-             f"{'median ratio':>12} {'= published':>12}"]
+             f"{'median ratio':>12} {'= published':>12}",
+             "(published: the largest published time of the class; ratio: ours / theirs,"
+             " proven instances)"]
     for (m, n), group in sorted(by.items()):
         times = [float(r["runtime_s"]) for r in group]
         proven = sum(r["status"] == "optimal" for r in group)
@@ -111,7 +113,7 @@ def summary(rows: list[dict[str, Any]]) -> str:
                   if r.get("published_s") not in ("", None) and r["status"] == "optimal"]
         same = [r for r in group if str(r.get("matches_published")) in ("True", "true")]
         lines.append(
-            f"{m}x{n:<7} {proven:>3}/{len(group):<3} {statistics.median(times):9.1f} "
+            f"{f'{m}x{n}':<9} {proven:>3}/{len(group):<3} {statistics.median(times):9.1f} "
             f"{max(times):8.1f} " + (f"{max(pubs):9.1f}s" if pubs else f"{'-':>10}")
             + (f" {statistics.median(ratios):12.2f}" if ratios else f" {'-':>12}")
             + f" {len(same):>8}/{sum(r.get('published_s') not in ('', None) for r in group)}")
