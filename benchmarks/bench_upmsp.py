@@ -31,7 +31,8 @@ from typing import Any
 
 from tavc_sched._errors import ModelError
 from tavc_sched._io import write_text
-from tavc_sched.model.upmsp import read_instance, read_result, size_of
+from tavc_sched.model import load_problem
+from tavc_sched.model.upmsp import read_result, size_of
 
 COLUMNS = ("instance", "m", "n", "k", "solver", "time_limit_s", "objective", "status",
            "best_bound", "gap", "runtime_s", "nodes", "published_objective", "published_s",
@@ -42,7 +43,7 @@ def solve_one(path: str, solver: str, time_limit: float) -> dict[str, Any]:
     """Solve one instance file; the CSV row (without the published columns)."""
     from tavc_sched.scheduling.solvers import solve
 
-    problem = read_instance(path)
+    problem = load_problem(path)
     start = time.perf_counter()
     result = solve(problem, solver=solver, time_limit=time_limit)
     wall = time.perf_counter() - start

@@ -380,9 +380,9 @@ def load_problem(path: str | Path) -> Problem:
 
     path = Path(path)
     if path.suffix.lower() == ".xlsx":  # a UPMSP-TWCT benchmark instance (model.upmsp)
-        from tavc_sched.model.upmsp import read_instance
+        from tavc_sched.model.upmsp import instance_mapping
 
-        return read_instance(path)
+        return problem_from_mapping(instance_mapping(path), file=str(path))
     return problem_from_mapping(read_toml(path), file=str(path))
 
 

@@ -11,9 +11,10 @@ machine scheduling problem) ships each instance as an ``.xlsx`` workbook:
 A result workbook has a sheet ``Solution Details`` with rows ``Objective Value`` and
 ``Total Running Time`` (seconds), and ``Processed Jobs`` (per machine, the job sequence).
 
-:func:`read_instance` gives the :class:`~tavc_sched.model.Problem` (machines ``M1 ..``,
-jobs ``J1 ..``, interaction ``unrelated``), so ``tavc solve``, ``tavc validate`` and
-``tavc convert`` take these files like the project's own TOML models. Reading needs
+:func:`instance_mapping` gives the problem's mapping (machines ``M1 ..``, jobs ``J1 ..``,
+interaction ``unrelated``), as ``read_toml`` gives a TOML model's, and
+:func:`~tavc_sched.model.load_problem` builds the problem from it, so ``tavc solve``,
+``tavc validate`` and ``tavc convert`` take these files like the project's own models. Reading needs
 openpyxl, an optional extra: ``pip install "tavc-sched[benchmarks]"``.
 
 Examples
@@ -21,9 +22,9 @@ Examples
 >>> import os, tempfile
 >>> path = os.path.join(tempfile.mkdtemp(), "2_3_TWCT_1.xlsx")
 >>> write_instance(path, weights=[3, 1, 2], times=[[4, 2, 6], [6, 5, 2]])
->>> p = read_instance(path)
->>> p.m, p.n, p.interaction.kind, [j.weight for j in p.jobs]
-(2, 3, 'unrelated', [3.0, 1.0, 2.0])
+>>> data = instance_mapping(path)
+>>> len(data["machines"]), [j["weight"] for j in data["jobs"]], data["interaction"]["times"]["J3"]
+(2, [3.0, 1.0, 2.0], [6.0, 2.0])
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from typing import Any
 
 from tavc_sched._errors import ModelError
 
-__all__ = ["read_instance", "read_result", "write_instance", "PublishedResult", "size_of"]
+__all__ = ["instance_mapping", "read_result", "write_instance", "PublishedResult", "size_of"]
 
 WEIGHTS, TIMES = "Weights", "Processing times"
 DETAILS, SEQUENCES = "Solution Details", "Processed Jobs"
@@ -119,8 +120,9 @@ def _numbered(rows: list[tuple], *, file: str, sheet: str, what: str) -> list[tu
     return body
 
 
-def read_instance(path: str | Path) -> Any:
-    """The :class:`~tavc_sched.model.Problem` of a UPMSP-TWCT instance workbook.
+def instance_mapping(path: str | Path) -> dict[str, Any]:
+    """The problem mapping of a UPMSP-TWCT instance workbook (what ``problem_from_mapping``
+    and so :func:`~tavc_sched.model.load_problem` take).
 
     Every cell is checked: an error names the file, the sheet and the cell (``Processing
     times!C3``) and what was expected there.
@@ -130,13 +132,11 @@ def read_instance(path: str | Path) -> Any:
     >>> import os, tempfile
     >>> path = os.path.join(tempfile.mkdtemp(), "bad.xlsx")
     >>> write_instance(path, weights=[3, 1], times=[[4, "x"]])
-    >>> read_instance(path)  # doctest: +ELLIPSIS
+    >>> instance_mapping(path)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     tavc_sched._errors.ModelError: ...bad.xlsx: Processing times!C2: expected a positive processing time, got 'x'
     """
-    from tavc_sched.model.io import problem_from_mapping
-
     file = str(path)
     sheets = _sheets(path, (WEIGHTS, TIMES))
     jobs = _numbered(sheets[WEIGHTS], file=file, sheet=WEIGHTS, what="job")
@@ -153,7 +153,7 @@ def read_instance(path: str | Path) -> Any:
                     row=i + 2, col=j + 2, what="a positive processing time")
               for j in range(n)] for i, row in enumerate(machines)]
     name = Path(path).stem
-    return problem_from_mapping({
+    return {
         "problem": {"name": name, "description": f"UPMSP-TWCT instance {name}: "
                     f"{len(times)} unrelated machines, {n} jobs (R||sum wC)"},
         "machines": [{"name": f"M{i + 1}"} for i in range(len(times))],
@@ -161,7 +161,7 @@ def read_instance(path: str | Path) -> Any:
         "interaction": {"kind": "unrelated",
                         "times": {f"J{j + 1}": [times[i][j] for i in range(len(times))]
                                   for j in range(n)}},
-    }, file=file)
+    }
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from tavc_sched._errors import ModelError  # noqa: E402
 from tavc_sched.cli import main  # noqa: E402
 from tavc_sched.model import load_problem  # noqa: E402
 from tavc_sched.model.io import problem_to_mapping  # noqa: E402
-from tavc_sched.model.upmsp import read_instance, read_result, size_of, write_instance  # noqa: E402
+from tavc_sched.model.upmsp import read_result, size_of, write_instance  # noqa: E402
 from tavc_sched.scheduling.solvers import solve  # noqa: E402
 
 # Two machines, three jobs. Hand-derived optimum: J3 (w 2) is cheap only on M2 (p 2) and
@@ -43,7 +43,7 @@ def instance(tmp_path: Path) -> Path:
 
 
 def test_an_instance_reads_as_the_unrelated_problem_it_describes(instance):
-    problem = read_instance(instance)
+    problem = load_problem(instance)
     data = problem_to_mapping(problem)
     assert [m["name"] for m in data["machines"]] == ["M1", "M2"]
     assert [(j["name"], j["weight"]) for j in data["jobs"]] == [("J1", 3.0), ("J2", 1.0), ("J3", 2.0)]
@@ -53,7 +53,7 @@ def test_an_instance_reads_as_the_unrelated_problem_it_describes(instance):
 
 
 def test_the_hand_derived_optimum_by_two_solvers(instance):
-    problem = read_instance(instance)
+    problem = load_problem(instance)
     assert solve(problem, solver="enumerate").objective == OPTIMUM
     assert solve(problem).objective == OPTIMUM
 
@@ -67,7 +67,7 @@ def test_solve_validate_and_convert_from_the_command_line(instance, tmp_path, ca
     out = tmp_path / "model.toml"
     assert main(["convert", str(instance), "--out", str(out)]) == 0
     capsys.readouterr()
-    assert problem_to_mapping(load_problem(out)) == problem_to_mapping(read_instance(instance))
+    assert problem_to_mapping(load_problem(out)) == problem_to_mapping(load_problem(instance))
 
 
 def _book_with(tmp_path: Path, change) -> Path:
@@ -93,7 +93,7 @@ def _book_with(tmp_path: Path, change) -> Path:
 def test_a_bad_cell_is_named_with_what_was_expected(tmp_path, change, message):
     path = _book_with(tmp_path, change)
     with pytest.raises(ModelError, match=message) as err:
-        read_instance(path)
+        load_problem(path)
     assert err.value.file == str(path)
 
 
@@ -119,7 +119,7 @@ def test_without_openpyxl_the_error_says_which_extra_to_install(instance, monkey
 
     monkeypatch.setattr(builtins, "__import__", no_openpyxl)
     with pytest.raises(ModelError, match=r"tavc-sched\[benchmarks\]"):
-        read_instance(instance)
+        load_problem(instance)
 
 
 def _result(path: Path, objective, seconds, sequences) -> Path:
