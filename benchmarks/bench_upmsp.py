@@ -13,7 +13,7 @@ Instances run in ``--jobs`` local processes, or on a running Dask cluster
 
 Run: ``.venv/bin/python benchmarks/bench_upmsp.py ../shared/benchmarks/upmsp-twct/instances
 --results ../shared/benchmarks/upmsp-twct/results-bpc [--time-limit 300] [--sizes 4x40,8x60]
-[--jobs 1] [--out bench_upmsp.csv]`` (needs ``pip install ".[benchmarks]"`` for openpyxl).
+[--jobs 1] [--out bench_upmsp.csv] [--plot FIG.png]`` (needs ``pip install ".[benchmarks]"`` for openpyxl).
 """
 
 from __future__ import annotations
@@ -121,6 +121,45 @@ def summary(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def plot(rows: list[dict[str, Any]], out: Path) -> Path:
+    """Time to optimality against n, one line per m (ours: median of the class; a class
+    not proven everywhere is drawn at the time limit, hollow), the published beside."""
+    from tavc_sched._io import save_figure
+    from tavc_sched._plot import pyplot
+
+    plt = pyplot()
+    by: dict[int, dict[int, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        by[int(r["m"])][int(r["n"])].append(r)
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for i, m in enumerate(sorted(by)):
+        color = f"C{i}"
+        ns = sorted(by[m])
+        ours = [statistics.median(float(r["runtime_s"]) for r in by[m][n]) for n in ns]
+        proven = [all(r["status"] == "optimal" for r in by[m][n]) for n in ns]
+        ax.plot(ns, ours, "-", color=color, label=f"m = {m} (ours)")
+        ax.scatter([n for n, ok in zip(ns, proven, strict=True) if ok],
+                   [t for t, ok in zip(ours, proven, strict=True) if ok], color=color, zorder=3)
+        ax.scatter([n for n, ok in zip(ns, proven, strict=True) if not ok],
+                   [t for t, ok in zip(ours, proven, strict=True) if not ok], facecolors="none",
+                   edgecolors=color, zorder=3)
+        pub = [(n, statistics.median(float(r["published_s"]) for r in by[m][n]
+                                     if r.get("published_s") not in ("", None)))
+               for n in ns if any(r.get("published_s") not in ("", None) for r in by[m][n])]
+        if pub:
+            ax.plot(*zip(*pub, strict=True), "--", color=color, alpha=0.6, marker="x")
+    ax.set_yscale("log")
+    ax.set_xlabel("jobs n")
+    ax.set_ylabel("time to optimality (s, median of the class)")
+    ax.set_title("UPMSP-TWCT: ours (solid; hollow = not all proven, at the limit) "
+                 "vs published (dashed)", fontsize=9)
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    save_figure(fig, out, dpi=110)
+    plt.close(fig)
+    return out
+
+
 def _instances(folder: Path, sizes: set[tuple[int, int]] | None) -> list[Path]:
     files = sorted((p for p in folder.glob("*.xlsx") if size_of(p) is not None),
                    key=lambda p: size_of(p))
@@ -159,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="local worker processes")
     ap.add_argument("--scheduler", help="address of a running Dask scheduler")
     ap.add_argument("--out", type=Path, default=Path("bench_upmsp.csv"), help="results CSV")
+    ap.add_argument("--plot", type=Path, help="also draw time to optimality against n (PNG)")
     args = ap.parse_args(argv)
     if not args.dir.is_dir():
         print(f"bench_upmsp: {args.dir}: not a folder of instances", file=sys.stderr)
@@ -192,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
         close()
     print()
     print(summary(rows))
+    if args.plot is not None and rows:
+        print(f"figure: {plot(rows, args.plot)}")
     return 0
 
 
