@@ -180,5 +180,6 @@ def test_the_benchmark_runner_compares_resumes_and_summarises(tmp_path, capsys):
     # on M1 (1 + 2) and one on M2 (2): 5; so 5.
     assert float(rows[1]["objective"]) == 5.0 and rows[1]["published_objective"] == ""
     assert "2x3" in first and "2/2" in first  # the class line: both proven
-    assert bench.main(argv) == 0
+    assert bench.main([*argv, "--plot", str(tmp_path / "time.png")]) == 0
     assert "0 instances to run, 2 already in" in capsys.readouterr().out
+    assert (tmp_path / "time.png").stat().st_size > 0
