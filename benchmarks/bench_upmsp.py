@@ -204,14 +204,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_upmsp: {args.dir}: not a folder of instances", file=sys.stderr)
         return 2
     rows = _load(args.out)
-    done = {(r["instance"], r["solver"] if args.solver == "auto" else args.solver,
-             float(r["time_limit_s"])) for r in rows}
-    todo = [p for p in _instances(args.dir, _sizes(args.sizes))
-            if not any(d[0] == p.name and d[2] == args.time_limit
-                       and (args.solver == "auto" or d[1] == args.solver) for d in done)]
-    print(f"{len(todo)} instances to run, {len(rows)} already in {args.out}", flush=True)
+    # A row counts as done for this run when it ran with this time limit and solver (a
+    # row records the solver that ran, which "auto" accepts whatever it was).
+    def this_run(r: dict[str, Any]) -> bool:
+        return (float(r["time_limit_s"]) == args.time_limit
+                and args.solver in ("auto", r["solver"]))
+
+    done = {r["instance"] for r in rows if this_run(r)}
+    todo = [p for p in _instances(args.dir, _sizes(args.sizes)) if p.name not in done]
+    print(f"{len(todo)} instances to run, {len(done)} already in {args.out}", flush=True)
     for r in rows:
-        print(_line(r))
+        if this_run(r):
+            print(_line(r))
     submit, close = _runner(args)
     try:
         if submit is None:
@@ -231,9 +235,10 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         close()
     print()
-    print(summary(rows))
-    if args.plot is not None and rows:
-        print(f"figure: {plot(rows, args.plot)}")
+    ran = [r for r in rows if this_run(r)]  # another limit's rows stay in the CSV only
+    print(summary(ran))
+    if args.plot is not None and ran:
+        print(f"figure: {plot(ran, args.plot)}")
     return 0
 
 

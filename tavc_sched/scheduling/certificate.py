@@ -115,8 +115,8 @@ def _lagrangian(p: np.ndarray, w: np.ndarray, pi: np.ndarray, allowed: np.ndarra
 def _schedule_cost(p: np.ndarray, w: np.ndarray, machines: Sequence[Sequence[int]]) -> float:
     total = 0.0
     for j, seq in enumerate(machines):
-        completion = np.cumsum(p[list(seq), j]) if seq else np.zeros(0)
-        total += float(w[list(seq)] @ completion) if seq else 0.0
+        if seq:
+            total += float(w[list(seq)] @ np.cumsum(p[list(seq), j]))
     return total
 
 

@@ -218,16 +218,28 @@ class _Recorder:
             raise _fail("run", f"no DONE after {_MAX_STOPS} stops")
         return stop
 
+    @property
+    def now(self) -> float:
+        """The time of the last stop (0 before the first)."""
+        return self.stops[-1].now if self.stops else 0.0
+
     def __getattr__(self, name: str) -> Any:
         return getattr(self.inner, name)
 
 
 def _stepper_trial(make: Callable[[Any], Any], scenario: Any, *, hours: float = 0.5,
-                   seed: int = 4, **core_options: Any) -> tuple[Any, Any, Any]:
-    """Run a trial of ``scenario`` on ``make(core)``: (core, recorder, log)."""
+                   seed: int = 4, choose_at: Callable[[float], int] | None = None,
+                   **core_options: Any) -> tuple[Any, Any, Any]:
+    """Run a trial of ``scenario`` on ``make(core)``: (core, recorder, log).
+
+    ``choose_at(now) -> circuit`` replaces the learner's choice, by the time of the stop
+    that asked for it.
+    """
     from tavc_sched.simulation.trial.core import TrialCore
 
-    core = TrialCore(scenario, seed, horizon=hours * 3600.0, **core_options)
+    recorder: _Recorder | None = None
+    choose = None if choose_at is None else (lambda robot, state: choose_at(recorder.now))
+    core = TrialCore(scenario, seed, horizon=hours * 3600.0, choose=choose, **core_options)
     recorder = _Recorder(make(core))
     core.run(recorder)
     return core, recorder, core.log(recorder, now=core.horizon)
@@ -250,7 +262,7 @@ def _check_stepper_run(make: Callable[[Any], Any]) -> None:
         times = [s.now for s in rec.stops]
         if any(s.kind not in range(C.DONE + 1) for s in rec.stops):
             raise _fail("run", "a stop of an unknown kind")
-        if times != sorted(times) or not 0.0 <= times[0] and times[-1] <= core.horizon + 1e-9:
+        if times != sorted(times) or not (0.0 <= times[0] and times[-1] <= core.horizon + 1e-9):
             raise _fail("run", "stop times go back, or leave [0, horizon]")
         if rec.advance(core.horizon).kind != C.DONE:
             raise _fail("run", "advance after DONE is not DONE again")
@@ -307,12 +319,7 @@ def _check_stepper_held_breakdown(make: Callable[[Any], Any]) -> None:
     sc = _stepper_scenario(events=[{"at_hours": 0.1, "kind": "remove_robot", "circuit": "b"}],
                            learner={"kind": "fixed", "counts": {"a": 3, "b": 0}})
     switch = 1080.0
-    holder: dict[str, Any] = {}
-
-    def choose(robot: int, state: int) -> int:
-        return 1 if holder["stepper"].inner_now() >= switch else 0
-
-    core, rec, log = _stepper_trial(_with_clock(make, holder), sc, choose=choose)
+    core, rec, log = _stepper_trial(make, sc, choose_at=lambda now: int(now >= switch))
     removed = [s for s in rec.stops if s.kind == C.REMOVED]
     v = log.visits
     later = v[(v["circuit"] == 1) & (v["time_s"] >= 360.0)]
@@ -322,22 +329,6 @@ def _check_stepper_held_breakdown(make: Callable[[Any], Any]) -> None:
                                  "its circuit (one REMOVED stop, with the time it was held)")
     if (v[v["robot"] == removed[0].robot]["time_s"] > removed[0].now).any():
         raise _fail("breakdown", "the robot a held breakdown took still visits targets")
-
-
-def _with_clock(make: Callable[[Any], Any], holder: dict[str, Any]) -> Callable[[Any], Any]:
-    """``make``, its stepper's last stop time readable through ``holder``."""
-
-    def built(core: Any) -> Any:
-        clock = _Clock(make(core))
-        holder["stepper"] = clock
-        return clock
-
-    return built
-
-
-class _Clock(_Recorder):
-    def inner_now(self) -> float:
-        return self.stops[-1].now if self.stops else 0.0
 
 
 def _check_stepper_continuation(make: Callable[[Any], Any]) -> None:

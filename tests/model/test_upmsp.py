@@ -183,3 +183,7 @@ def test_the_benchmark_runner_compares_resumes_and_summarises(tmp_path, capsys):
     assert bench.main([*argv, "--plot", str(tmp_path / "time.png")]) == 0
     assert "0 instances to run, 2 already in" in capsys.readouterr().out
     assert (tmp_path / "time.png").stat().st_size > 0
+    # Another time limit is another run: nothing of it is done yet.
+    assert bench.main([*argv[:-4], "--time-limit", "20", "--out", str(out)]) == 0
+    assert "2 instances to run, 0 already in" in capsys.readouterr().out
+    assert len(bench._load(out)) == 4

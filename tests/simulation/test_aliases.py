@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import sys
 
 import pytest
 
@@ -64,6 +65,6 @@ def test_a_backend_s_old_run_trials_name_still_runs_with_a_warning(monkeypatch):
     legacy = ModuleType("legacy_backend")
     legacy.run_trials = engine.run_seeds  # a plug-in written to the old protocol
     monkeypatch.setitem(backends.BACKENDS, "legacy", "legacy_backend")
-    monkeypatch.setitem(__import__("sys").modules, "legacy_backend", legacy)
+    monkeypatch.setitem(sys.modules, "legacy_backend", legacy)
     with pytest.warns(DeprecationWarning, match="run_seeds"):
         assert backends.get_backend("legacy").run_seeds is engine.run_seeds

@@ -108,6 +108,12 @@ class _Endless(QueueingStepper):
         return Stop(SNAPSHOT, 0.0)  # never DONE
 
 
+class _Late(QueueingStepper):
+    def advance(self, until):
+        stop = super().advance(until)
+        return stop._replace(now=stop.now + 3600.0)  # in order, but past the horizon
+
+
 class _Deaf(SpatialStepper):
     def dispatch(self, robot, circuit):
         super().dispatch(robot, 0)  # goes to circuit a whatever it was told
@@ -115,7 +121,7 @@ class _Deaf(SpatialStepper):
 
 @pytest.mark.parametrize(("cls", "check"), [
     (_DeafToValues, "events"), (_Immortal, "events"), (_ForgetsHeld, "breakdown"),
-    (_Endless, "run")])
+    (_Endless, "run"), (_Late, "run")])
 def test_a_broken_stepper_fails_the_promise_it_breaks(cls, check, monkeypatch):
     monkeypatch.setattr(contracts, "_MAX_STOPS", 2000)  # an endless stepper ends the check soon
     with pytest.raises(ContractError, match=f"^{check}:"):
