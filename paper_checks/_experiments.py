@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence, Set
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
@@ -346,10 +345,7 @@ def save_figures(ctx: Context, result, name: str, captions: Mapping[str, str],
     """Save the experiment's figures as PNGs; return caption -> path relative to the report."""
     out = {}
     for key, fig in result.figures(paper=paper).items():
-        path = ctx.figure_path(f"{name}_{key}")
-        fig.savefig(path, dpi=100, bbox_inches="tight")
-        plt.close(fig)
-        out[captions.get(key, f"{name}: {key}")] = str(path.relative_to(ctx.out))
+        out[captions.get(key, f"{name}: {key}")] = ctx.save_figure(fig, f"{name}_{key}")
     return out
 
 
@@ -364,13 +360,11 @@ def save_curve(ctx: Context, c, name: str, paper: Mapping[str, list]) -> dict[st
     """The learning curve's figure, with the paper's 10-h figure of the predicted state."""
     share = dict(zip(paper["states"], paper["tavc_mu"], strict=True)).get(c.predicted)
     fig = c.figure(paper=None if share is None else {"predicted_share": share, "horizon_h": 10.0})
-    path = ctx.figure_path(f"{name}_curve")
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
+    path = ctx.save_figure(fig, f"{name}_curve")
     caption = (f"{name}: learning curve of the predicted state {c.predicted} and performance over "
                "the training horizon, learning against its frozen twin and random, 90 % bands; "
                "red cross: the paper's figure at 10 h")
-    return {caption: str(path.relative_to(ctx.out))}
+    return {caption: path}
 
 
 def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, source: str,

@@ -21,6 +21,7 @@ from typing import Any
 
 import pandas as pd
 
+from paper_checks._figures import Figures
 from tavc_sched.simulation.backends import BACKENDS
 
 #: Verdicts. ``pass``/``fail`` for claims, ``erratum`` for a confirmed error of the paper,
@@ -148,6 +149,17 @@ class Context:
 
     def figure_path(self, name: str) -> Path:
         return self.figures_dir / f"{name}.png"
+
+    @property
+    def figures(self) -> Figures:
+        """Where this run's figures are drawn: here, unless the runner of the checks
+        (``report.run_checks``) has handed them to its pool."""
+        return self.shared("figures", lambda: Figures(None))
+
+    def save_figure(self, fig: Any, name: str, *, dpi: int = 100) -> str:
+        """Save ``fig`` as figure ``name`` (closing it); its path relative to the report."""
+        path = self.figures.save(fig, self.figure_path(name), dpi=dpi)
+        return str(path.relative_to(self.out))
 
     def shared(self, key: str, make: Callable[[], Any]) -> Any:
         """Compute once per reproduce run (for example the base experiment's trials)."""

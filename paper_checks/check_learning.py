@@ -194,7 +194,6 @@ def _typical_robots(result) -> tuple[int, list[int]]:
 @timed
 def run(ctx: Context) -> CheckResult:
     """Census, update counts against the time constant, Q trajectories, the vacancy."""
-    import matplotlib.pyplot as plt
 
     claims, tables, figures = [], {}, {}
     notes = [learning_note(), *quick_note(ctx)]
@@ -247,17 +246,11 @@ def run(ctx: Context) -> CheckResult:
                 base.logs["base"][trial], robots,
                 title=f"Q-values of robots of trial {trial} (solid: stay on the circuit; "
                       f"dashed: switch), γ = {spec.gamma:g}")
-            path = ctx.figure_path("learning_q_trajectories")
-            fig.savefig(path, dpi=100, bbox_inches="tight")
-            plt.close(fig)
-            figures["Q-value trajectories of typical robots (paper's parameters)"] = str(
-                path.relative_to(ctx.out))
+            figures["Q-value trajectories of typical robots (paper's parameters)"] = (
+                ctx.save_figure(fig, "learning_q_trajectories"))
             fig = policies.census_figure(base.census | vac.census, title="Greedy policies")
-            path = ctx.figure_path("learning_policy_census")
-            fig.savefig(path, dpi=100, bbox_inches="tight")
-            plt.close(fig)
-            figures["Policy census, base and vacancy (paper's parameters)"] = str(
-                path.relative_to(ctx.out))
+            figures["Policy census, base and vacancy (paper's parameters)"] = ctx.save_figure(
+                fig, "learning_policy_census")
             tables["policy_census"] = pd.concat(
                 [c.assign(run=r) for r, c in (base.census | vac.census).items()], ignore_index=True)
             notes.append(

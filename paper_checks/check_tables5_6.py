@@ -136,10 +136,8 @@ def _figures(ctx: Context) -> dict[str, str]:
         fig, ax = plt.subplots(figsize=(6, 5))
         draw_response_graph(cost_game(name), "better", ax)
         ax.set_title(f"{name}: better-response graph (processing times)")
-        path = ctx.figure_path(f"{NAME}_{name}_response")
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        out[f"{name}_response_graph"] = str(path)
+        out[f"{name}_response_graph"] = str(ctx.out / ctx.save_figure(
+            fig, f"{NAME}_{name}_response", dpi=110))
     return out
 
 

@@ -28,6 +28,7 @@ from typing import Any
 
 import pandas as pd
 
+from paper_checks._figures import Figures
 from paper_checks._framework import CheckResult, Claim, Context, models_fingerprint
 from tavc_sched._errors import ModelError
 
@@ -145,7 +146,8 @@ def _run_one(ctx: Context, name: str) -> CheckResult:
                           "no exception", "error")],
             notes=[traceback.format_exc()], runtime_s=time.perf_counter() - start,
             settings=ctx.settings())
-    result.save(ctx.out / "checks" / module.NAME)
+    # Stored (which marks the check done for a resumed run) once its figures are on disk.
+    ctx.figures.when_drawn(lambda: result.save(ctx.out / "checks" / module.NAME))
     return result
 
 
@@ -197,6 +199,11 @@ def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
     if not aside or len(aside) == len(pending) or _jobs(ctx.jobs) < 2:
         aside = []
     worker = _Aside(ctx, aside, shared_executor(ctx.jobs) if aside else None, results, log)
+    if _jobs(ctx.jobs) >= 2 and pending:
+        # A worker draws the figures while this process goes on with the checks.
+        # Held until the worker running the independent checks is free: another worker
+        # would take a core from those checks.
+        ctx.shared("figures", lambda: Figures(shared_executor(ctx.jobs), ready=worker.idle))
     try:
         worker.start()
         for name in pending:
@@ -206,6 +213,7 @@ def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
                 worker.collect()
             results[name] = _run_here(ctx, name, log)
         worker.collect()
+        ctx.figures.settle()
     except BaseException:
         worker.abandon()
         raise
@@ -240,6 +248,10 @@ class _Aside:
                                        self.names)
         self.log(f"[{', '.join(n.removeprefix('check_') for n in self.names)}] running in a "
                  "worker ...")
+
+    def idle(self) -> bool:
+        """Whether the worker has no checks of this run left to finish."""
+        return self.future is None or self.future.done()
 
     def collect(self) -> None:
         """Wait for the worker's results; if the worker was lost, finish its checks here
