@@ -123,6 +123,7 @@ def _solve(args: argparse.Namespace) -> tuple[Any, Any, Any]:
 def _cmd_classify(args: argparse.Namespace) -> int:
     from tavc_sched.model import load_problem
     from tavc_sched.scheduling.classify import classify
+    from tavc_sched.scheduling.solvers import choose_solver
 
     problem = load_problem(args.file)
     c = classify(problem)
@@ -149,7 +150,9 @@ def _cmd_classify(args: argparse.Namespace) -> int:
     print(f"{problem.name}: {c.notation}   (m = {c.m} machines, n = {c.n} jobs)")
     print(f"complexity: {c.complexity}")
     print(f"references: {'; '.join(c.references)}")
-    print(f"solver 'auto' uses: {c.solver}")
+    limited = choose_solver(problem, limited=True)
+    print(f"solver 'auto' uses: {c.solver}"
+          + (f" ({limited} with a time or node limit)" if limited != c.solver else ""))
     return 0
 
 

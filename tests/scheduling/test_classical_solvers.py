@@ -121,6 +121,25 @@ def test_auto_choice():
     assert choose_solver(thirds) == "enumerate+milp"
 
 
+def test_auto_with_a_limit_takes_branch_price_beyond_its_refusal_size(monkeypatch):
+    # The refusal size guards unlimited runs only: with a time limit, "auto" must run
+    # branch and price however large its DP (it was the reason 16 x 200 and 20 x 200
+    # benchmark instances ran enumeration and ended with 7-11 % gaps). A refusal size of
+    # 10 cells makes a 4 x 12 instance "too large"; the MILP gives the optimum.
+    # (The solver module first: its own refusal default is bound when it is imported.)
+    from tavc_sched.scheduling.solvers.branch_price import sizes, solver  # noqa: F401
+
+    monkeypatch.setattr(sizes, "DEFAULT_MAX_CELLS", 10)
+    p, w = random_unrelated(np.random.default_rng(8), 12, 4)
+    prob = unrelated_problem(p, w)
+    assert choose_solver(prob) == "enumerate+milp"
+    assert choose_solver(prob, limited=True) == "branch_price"
+    r = solve(prob, time_limit=60)
+    assert (r.solver, r.status) == ("branch_price", "optimal")
+    assert r.objective == pytest.approx(solve(prob, "milp").objective)
+    assert solve(prob).solver in ("enumerate", "enumerate+milp")
+
+
 def test_auto_portfolio_proves_a_large_instance():
     # 5^13 = 1.2e9 assignments: beyond plain enumeration's refusal limit, so auto runs
     # enumeration on a node budget (then the MILP if needed); the MILP confirms.

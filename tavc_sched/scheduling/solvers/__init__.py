@@ -38,8 +38,8 @@ AUTO_ENUMERATE_MAX = 2 * 10**6
 AUTO_ENUMERATE_NODES = 2 * 10**7
 
 
-def _branch_price_fits(problem: Any) -> bool:
-    """Integral-enough times and a pricing DP of acceptable size (no refusal)."""
+def _branch_price_fits(problem: Any, *, sized: bool = True) -> bool:
+    """Integral-enough times and (``sized``) a pricing DP of acceptable size (no refusal)."""
     import numpy as np
 
     from tavc_sched.scheduling.solvers.branch_price.sizes import (
@@ -50,10 +50,10 @@ def _branch_price_fits(problem: Any) -> bool:
 
     p = np.asarray(problem.processing_matrix(), dtype=float).reshape(problem.n, problem.m)
     scale = time_scale(p)
-    return scale is not None and dp_cells(np.rint(p * scale)) <= DEFAULT_MAX_CELLS
+    return scale is not None and (not sized or dp_cells(np.rint(p * scale)) <= DEFAULT_MAX_CELLS)
 
 
-def choose_solver(problem: Any) -> str:
+def choose_solver(problem: Any, *, limited: bool = False) -> str:
     """The solver ``solve(problem, solver="auto")`` uses.
 
     Classical one-machine problems: ``wspt``; classical with equal weights:
@@ -66,6 +66,13 @@ def choose_solver(problem: Any) -> str:
     ``enumerate+milp`` (enumeration with a node budget, then the MILP);
     interaction-dependent: ``bnb``.
 
+    ``limited``: the run has a time or node limit. Branch and price then runs at any
+    size (its refusal guards only unlimited runs, and a stopped search still reports a
+    valid bound), so it is chosen whenever the times are multiples of 0.001: on the
+    UPMSP-TWCT benchmark's 16 x 200 and 20 x 200 instances, whose DP exceeds the
+    refusal size, it proves the optimum in seconds where enumeration and the MILP leave
+    gaps of 7-11 % after 60 s (docs/scheduling.md).
+
     Examples
     --------
     >>> import numpy as np
@@ -74,6 +81,9 @@ def choose_solver(problem: Any) -> str:
     'branch_price'
     >>> choose_solver(unrelated_problem(np.full((12, 4), 1 / 3), np.arange(1.0, 13.0)))
     'enumerate+milp'
+    >>> big = unrelated_problem(np.full((100, 2), 1000.0), np.arange(1.0, 101.0))
+    >>> choose_solver(big), choose_solver(big, limited=True)
+    ('enumerate+milp', 'branch_price')
     """
     if not problem.is_classical:
         return "bnb"
@@ -83,7 +93,7 @@ def choose_solver(problem: Any) -> str:
         return "assignment"
     if problem.m**problem.n <= AUTO_ENUMERATE_MAX:
         return "enumerate"
-    return "branch_price" if _branch_price_fits(problem) else "enumerate+milp"
+    return "branch_price" if _branch_price_fits(problem, sized=not limited) else "enumerate+milp"
 
 
 def _solver_function(name: str) -> Callable[..., Result]:
@@ -175,7 +185,8 @@ def solve(
         )
     # Check the budgets here too: the portfolio uses node_limit before any solver does.
     Limits(time_limit, node_limit, progress=progress)
-    name = choose_solver(problem) if solver == "auto" else solver
+    limited = time_limit is not None or node_limit is not None
+    name = choose_solver(problem, limited=limited) if solver == "auto" else solver
     with interrupt_on_sigint():
         if name == "enumerate+milp":
             return _portfolio(problem, time_limit, node_limit, progress)
