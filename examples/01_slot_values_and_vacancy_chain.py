@@ -22,6 +22,20 @@ print("c[k, n] per hour:\n", np.round(c, 1))
 print("slot values s[k, n]:\n", np.round(slot_values(c, w), 0))
 
 # %% [markdown]
+# Every extra robot on a circuit is worth less than the one before: the slot values fall.
+
+# %%
+import matplotlib.pyplot as plt
+
+s = slot_values(c, w)
+fig, ax = plt.subplots(figsize=(5, 3))
+for k, name in enumerate(("high", "low")):
+    ax.plot(range(1, s.shape[1]), s[k, 1:], marker="o", label=f"{name} circuit")
+ax.set_xlabel("n-th robot on the circuit")
+ax.set_ylabel("slot value s[k, n]")
+ax.legend()
+
+# %% [markdown]
 # ## The slot-optimal allocation and the learners' equilibrium
 #
 # The slot model fills the most valuable slots first. Learners rewarded `w / t` earn the

@@ -23,6 +23,18 @@ print("pure equilibria:", [g5.label(p) for p in pure_equilibria(g5)])
 print("classification:", classify(g5))
 
 # %% [markdown]
+# The better-response graph: an arrow leaves a profile when one robot gains by moving.
+# [k2, k2] is its only sink.
+
+# %%
+import matplotlib.pyplot as plt
+
+from tavc_sched.games.response_graph import draw_response_graph
+
+fig, ax = plt.subplots(figsize=(4, 3.5))
+draw_response_graph(g5, "better", ax)
+
+# %% [markdown]
 # Perturbed best response (one robot revises at a time; it best-responds with
 # probability 1 - ε and picks at random otherwise) spends most of its time in [k2, k2].
 

@@ -34,4 +34,3 @@ print(evaluate(problem, Schedule([[0], [1]])).objective)
 
 # %%
 fig = ev.figure(view="machine")
-fig.savefig("idling_gantt.png", dpi=80)

@@ -24,6 +24,16 @@ print(summarize_state_time(dist).round(1))
 print("random allocation (Eq. 12):", binomial_baseline(6).round(1).to_dict())
 
 # %% [markdown]
+# The same as the paper's Fig. 4: mean share of time per state over the trials (bars,
+# with s.d.), and random allocation's binomial shares (markers).
+
+# %%
+from tavc_sched.simulation.experiments.running import state_time_figure
+
+fig = state_time_figure({"TAVC, 4 trials of 5 h": summarize_state_time(dist)},
+                        baseline=binomial_baseline(6), title="paper_base.toml")
+
+# %% [markdown]
 # Performance is the value-weighted delivery frequency (paper Figs. 5, 7, 8).
 
 # %%

@@ -10,10 +10,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg", force=False)  # the CLI and tests draw without a display
-import matplotlib.pyplot as plt  # noqa: E402
+from tavc_sched._plot import pyplot
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -68,10 +65,10 @@ def plot_gantt(
     problem = evaluation.problem
     if ax is None:
         rows = problem.m if view == "machine" else problem.n
-        fig, ax = plt.subplots(figsize=(8, 1.2 + 0.45 * max(rows, 1)))
+        fig, ax = pyplot().subplots(figsize=(8, 1.2 + 0.45 * max(rows, 1)))
     else:
         fig = ax.figure
-    colours = plt.get_cmap("tab20")
+    colours = pyplot().get_cmap("tab20")
     if view == "machine":
         labels = [mach.name for mach in problem.machines]
     else:

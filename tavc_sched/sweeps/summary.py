@@ -277,10 +277,9 @@ def plot_scatter(table: pd.DataFrame, x: str, y: str, *, title: str = "",
     and coloured by the mean share of time in the predicted state, and by that share
     minus the random-choice baseline.
     """
-    import matplotlib
+    from tavc_sched._plot import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     kind = "optimal" if share == "optimal_share_pct" else "equilibrium"
     pred_col = "optimal_state" if kind == "optimal" else "equilibrium_states"
@@ -325,10 +324,9 @@ def plot_heatmaps(table: pd.DataFrame, x: str, y: str, *, title: str = "",
     the modal state is the predicted one. In the last panel ``*`` marks points whose t
     interval excludes the baseline.
     """
-    import matplotlib
+    from tavc_sched._plot import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     kind = "optimal" if share == "optimal_share_pct" else "equilibrium"
     pred_col = "optimal_state" if kind == "optimal" else "equilibrium_states"

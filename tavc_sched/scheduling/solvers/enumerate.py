@@ -167,6 +167,8 @@ def solve_enumerate(
     max_assignments
         Without any limit, refuse (``TooLargeError``) when ``m^n`` exceeds this.
 
+    Notes
+    -----
     ``nodes`` counts partial assignments expanded plus complete assignments evaluated.
 
     Examples

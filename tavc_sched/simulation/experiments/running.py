@@ -543,8 +543,9 @@ def run_experiment(
     census
         Whether to take the policy census of the learning runs (default: unless ``lean``).
 
-    Every learning run comes with its frozen twin (same scenario and seeds, learning
-    rate 0), so the result can tell learning from initial conditions.
+    Notes
+    -----
+    Each learning run has a frozen twin (same seeds, learning rate 0): learning is told apart.
 
     Examples
     --------

@@ -64,8 +64,21 @@ from tavc_sched.simulation.trial.rules import (
 __all__ = ["Stop", "Stepper", "TrialCore", "DECIDE", "OBSERVE", "EVENT", "REMOVED",
            "SNAPSHOT", "ZERO_TRAVERSAL", "DONE"]
 
-#: Why a stepper stopped (:attr:`Stop.kind`).
-DECIDE, OBSERVE, EVENT, REMOVED, SNAPSHOT, ZERO_TRAVERSAL, DONE = range(7)
+# Why a stepper stopped (:attr:`Stop.kind`); the meaning of each is on :class:`Stop`.
+DECIDE = 0
+"""Stop kind: a robot needs a circuit."""
+OBSERVE = 1
+"""Stop kind: a robot finished a traversal (its reward is in the stop)."""
+EVENT = 2
+"""Stop kind: one of the scenario's events is due."""
+REMOVED = 3
+"""Stop kind: a held breakdown took the robot that visited its circuit."""
+SNAPSHOT = 4
+"""Stop kind: the Q-tables are to be recorded."""
+ZERO_TRAVERSAL = 5
+"""Stop kind: a traversal took no time (an input error)."""
+DONE = 6
+"""Stop kind: the horizon, or the time ``advance`` was asked to reach."""
 
 
 class Stop(NamedTuple):

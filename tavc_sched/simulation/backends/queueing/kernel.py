@@ -589,6 +589,8 @@ class QueueingStepper:
         Every decision by the learner object in Python, even one the kernel could take
         (the reference path of the pinned hashes).
 
+    Notes
+    -----
     Only ``advance(core.horizon)`` is supported: the kernel runs to the horizon.
 
     Examples

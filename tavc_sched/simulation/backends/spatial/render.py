@@ -15,21 +15,19 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.patches import Circle, FancyArrowPatch, Polygon
 
-matplotlib.use("Agg")  # files only; never needs a display
+from tavc_sched._errors import SolverError
+from tavc_sched._plot import pyplot
+from tavc_sched._rng import RngLike
+from tavc_sched.simulation.backends.spatial import kernel as K
+from tavc_sched.simulation.backends.spatial.backend import SpatialTrial
+from tavc_sched.simulation.backends.spatial.params import PIONEER_LENGTH, PIONEER_WIDTH
+from tavc_sched.simulation.backends.spatial.world import World
+from tavc_sched.simulation.scenario import Scenario
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, FancyArrowPatch, Polygon  # noqa: E402
-
-from tavc_sched._errors import SolverError  # noqa: E402
-from tavc_sched._rng import RngLike  # noqa: E402
-from tavc_sched.simulation.backends.spatial import kernel as K  # noqa: E402
-from tavc_sched.simulation.backends.spatial.backend import SpatialTrial  # noqa: E402
-from tavc_sched.simulation.backends.spatial.params import PIONEER_LENGTH, PIONEER_WIDTH  # noqa: E402
-from tavc_sched.simulation.backends.spatial.world import World  # noqa: E402
-from tavc_sched.simulation.scenario import Scenario  # noqa: E402
+plt = pyplot()  # Agg unless a file or notebook backend is in use
 
 __all__ = ["Recording", "record", "draw_world", "render_png", "render_gif"]
 
