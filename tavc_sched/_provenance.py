@@ -6,6 +6,7 @@ Trial stores (``simulation.runner``), sweep stores (``sweeps.store``) and the re
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import subprocess
 from pathlib import Path
@@ -43,11 +44,14 @@ def git_output(*args: str, cwd: Path) -> str:
         return ""
 
 
+@functools.cache
 def code_version() -> str:
     """The package's version plus its git commit (``-dirty`` with uncommitted changes).
 
     The commit is the package's own directory's, not the working directory's: the
-    commit of the code that ran. A stale editable install can import the package as a
+    commit of the code that ran. Asked once per process: the code a process runs is the
+    code it loaded (a reproduce run writes some fifty trial manifests, and each ``git``
+    call costs about 8 ms). A stale editable install can import the package as a
     namespace (no ``__version__``); the installed distribution's metadata still knows
     the version.
 

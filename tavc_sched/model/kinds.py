@@ -11,6 +11,7 @@ Only the standard library is imported here: ``tavc validate`` must start at once
 
 from __future__ import annotations
 
+import copy
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -73,9 +74,27 @@ def read_toml(path: str | Path) -> dict[str, Any]:
             f"expected a UTF-8 text (TOML) file, found byte 0x{raw[exc.start]:02x} at offset "
             f"{exc.start}", file=str(path)) from None
     try:
-        return tomllib.loads(text)
+        return _parsed(text)
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"not valid TOML: {exc}", file=str(path)) from None
+
+
+#: Parsed TOML by the text parsed. A reproduce run reads the same few model files hundreds
+#: of times (every run loads its scenario, experiment and parameter files), and parsing
+#: costs ten times a deep copy. Keyed by the text, an edited file is parsed again.
+_PARSED: dict[str, dict[str, Any]] = {}
+_PARSED_MAX = 256
+
+
+def _parsed(text: str) -> dict[str, Any]:
+    """``tomllib.loads(text)``, a fresh copy the caller may change."""
+    data = _PARSED.get(text)
+    if data is None:
+        data = tomllib.loads(text)
+        if len(_PARSED) >= _PARSED_MAX:
+            _PARSED.pop(next(iter(_PARSED)))
+        _PARSED[text] = data
+    return copy.deepcopy(data)
 
 
 def kind_of_mapping(data: Mapping[str, Any], *, file: str | None = None) -> FileKind:
