@@ -74,11 +74,15 @@ def _row(test: str, a: str, b: str, state: str | None, mean_a: float, mean_b: fl
 
 
 def _result(test: str, names: tuple[str, str], state: str | None, mean_a: float, mean_b: float,
-            res: Any, alpha: float, alternative: str) -> pd.DataFrame:
-    """The one-row frame of a scipy t-test result ``res``."""
-    row = _row(test, names[0], names[1], state, mean_a, mean_b,
-               float(res.statistic), float(res.df), float(res.pvalue), alpha, alternative)
-    return pd.DataFrame([row], columns=_COLUMNS)
+            res: Any, alpha: float, alternative: str) -> dict:
+    """The row of a scipy t-test result ``res``."""
+    return _row(test, names[0], names[1], state, mean_a, mean_b,
+                float(res.statistic), float(res.df), float(res.pvalue), alpha, alternative)
+
+
+def _frame(rows: list[dict]) -> pd.DataFrame:
+    # One frame from the rows: a frame per row and a concat cost 2 ms a row.
+    return pd.DataFrame(rows, columns=_COLUMNS)
 
 
 def _values(x: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
@@ -124,6 +128,11 @@ def two_sample_test(
     (-3.6742, 4.0, 'a < b')
     """
     _check(alpha, alternative)
+    return _frame([_two_sample_row(a, b, equal_var, alternative, alpha, names, state)])
+
+
+def _two_sample_row(a: Sequence[float], b: Sequence[float], equal_var: bool, alternative: str,
+                    alpha: float, names: tuple[str, str], state: str | None) -> dict:
     x, y = _values(a, names[0]), _values(b, names[1])
     with _quiet():
         res = sps.ttest_ind(x, y, equal_var=equal_var, alternative=alternative)
@@ -149,6 +158,11 @@ def one_sample_test(
     (0.6495, 2)
     """
     _check(alpha, alternative)
+    return _frame([_one_sample_row(a, mu, alternative, alpha, names, state)])
+
+
+def _one_sample_row(a: Sequence[float], mu: float, alternative: str, alpha: float,
+                    names: tuple[str, str], state: str | None) -> dict:
     x = _values(a, names[0])
     with _quiet():
         res = sps.ttest_1samp(x, float(mu), alternative=alternative)
@@ -178,7 +192,8 @@ def paired_test(
         raise ModelError(f"paired samples differ in length ({len(x)} vs {len(y)})")
     with _quiet():
         res = sps.ttest_rel(x, y, alternative=alternative)
-    return _result("paired", names, state, float(x.mean()), float(y.mean()), res, alpha, alternative)
+    return _frame([_result("paired", names, state, float(x.mean()), float(y.mean()), res, alpha,
+                           alternative)])
 
 
 def _wide(distribution: pd.DataFrame) -> pd.DataFrame:
@@ -220,13 +235,10 @@ def compare_states(
     >>> compare_states(a, b)["verdict"].tolist()
     ['a < b', 'a > b']
     """
+    _check(alpha, alternative)
     states, wa, wb = _aligned(a, b)
-    frames = [
-        two_sample_test(wa[s], wb[s], equal_var=equal_var, alternative=alternative,
-                        alpha=alpha, names=names, state=s)
-        for s in states
-    ]
-    return pd.concat(frames, ignore_index=True)
+    return _frame([_two_sample_row(wa[s], wb[s], equal_var, alternative, alpha, names, s)
+                   for s in states])
 
 
 def compare_states_paired(
@@ -272,7 +284,7 @@ def compare_states_paired(
         r = signed_rank_test(x - y, alternative=alternative)
         rows.append(_row(PAIRED_TEST, names[0], names[1], s, float(x.mean()), float(y.mean()),
                          r["statistic"], float(r["n_nonzero"]), r["p"], alpha, alternative))
-    return pd.DataFrame(rows, columns=_COLUMNS)
+    return _frame(rows)
 
 
 def compare_to_baseline(
@@ -293,13 +305,14 @@ def compare_to_baseline(
     >>> compare_to_baseline(d, pd.Series({"0:1": 50.0, "1:0": 50.0}))["significant"].tolist()
     [False, False]
     """
+    _check(alpha, "two-sided")
     wide = _wide(distribution)
-    frames = []
+    rows = []
     for state, expected in baseline.items():
         values = wide[state].fillna(0.0) if state in wide.columns else np.zeros(len(wide))
-        frames.append(one_sample_test(values, float(expected), alpha=alpha,
-                                      names=(name, baseline_name), state=str(state)))
-    return pd.concat(frames, ignore_index=True)
+        rows.append(_one_sample_row(values, float(expected), "two-sided", alpha,
+                                    (name, baseline_name), str(state)))
+    return _frame(rows)
 
 
 def modal_state_test(
@@ -333,7 +346,7 @@ def modal_state_test(
         rows.append(_row(f"modal-signed-rank ({name})", modal, str(s), str(s), float(x.mean()),
                          float(y.mean()), w["statistic"], float(w["n_nonzero"]), w["p"], alpha,
                          "greater"))
-    return pd.DataFrame(rows, columns=_COLUMNS)
+    return _frame(rows)
 
 
 #: The paired test of every within-pair comparison (a learning trial and its frozen twin;
