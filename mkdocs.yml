@@ -23,6 +23,7 @@ exclude_docs: |
   /gen_pages.py
   /api_plan.py
   /check_site.py
+  /griffe_roles.py
 
 validation:
   links:
@@ -67,6 +68,9 @@ plugins:
         python:
           options:
             docstring_style: numpy
+            # The docstrings' Sphinx roles (:func:`x`) as inline code (docs/griffe_roles.py).
+            extensions:
+              - docs/griffe_roles.py:SphinxRoles
             show_root_heading: true
             show_source: false
             show_signature_annotations: true

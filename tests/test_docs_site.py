@@ -42,3 +42,14 @@ def test_every_guide_is_in_the_navigation():
     guides = {p.name for p in DOCS.glob("*.md")} - {"index.md", "tutorial.md"}
     missing = [g for g in sorted(guides) if f'"{g}"' not in text]
     assert not missing, f"guides not in gen_pages.GUIDES: {missing}"
+
+
+def test_docstring_roles_and_tables_become_markdown():
+    pytest.importorskip("griffe")  # the docs extra
+    roles = importlib.import_module("griffe_roles")
+    assert roles.plain("see :func:`~.batch.runner.run_trials`, :mod:`.spec`") == (
+        "see `run_trials`, `spec`")
+    # A simple table's cells with a bar (R||ΣwC) must not split a Markdown row.
+    table = "=====  ====\nclass  note\n=====  ====\nR||wC  a|b\n=====  ====\n"
+    assert roles.simple_tables(table).splitlines()[:3] == [
+        "| class | note |", "|---|---|", "| R\\|\\|wC | a\\|b |"]
