@@ -23,14 +23,15 @@ def public_modules(package: str) -> list[str]:
     """
     pkg = importlib.import_module(f"tavc_sched.{package}")
     names = [pkg.__name__]
-    for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
-        if any(part.startswith("_") for part in info.name.split(".")):
-            continue
-        if info.name.endswith(".gambit_backend"):  # needs pygambit (an optional extra)
-            continue
-        module = importlib.import_module(info.name)
-        if module.__name__ == info.name:
-            names.append(info.name)
+    with warnings.catch_warnings():  # importing a deprecated module path warns
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
+            if any(part.startswith("_") for part in info.name.split(".")):
+                continue
+            if info.name.endswith(".gambit_backend"):  # needs pygambit (an optional extra)
+                continue
+            if importlib.import_module(info.name).__name__ == info.name:
+                names.append(info.name)
     return names
 
 
@@ -41,13 +42,19 @@ def api_members(module_name: str) -> list[str] | None:
     return None if exported is None else list(exported)
 
 
-def target(module_name: str, name: str) -> str:
-    """Where mkdocstrings finds ``module.name``: a name the module exports lazily (its
-    ``__getattr__``; griffe reads source and cannot follow it) by the module holding it."""
+def lazy_members(module_name: str) -> list[str]:
+    """The exported names the module serves through its ``__getattr__`` (griffe reads
+    source and cannot follow them), not from its own namespace."""
     module = importlib.import_module(module_name)
-    if name in vars(module):
+    return [n for n in api_members(module_name) or () if n not in vars(module)]
+
+
+def target(module_name: str, name: str) -> str:
+    """Where mkdocstrings finds ``module.name``: a lazily exported name (see
+    :func:`lazy_members`) by the module holding it."""
+    if name not in lazy_members(module_name):
         return f"{module_name}.{name}"
-    obj = getattr(module, name)
+    obj = getattr(importlib.import_module(module_name), name)
     home = getattr(obj, "__module__", None)
     if isinstance(home, str) and home.startswith("tavc_sched") and hasattr(obj, "__qualname__"):
         return f"{home}.{name}"
@@ -60,11 +67,6 @@ def target(module_name: str, name: str) -> str:
 def exported_names() -> dict[str, str]:
     """Every name of every public module's ``__all__`` -> the identifier documenting it
     (``module.name``, or the defining module's for a lazily exported name)."""
-    names = {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        for package in PACKAGES:
-            for module in public_modules(package):
-                for name in api_members(module) or ():
-                    names[f"{module}.{name}"] = target(module, name)
-    return names
+    return {f"{module}.{name}": target(module, name)
+            for package in PACKAGES for module in public_modules(package)
+            for name in api_members(module) or ()}

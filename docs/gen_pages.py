@@ -17,18 +17,16 @@ go stale:
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import subprocess
 import sys
-import warnings
 from pathlib import Path
 
 import mkdocs_gen_files
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from api_plan import PACKAGES, api_members, public_modules, target  # noqa: E402
+from api_plan import PACKAGES, api_members, lazy_members, public_modules, target  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The guides, in reading order: (title, file in docs/).
@@ -52,14 +50,13 @@ HELP_COLUMNS = "88"
 def api_page(module_name: str) -> str:
     """The module's docstring, then its ``__all__`` members (all public ones if none).
 
-    A top-level package's lazily exported names are rendered from the modules that
-    define them. A subpackage whose names are all lazy aliases of one of its modules
-    (kept for the module paths from before the split) shows its docstring only: that
-    module's page documents the names.
+    A top-level package's lazily exported names are listed as links to the modules that
+    define them. A subpackage whose names are lazy aliases of one of its modules (kept
+    for the module paths from before the split) shows its docstring only: that module's
+    page documents the names.
     """
     members = api_members(module_name)
-    lazy = [] if members is None else [
-        n for n in members if n not in vars(importlib.import_module(module_name))]
+    lazy = lazy_members(module_name)
     lines = [f"# `{module_name}`", "", f"::: {module_name}", "    options:",
              "      show_root_heading: false"]
     if members is not None:
@@ -74,16 +71,14 @@ def api_page(module_name: str) -> str:
 
 def write_api() -> list[tuple[str, str]]:
     nav = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        for package in PACKAGES:
-            for name in public_modules(package):
-                path = "api/" + name.removeprefix("tavc_sched.").replace(".", "/") + ".md"
-                if name == f"tavc_sched.{package}":
-                    path = f"api/{package}/index.md"
-                with mkdocs_gen_files.open(path, "w") as fh:
-                    fh.write(api_page(name))
-                nav.append((name, path))
+    for package in PACKAGES:
+        for name in public_modules(package):
+            path = "api/" + name.removeprefix("tavc_sched.").replace(".", "/") + ".md"
+            if name == f"tavc_sched.{package}":
+                path = f"api/{package}/index.md"
+            with mkdocs_gen_files.open(path, "w") as fh:
+                fh.write(api_page(name))
+            nav.append((name, path))
     return nav
 
 

@@ -33,9 +33,9 @@ def draw(fig: Any, path: Path, dpi: int) -> Path:
 
 def _draw_pickled(data: bytes, path: str, dpi: int) -> str:
     """:func:`draw` for a figure pickled by :meth:`Figures.save` (runs in a worker)."""
-    import matplotlib
+    from tavc_sched._plot import pyplot
 
-    matplotlib.use("Agg")
+    pyplot()  # the backend, before unpickling makes the figure's canvas
     return str(draw(pickle.loads(data), Path(path), dpi))  # noqa: S301 - our own figure
 
 
@@ -100,23 +100,20 @@ class Figures:
         while self._waiting:
             upto, then = self._waiting[0]
             if upto > len(self._drawing) or not block and not all(
-                    f.done() for f, *_ in self._drawing[:upto]):
+                    f.done() for f, *_ in self._drawing[self._finished:upto]):
                 return
-            for item in self._drawing[self._finished:upto]:
-                self._finish(item)
-            self._finished = max(self._finished, upto)
+            self._finish_upto(upto)
             self._waiting.pop(0)
             then()
         if block:
-            for item in self._drawing[self._finished:]:
-                self._finish(item)
-            self._finished = len(self._drawing)
+            self._finish_upto(len(self._drawing))
 
-    @staticmethod
-    def _finish(item: tuple[Future, bytes, Path, int]) -> None:
-        future, data, path, dpi = item
-        try:
-            future.result()
-        except Exception:  # BrokenProcessPool (a check stopped the pool): draw it here
-            if not path.is_file():
-                draw(pickle.loads(data), path, dpi)  # noqa: S301 - our own figure
+    def _finish_upto(self, upto: int) -> None:
+        """Wait for the first ``upto`` figures; one the pool lost is drawn here."""
+        for future, data, path, dpi in self._drawing[self._finished:upto]:
+            try:
+                future.result()
+            except Exception:  # BrokenProcessPool (a check stopped the pool)
+                if not path.is_file():
+                    draw(pickle.loads(data), path, dpi)  # noqa: S301 - our own figure
+        self._finished = max(self._finished, upto)
