@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from paper_checks import paper_data as P
 from paper_checks._framework import CheckResult, Claim, Context, models_fingerprint
 from tavc_sched.simulation.analysis.metrics import total_variation
 
@@ -288,13 +289,103 @@ def tv_claim(source: str, what: str, frame: pd.DataFrame, prefix: str) -> Claim:
                  f"TV = {tv:.1f} points", "reported, no criterion", "info", must_hold=False)
 
 
+#: The paper's tables as the figures of each experiment's runs (see :func:`published`).
+_PUBLISHED_TABLES = {
+    # experiment: (table, {run: column prefix}, baseline column, performance)
+    "base": (P.TABLE1, {"base": "tavc", "base-random": "random"}, "T", {}),
+    "vacancy": (P.TABLE2, {"vacancy": "tavc", "vacancy-random": "random"}, "C", {}),
+    "no-vacancy": (P.TABLE3, {"no-vacancy": "tavc"}, None, {}),
+    "heterogeneous": (P.TABLE4, {"heterogeneous": "tavc", "heterogeneous-random": "random"},
+                      "T", {"heterogeneous": P.TABLE4["performance_tavc"],
+                            "heterogeneous-random": P.TABLE4["performance_random"]}),
+}
+
+
+def published(name: str):
+    """The paper's own figures for experiment ``name``, keyed by its runs, or None.
+
+    Table 3's experiment compares with Table 2's learners (``states_not_different``
+    against ``vacancy``), so its figures include Table 2's TAVC columns as ``vacancy``.
+
+    Examples
+    --------
+    >>> sorted(published("base").runs), published("hand-coded") is None
+    (['base', 'base-random'], True)
+    """
+    from tavc_sched.simulation.experiments.published import Published, PublishedRun
+
+    if name not in _PUBLISHED_TABLES:
+        return None
+    table, columns, baseline, performance = _PUBLISHED_TABLES[name]
+
+    def run(t, prefix):
+        sd = t.get(f"{prefix}_sd")
+        return PublishedRun(tuple(t["states"]), tuple(t[f"{prefix}_mu"]),
+                            None if sd is None else tuple(sd), int(t["trials"]))
+
+    runs = {r: run(table, prefix) for r, prefix in columns.items()}
+    if name == "no-vacancy":
+        runs["vacancy"] = run(P.TABLE2, "tavc")
+    base = None if baseline is None else dict(zip(table["states"], table[baseline], strict=True))
+    return Published(runs, base, performance)
+
+
+def published_verdicts(name: str, spec) -> pd.DataFrame | None:
+    """Each claim of experiment ``name`` judged on the paper's own figures (or None)."""
+    from tavc_sched.simulation.experiments.published import judge_published
+
+    figures = published(name)
+    return None if figures is None else judge_published(spec, figures)
+
+
+#: How a claim is labelled whose criterion the paper's own figures fail.
+STRICTER = ("not required: the paper's own figures fail this criterion (stricter than what "
+            "the paper showed)")
+
+
+def published_claims(source: str, verdicts: pd.DataFrame, checks: pd.DataFrame
+                     ) -> tuple[list[Claim], str]:
+    """Report rows of the criteria run on the paper's own figures, and the table's line.
+
+    One info row per claim of the experiment file (named as in ``checks``), saying
+    whether its criterion passes or fails on the paper's figures, or that the paper
+    gives none; the line sums them up ("criterion run on the paper's own numbers: ...").
+    """
+    from tavc_sched.simulation.experiments.spec import CLAIM_KINDS
+
+    names: dict[int, str] = {}
+    for i, c in zip(checks.get("claim_index", []), checks["claim"], strict=True):
+        # A claim judged in several rows (one per run) is named by its kind.
+        names[int(i)] = str(c) if int(i) not in names else CLAIM_KINDS[
+            str(checks.loc[checks["claim_index"] == i, "kind"].iloc[0])][0]
+    rows, tally = [], {"passes": [], "fails": [], "not given": []}
+    for v in verdicts.itertuples(index=False):
+        name = names.get(int(v.claim_index), v.kind)
+        word = "not given" if v.holds is None or pd.isna(v.holds) else (
+            "passes" if bool(v.holds) else "fails")
+        tally[word].append(name)
+        rows.append(Claim(f"{source} [paper's own numbers]", name, str(v.criterion),
+                          f"{word}: {v.observed}" if word != "not given" else str(v.observed),
+                          v.method or "-", "info", must_hold=False))
+    line = (f"{source}: criterion run on the paper's own numbers: {len(tally['passes'])} pass"
+            f", {len(tally['fails'])} fail" + (f" ({'; '.join(tally['fails'])}: {STRICTER})" if tally["fails"] else "")
+            + f", {len(tally['not given'])} not given (the paper prints no figures for them)")
+    return rows, line
+
+
 def experiment_claims(source: str, result, *, skip: Set[str] = frozenset(),
-                      must_hold: bool = True) -> list[Claim]:
+                      must_hold: bool = True, verdicts: pd.DataFrame | None = None
+                      ) -> list[Claim]:
     """The experiment's own measured claims (``checks`` frame) as report claims.
 
     Claims whose text is in ``skip`` are left out (a check reporting two experiments
-    drops those the other experiment already makes about the same runs).
+    drops those the other experiment already makes about the same runs). With
+    ``verdicts`` (:func:`published_verdicts`), a claim whose criterion fails on the
+    paper's own figures is labelled :data:`STRICTER` and is not required.
     """
+    failing = set() if verdicts is None else {
+        int(v.claim_index) for v in verdicts.itertuples(index=False)
+        if v.holds is not None and not pd.isna(v.holds) and not bool(v.holds)}
     claims = []
     for row in result.checks.itertuples(index=False):
         if str(row.claim) in skip:
@@ -302,9 +393,12 @@ def experiment_claims(source: str, result, *, skip: Set[str] = frozenset(),
         criterion = "as stated (Student's t at 90 %)" if "p <" in str(row.expected) else "as stated"
         if getattr(row, "learning_effect", None) is not None and not pd.isna(row.learning_effect):
             criterion += " + learning effect"
+        stricter = int(getattr(row, "claim_index", -1)) in failing
+        if stricter:
+            criterion += f"; {STRICTER}"
         claims.append(Claim(source, str(row.claim), str(row.expected), str(row.observed),
                             criterion, "pass" if bool(row.holds) else "fail",
-                            must_hold=must_hold))
+                            must_hold=must_hold and not stricter))
     return claims
 
 
@@ -397,6 +491,7 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
                      "(the same parameters and horizon), so its runs are those rows'.")
     if ctx.run_seed is None and "paper-horizon" in sets:
         claims += recorded_validation(source, experiment_name)
+    verdicts = published_verdicts(experiment_name, spec)
     for label, parameters, seed in chosen:
         result = experiment(ctx, experiment_name, parameters, seed)
         tag = "" if parameters == "paper" else f" [{label}]"
@@ -413,7 +508,15 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
             figures.update(save_figures(ctx, result, name, captions,
                                         paper=dict(zip(paper["states"], paper["tavc_mu"],
                                                        strict=True))))
-        claims = experiment_claims(src, result, must_hold=parameters == "paper") + claims
+        if parameters == "paper" and spec.predicted is not None:
+            notes.insert(0, share_note(source, result))
+        if parameters == "paper" and verdicts is not None:
+            rows, line = published_claims(source, verdicts, result.checks)
+            claims = rows + claims
+            notes.insert(0, line)
+            tables["paper_own_numbers"] = verdicts
+        claims = experiment_claims(src, result, must_hold=parameters == "paper",
+                                   verdicts=verdicts) + claims
         if result.spec.main in result.census:
             tables[f"{result.spec.main}_vs_frozen{suffix}"] = frozen_table(result, result.spec.main)
             tables[f"policy_census{suffix}"] = census_table(result)
@@ -421,6 +524,28 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
         notes.append(f"Performance{tag} (value per hour, stable period): "
                      + "; ".join(f"{r} {m:,.0f} (s.d. {s:,.0f})" for r, (m, s) in perf.iterrows()))
     return CheckResult(name, title, claims, tables=tables, figures=figures, notes=notes)
+
+
+def share_note(source: str, result) -> str:
+    """The predicted state's share in the learning run, its frozen twin and the random
+    control, each as mean, median and the trials in which it is modal or holds over half
+    the window: a mean over a few lock-in trials says little on its own."""
+    from tavc_sched.simulation.analysis.metrics import share_text
+    from tavc_sched.simulation.experiments.running import frozen_name
+
+    state = result.spec.predicted
+    parts = []
+    for role, run in (("learning", result.spec.main), ("frozen", frozen_name(result.spec.main)),
+                      ("random", result.spec.control)):
+        if run not in result.logs:
+            continue
+        table = result.run_table(run).set_index("state")
+        if state in table.index:
+            row = {"state": state, **table.loc[state].to_dict()}
+            parts.append(f"{role} {share_text(row).removeprefix(f'{state}: ')}")
+        else:
+            parts.append(f"{role} never in {state}")
+    return f"{source}: the predicted state {state}: " + "; ".join(parts)
 
 
 def mean_share(result, run: str, state: str) -> float:

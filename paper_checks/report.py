@@ -428,13 +428,26 @@ def _table_sentences(results: Sequence[CheckResult]) -> list[str]:
     set (each on its seed sets), and the learning curve's onsets."""
     lines = []
     claims = [c for r in results for c in r.claims]
+    notes = [n for r in results for n in r.notes]
     for table, label in SUMMARY_SENTENCES.items():
-        paper = _judged(c for c in claims if c.source == table)
-        if not paper:
+        judged = _judged(c for c in claims if c.source == table)
+        paper = [c for c in judged if c.must_hold]
+        stricter = [c for c in judged if not c.must_hold]
+        if not judged:
             continue
         held = sum(c.verdict == "pass" for c in paper)
         text = (f"- **{label}**: at the paper's 10 h with its parameters {held} of {len(paper)} "
-                f"claims hold{_which_fail(paper)}.")
+                f"required claims hold{_which_fail(paper)}.")
+        if stricter:
+            text += (f" Of the criteria the paper's own figures fail (not required), "
+                     f"{sum(c.verdict == 'pass' for c in stricter)} of {len(stricter)} hold.")
+        own = next((n for n in notes if n.startswith(f"{table}: criterion run on the paper's")),
+                   None)
+        if own is not None:
+            text += " " + _sentence(own.removeprefix(f"{table}: "))
+        share = next((n for n in notes if n.startswith(f"{table}: the predicted state")), None)
+        if share is not None:
+            text += " " + _sentence(share.removeprefix(f"{table}: "))
         for name, what in (("paper-horizon", _horizon_text()), ("working", "the working set")):
             by_seeds = {}
             for c in claims:
@@ -455,6 +468,11 @@ def _table_sentences(results: Sequence[CheckResult]) -> list[str]:
                 for c in onsets) + "."
         lines.append(text)
     return lines
+
+
+def _sentence(text: str) -> str:
+    """``text`` as a sentence: its first letter upper case, one full stop at the end."""
+    return text[:1].upper() + text[1:].rstrip(".") + "."
 
 
 def _judged(claims: Any) -> list[Claim]:
@@ -509,7 +527,8 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
         why = "the check crashed" if c.verdict == "error" else f"ours: {c.ours}"
         parts.append(f"- {c.source}: {c.statement} -- {why}; see [{r.title}](#{_anchor(r.title)}).")
     if optional:
-        parts += ["", "Not the paper's claims (the working parameter set, cross-checks), failing:", ""]
+        parts += ["", "Not required (other parameter sets, cross-checks, and criteria the "
+                  "paper's own figures fail), failing:", ""]
         parts += [f"- {c.source}: {c.statement} -- ours: {c.ours}; see "
                   f"[{r.title}](#{_anchor(r.title)})." for r, c in optional]
     # The paper's figure, ours and the criterion are long: they are in each check's section.

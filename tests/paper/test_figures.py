@@ -26,6 +26,8 @@ def pool():
 
 
 def test_a_figure_drawn_in_a_worker_is_the_same_png(tmp_path, pool):
+    # Figures other tests left open in this process are not this test's to count.
+    pyplot().close("all")
     here, there = tmp_path / "here.png", tmp_path / "there.png"
     Figures(None).save(_figure(), here)
     figures = Figures(pool)

@@ -45,6 +45,7 @@ __all__ = [
     "possible_states",
     "state_time_distribution",
     "summarize_state_time",
+    "share_text",
     "modal_state",
     "total_variation",
     "performance",
@@ -816,27 +817,57 @@ def state_time_distribution(
 
 
 def summarize_state_time(distribution: pd.DataFrame) -> pd.DataFrame:
-    """Mean and sample s.d. (percent) of each state's share over trials.
+    """Mean, sample s.d. and median (percent) of each state's share over trials, and in
+    how many trials the state is modal or holds more than half the window.
+
+    A mean share alone can mislead when trials lock in: 3.4 % may be one trial at 51 %
+    and fourteen at 0 %. ``modal_trials`` counts the trials in which the state has the
+    largest share (each of tied states counts), ``majority_trials`` those in which it
+    has more than 50 % of the window; ``n_trials`` is the number of trials.
 
     Examples
     --------
     >>> import pandas as pd
     >>> d = pd.DataFrame({"trial": [0, 0, 1, 1], "state": ["0:1", "1:0"] * 2,
     ...                   "share_pct": [80.0, 20.0, 40.0, 60.0]})
-    >>> summarize_state_time(d).values.tolist()   # s.d. of (80, 40) = sqrt(800)
-    [['0:1', 60.0, 28.284271247461902, 2], ['1:0', 40.0, 28.284271247461902, 2]]
+    >>> s = summarize_state_time(d)   # s.d. of (80, 40) = sqrt(800); 0:1 modal in trial 0
+    >>> s[["state", "mean", "median", "n_trials", "modal_trials", "majority_trials"]
+    ...   ].values.tolist()
+    [['0:1', 60.0, 60.0, 2, 1, 1], ['1:0', 40.0, 40.0, 2, 1, 1]]
     """
     order = list(pd.unique(distribution["state"]))
     grouped = distribution.groupby("state", sort=False)["share_pct"]
+    wide = distribution.pivot_table(index="trial", columns="state", values="share_pct",
+                                    aggfunc="sum", fill_value=0.0).reindex(columns=order,
+                                                                           fill_value=0.0)
+    modal = wide.eq(wide.max(axis=1), axis=0) if len(wide) else wide.astype(bool)
     out = pd.DataFrame(
         {
             "mean": grouped.mean(),
             "sd": grouped.std(ddof=1),
             "n_trials": grouped.count(),
+            "median": grouped.median(),
+            "modal_trials": modal.sum().astype(int),
+            "majority_trials": (wide > 50.0).sum().astype(int),
         }
     ).reindex(order)
     out.index.name = "state"
     return out.reset_index()
+
+
+def share_text(row: Mapping[str, Any]) -> str:
+    """One state's share as a line that cannot mislead: mean, median and trial counts.
+
+    Examples
+    --------
+    >>> share_text({"state": "3:0", "mean": 3.4, "median": 0.0, "n_trials": 15,
+    ...             "modal_trials": 1, "majority_trials": 1})
+    '3:0: mean 3.4 %, median 0 %, modal in 1 of 15 trials, over half the window in 1'
+    """
+    return (f"{row['state']}: mean {float(row['mean']):.3g} %, median "
+            f"{float(row['median']):.3g} %, modal in {int(row['modal_trials'])} of "
+            f"{int(row['n_trials'])} trials, over half the window in "
+            f"{int(row['majority_trials'])}")
 
 
 def total_variation(p: Mapping[str, float], q: Mapping[str, float]) -> float:

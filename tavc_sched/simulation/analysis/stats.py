@@ -316,34 +316,44 @@ def compare_to_baseline(
 
 
 def modal_state_test(
-    distribution: pd.DataFrame, *, alpha: float = ALPHA, name: str = "a"
+    distribution: pd.DataFrame, *, state: str | None = None, alpha: float = ALPHA,
+    name: str = "a",
 ) -> pd.DataFrame:
-    """Is the modal state's share significantly above every other state's? (paired)
+    """Is ``state``'s share significantly above every other state's? (paired)
 
-    The modal state is the one with the largest mean share; each other state is compared
-    with it by a one-sided Wilcoxon signed-rank test of the per-trial differences
-    (:data:`PAIRED_TEST`: the shares of one trial are not independent, so pairing is
-    the right test). ``df`` holds the number of non-zero differences. ``significant`` is
-    per comparison; the claim holds when every row is significant.
+    ``state`` is the state the claim names (an experiment's predicted state); without
+    it, the state with the largest mean share is tested, which answers a different
+    question ("is *some* state modal?") and must not stand in for a claim about a named
+    state. Each other state is compared with ``state`` by a one-sided Wilcoxon
+    signed-rank test of the per-trial differences ``share(state) - share(other)``
+    (:data:`PAIRED_TEST`: the shares of one trial are not independent, so pairing is the
+    right test). ``df`` holds the number of non-zero differences. ``significant`` is
+    per comparison; the claim holds when every row is significant. A state that no
+    trial visited has share 0 in every trial (it is tested, and loses).
 
     Examples
     --------
     >>> import pandas as pd
     >>> d = pd.DataFrame({"trial": [0, 0, 1, 1, 2, 2, 3, 3], "state": ["0:1", "1:0"] * 4,
     ...                   "share_pct": [30.0, 70.0, 35.0, 65.0, 20.0, 80.0, 45.0, 55.0]})
-    >>> r = modal_state_test(d)   # 1:0 above in 4 of 4 trials: p = 1/16
+    >>> r = modal_state_test(d, state="1:0")   # 1:0 above in 4 of 4 trials: p = 1/16
     >>> r["a"].iloc[0], r["state"].tolist(), float(r["p"].iloc[0])
     ('1:0', ['0:1'], 0.0625)
+    >>> r = modal_state_test(d, state="0:1")   # 0:1 below in 4 of 4 trials: p = 1
+    >>> float(r["p"].iloc[0]), bool(r["significant"].iloc[0])
+    (1.0, False)
     """
     wide = _wide(distribution).fillna(0.0)
-    modal = str(wide.mean().idxmax())
+    tested = str(wide.mean().idxmax()) if state is None else str(state)
+    if tested not in wide.columns:
+        wide[tested] = 0.0
     rows = []
     for s in wide.columns:
-        if s == modal:
+        if s == tested:
             continue
-        x, y = wide[modal].to_numpy(float), wide[s].to_numpy(float)
+        x, y = wide[tested].to_numpy(float), wide[s].to_numpy(float)
         w = signed_rank_test(x - y, alternative="greater")
-        rows.append(_row(f"modal-signed-rank ({name})", modal, str(s), str(s), float(x.mean()),
+        rows.append(_row(f"modal-signed-rank ({name})", tested, str(s), str(s), float(x.mean()),
                          float(y.mean()), w["statistic"], float(w["n_nonzero"]), w["p"], alpha,
                          "greater"))
     return _frame(rows)

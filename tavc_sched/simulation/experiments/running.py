@@ -118,33 +118,46 @@ def stable_window(scenario: Any, hours: float | None = None) -> tuple[float, flo
 def run_summary(logs: Sequence[Any], window: tuple[float, float]) -> dict[str, Any]:
     """The public JSON summary of a run (keys used by ``tavc simulate --json``).
 
-    Returns a dict with ``state_time_distribution`` (state -> ``{"mean", "sd"}`` in
-    percent over trials), ``modal_state``, ``performance`` (``{"mean", "sd"}`` value
-    per hour in the window), ``traversals`` (mean traversals per trial over the whole
-    trial), ``trials`` and ``window_hours``.
+    Returns a dict with ``state_time_distribution`` (state -> ``{"mean", "sd",
+    "median", "modal_trials", "majority_trials"}``: percent over trials, and in how many
+    trials the state is modal or holds over half the window), ``modal_state``,
+    ``performance`` (``{"mean", "sd"}`` value per hour in the window), ``traversals``
+    (mean traversals per trial over the whole trial), ``trials``, ``window_hours`` and
+    ``per_trial``: ``{"state_share_pct": {state: [share of trial 0, 1, ...]},
+    "value_per_hour": [...]}``, the figures every test of the run is computed from.
     """
     start_h, end_h = window
     dist = metrics.state_time_distribution(logs, start_h=start_h, end_h=end_h)
     summary = metrics.summarize_state_time(dist)
     perf = metrics.performance(logs, start_h=start_h, end_h=end_h)["value_per_hour"]
-    return _summary_json(logs, window, summary, perf)
+    return _summary_json(logs, window, summary, perf, dist)
 
 
 def _summary_json(logs: Sequence[Any], window: tuple[float, float], summary: pd.DataFrame,
-                  perf: pd.Series) -> dict[str, Any]:
-    """:func:`run_summary` from a run's state-time summary and value per hour."""
+                  perf: pd.Series, dist: pd.DataFrame) -> dict[str, Any]:
+    """:func:`run_summary` from a run's state-time summary, value per hour and its
+    per-trial state shares ``dist`` (``trial, state, share_pct``)."""
     start_h, end_h = window
     n_trav = [len(log.traversals) for log in logs]
+    wide = dist.pivot_table(index="trial", columns="state", values="share_pct",
+                            aggfunc="sum", fill_value=0.0) if len(dist) else pd.DataFrame()
     return {
         "trials": len(logs),
         "window_hours": [start_h, end_h],
         "state_time_distribution": {
-            str(s): {"mean": _num(m), "sd": _num(sd)}
-            for s, m, sd in summary[["state", "mean", "sd"]].itertuples(index=False)
+            str(r.state): {"mean": _num(r.mean), "sd": _num(r.sd), "median": _num(r.median),
+                           "modal_trials": int(r.modal_trials),
+                           "majority_trials": int(r.majority_trials)}
+            for r in summary.itertuples(index=False)
         },
         "modal_state": metrics.modal_state(summary) if len(summary) else None,
         "performance": {"mean": _num(perf.mean()), "sd": _num(perf.std(ddof=1))},
         "traversals": _num(np.mean(n_trav)) if n_trav else None,
+        "per_trial": {
+            "state_share_pct": {str(st): [float(v) for v in wide[st]] for st in summary["state"]
+                                if st in wide.columns},
+            "value_per_hour": [float(v) for v in perf],
+        },
     }
 
 
@@ -229,7 +242,8 @@ class ExperimentResult:
         runs = {
             name: _summary_json(
                 logs, self.windows[name], self.run_table(name),
-                self.performance.loc[self.performance["run"] == name, "value_per_hour"])
+                self.performance.loc[self.performance["run"] == name, "value_per_hour"],
+                self.state_time[self.state_time["run"] == name])
             for name, logs in self.logs.items()
         }
         out = {"experiment": self.name, "title": self.spec.title, "paper": self.spec.paper,
@@ -1004,11 +1018,12 @@ class _Judged:
 
     def check(self, claim: str, expected: str, observed: str, holds: bool,
               effect: Mapping[str, Any] | None = None, unit: str = " %",
-              p: float | None = None) -> None:
+              p: float | None = None, state: str | None = None) -> None:
         # A claim about the learners needs its learning effect too (LEARNING_CRITERION).
         # ``p`` is the criterion's one-sided p where it is a test, ``effect_p`` the
         # learning effect's: a selection over many claims corrects them (Holm).
-        row = {"claim": claim, "expected": expected, "observed": observed,
+        # ``state`` names the state a claim about one state tested (None: no one state).
+        row = {"claim": claim, "state": state, "expected": expected, "observed": observed,
                "paper_criterion": bool(holds), "learning_effect": None, "holds": bool(holds),
                "p": None if p is None or not np.isfinite(p) else float(p), "effect_p": None,
                "effect": None}
@@ -1039,8 +1054,11 @@ def _standard_tests(j: _Judged) -> None:
             j.add(claim, stats.compare_states_paired(d_main, j.dists[frozen_name(main)],
                                                      names=(main, frozen_name(main)),
                                                      alternative=alternative))
-    j.standard["modal"] = j.add("modal state above every other state (paired)",
-                                stats.modal_state_test(d_main, name=main))
+    # The predicted state against each other state: the claim names that state, so the
+    # test is of that state, not of whichever state has the largest mean.
+    j.standard["modal"] = j.add(f"{j.spec.predicted} above every other state (paired)",
+                                stats.modal_state_test(d_main, state=j.spec.predicted,
+                                                       name=main))
     j.standard["baseline"] = j.add(
         "random vs binomial (one-sample)",
         stats.compare_to_baseline(d_ctrl, j.baseline.set_index("state")["binomial_pct"],
@@ -1060,7 +1078,8 @@ def _judge_modal(j: _Judged, c: ClaimSpec) -> None:
     modal = metrics.modal_state(metrics.summarize_state_time(j.dists[j.spec.main]))
     j.check(c.claim or "modal state", f"{predicted}; {MODAL_CRITERION}",
             f"largest mean {modal}; {_modal_text(margin)}", margin["holds"],
-            j.effects.get("predicted_share"), p=margin["p"] if margin["largest"] else 1.0)
+            j.effects.get("predicted_share"), p=margin["p"] if margin["largest"] else 1.0,
+            state=predicted)
 
 
 def _judge_share_above_control(j: _Judged, c: ClaimSpec) -> None:
@@ -1070,17 +1089,23 @@ def _judge_share_above_control(j: _Judged, c: ClaimSpec) -> None:
         alternative="greater", names=(main, control), state=predicted))
     j.check(c.claim or f"{predicted} share above random (90 %)", "p < 0.10",
             f"p = {t['p'].iloc[0]:.3g}", bool(t["significant"].iloc[0]),
-            j.effects.get("predicted_share"), p=float(t["p"].iloc[0]))
+            j.effects.get("predicted_share"), p=float(t["p"].iloc[0]), state=predicted)
 
 
 def _judge_modal_above_all(j: _Judged, c: ClaimSpec) -> None:
+    predicted = j.spec.predicted
     modal_rows = j.standard["modal"]
     n_sig = int(modal_rows["significant"].sum())
+    modal = metrics.modal_state(metrics.summarize_state_time(j.dists[j.spec.main]))
+    below = modal_rows.loc[~modal_rows["significant"], "state"].astype(str).tolist()
+    observed = f"above {n_sig} of {len(modal_rows)}; largest mean {modal}"
+    if below:
+        observed += f"; not above {', '.join(below[:3])}" + (" ..." if len(below) > 3 else "")
     # Every comparison must hold, so the claim's p is the largest of them.
-    j.check(c.claim or "modal state significantly above every other state",
-            f"all {len(modal_rows)}", f"{n_sig} of {len(modal_rows)}", n_sig == len(modal_rows),
-            j.effects.get("predicted_share"),
-            p=float(modal_rows["p"].max()) if len(modal_rows) else None)
+    j.check(c.claim or f"{predicted} significantly above every other state",
+            f"{predicted} above each of the {len(modal_rows)} other states (paired, 90 %)",
+            observed, n_sig == len(modal_rows), j.effects.get("predicted_share"),
+            p=float(modal_rows["p"].max()) if len(modal_rows) else None, state=predicted)
 
 
 def _judge_performance_above_control(j: _Judged, c: ClaimSpec) -> None:
@@ -1140,7 +1165,8 @@ def _judge_states_not_different(j: _Judged, c: ClaimSpec) -> None:
               stats.compare_states(j.dists[main], j.dists[other], names=(main, other)))
     n_sig = int(t["significant"].sum())
     j.check(c.claim or f"state distribution not different from {other}",
-            "0 states differ at 90 %", f"{n_sig} of {len(t)} states differ", n_sig == 0)
+            "0 states differ at 90 %", f"{n_sig} of {len(t)} states differ", n_sig == 0,
+            state="every state")
 
 
 def _judge_performance_not_different(j: _Judged, c: ClaimSpec) -> None:
@@ -1162,15 +1188,34 @@ def _judge_performance_stable(j: _Judged, c: ClaimSpec) -> None:
 
 def _judge_group_gap(j: _Judged, c: ClaimSpec) -> None:
     a, b = c.groups
-    q = metrics.q_summary(j.logs[j.spec.main], states="circuits")
-    if not len(q):
+    gaps = _trial_gaps(j.logs[j.spec.main], c.groups)
+    if not len(gaps):
         return
+    # Per trial, group a's mean Q(high) - Q(low) minus group b's: the two groups of a
+    # trial share its history, so the trials are the pairs (signed-rank, one-sided: a > b).
+    w = stats.signed_rank_test(gaps, alternative="greater")
+    q = metrics.q_summary(j.logs[j.spec.main], states="circuits")
     gap = q[q["action"] == "high-minus-rest"].set_index("group")["q_mean"]
-    if {a, b} <= set(gap.index):
-        j.check(c.claim or f"{a} robots value the high-value task more than {b} robots",
-                f"Q(high) - Q(low) over the circuit states: {a} > {b}",
-                f"{a} {gap[a]:.4g}, {b} {gap[b]:.4g}", gap[a] > gap[b],
-                j.effects.get(_gap_effect(c.groups)), unit="")
+    j.check(c.claim or f"{a} robots value the high-value task more than {b} robots",
+            f"Q(high) - Q(low) over the circuit states: {a} > {b}, paired over trials, "
+            "one-sided p < 0.10",
+            f"{a} {gap.get(a, float('nan')):.4g}, {b} {gap.get(b, float('nan')):.4g}; "
+            f"{w['n_positive']} of {w['n_nonzero']} trials {a} larger, "
+            f"{stats.p_text(w['p'], names=(a, b))}", bool(w["p"] < stats.ALPHA),
+            j.effects.get(_gap_effect(c.groups)), unit="", p=float(w["p"]))
+
+
+def _judge_largest_relative_increase(j: _Judged, c: ClaimSpec) -> None:
+    predicted = j.spec.predicted
+    main = metrics.summarize_state_time(j.dists[j.spec.main])
+    control = metrics.summarize_state_time(j.dists[j.spec.control])
+    diff = _differences(main, control).set_index("state")["relative"]
+    best = str(diff.idxmax())
+    ours = float(diff.get(predicted, float("nan")))
+    j.check(c.claim or f"{predicted} has the largest relative increase over random",
+            f"{predicted} largest (mu_a - mu_r) / mu_r of the {len(diff)} states",
+            f"{predicted} {ours:+.2f}; largest {best} {float(diff[best]):+.2f}",
+            best == predicted, j.effects.get("predicted_share"), state=predicted)
 
 
 #: How each claim kind of :data:`experiment_spec.CLAIM_KINDS` is judged.
@@ -1178,6 +1223,7 @@ _JUDGES = {
     "modal": _judge_modal,
     "share_above_control": _judge_share_above_control,
     "modal_above_all": _judge_modal_above_all,
+    "largest_relative_increase": _judge_largest_relative_increase,
     "performance_above_control": _judge_performance_above_control,
     "control_matches_baseline": _judge_control_matches_baseline,
     "breakdown_removed": _judge_breakdown_removed,
@@ -1197,8 +1243,13 @@ def _claims(spec: ExperimentSpec, dists: Mapping[str, pd.DataFrame], performance
     """``(statistics, checks)``: the standard tests, then each claim of the spec in order."""
     judged = _Judged(spec, dists, performance, baseline, logs, windows, effects)
     _standard_tests(judged)
-    for claim in spec.claims:
+    for i, claim in enumerate(spec.claims):
+        before = len(judged.checks)
         _JUDGES[claim.kind](judged, claim)
+        # Which claim of the file each row judges: what the paper's own figures are
+        # judged against (experiments.published) and what a report groups by.
+        for row in judged.checks[before:]:
+            row.update(kind=claim.kind, claim_index=i)
     return pd.concat(judged.rows, ignore_index=True), pd.DataFrame(judged.checks)
 
 

@@ -90,7 +90,9 @@ EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "models" / "experiments"
 CLAIM_KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
     "modal": ("the predicted state beats the runner-up within trials (paired)", ()),
     "share_above_control": ("the predicted state's share is above the control's", ()),
-    "modal_above_all": ("the modal state is above every other state (paired)", ()),
+    "modal_above_all": ("the predicted state is above every other state (paired)", ()),
+    "largest_relative_increase": ("the predicted state has the largest relative increase "
+                                  "of its share over the control's (Fig. 9 b)", ()),
     "performance_above_control": ("performance is above the control's", ()),
     "control_matches_baseline": ("the control's distribution is within tv_below points "
                                  "(total variation) of the binomial baseline", ("tv_below",)),
@@ -104,7 +106,7 @@ CLAIM_KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
     "performance_stable": ("performance is the same in the convergence and stable periods",
                            ()),
     "group_gap": ("robots of the first group value the high-value circuit more than those "
-                  "of the second (Q(high) - Q(low))", ("groups",)),
+                  "of the second (Q(high) - Q(low), paired over trials)", ("groups",)),
 }
 
 #: Optional keys of every claim: its wording and the label of its statistics row.

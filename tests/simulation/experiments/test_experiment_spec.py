@@ -26,17 +26,20 @@ SCENARIOS = EXPERIMENTS_DIR.parent / "scenarios"
 #: from the paper's sections 5.3-6 (the oracle the shipped files are read against).
 PAPER_CLAIMS = {
     "base": ["modal state", "3:3 share above random (90 %)",
-             "modal state significantly above every other state",
+             "3:3 significantly above every other state",
              "performance above random (90 %)", "random matches the binomial baseline"],
     "vacancy": ["modal state", "3:2 share above random (90 %)",
-                "modal state significantly above every other state",
+                "3:2 significantly above every other state",
                 "performance above random (90 %)", "random matches the binomial baseline",
                 "breakdown removed a robot in every trial of vacancy",
                 "breakdown removed a robot in every trial of vacancy-random",
                 "breakdown removed a robot in every trial of hand-coded-breakdown",
                 "breakdown removed a robot in every trial of vacancy-frozen",
                 "performance above hand-coded (90 %)", "performance drops after the breakdown"],
-    "heterogeneous": ["modal state significantly above every other state",
+    # Table 4 (section 6.2): the optimal state's relative increase over random (Fig. 9 b)
+    # first, then the claims judged by criteria the paper's own figures fail (stricter).
+    "heterogeneous": ["3:0 has the largest relative increase over random",
+                      "3:0 significantly above every other state",
                       "performance above random (90 %)", "random matches the binomial baseline",
                       "3:0 share above random (90 %)",
                       "fast robots value the high-value task more than slow robots"],

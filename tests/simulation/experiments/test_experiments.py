@@ -104,7 +104,18 @@ def test_result_json_figures_and_files(vacancy_result, tmp_path):
     data = json.loads(json.dumps(vacancy_result.to_json()))
     for key in ("state_time_distribution", "modal_state", "performance", "traversals"):
         assert key in data
-    assert set(data["state_time_distribution"]["3:2"]) == {"mean", "sd"}
+    assert set(data["state_time_distribution"]["3:2"]) == {
+        "mean", "sd", "median", "modal_trials", "majority_trials"}
+    # The per-trial figures every test is computed from, for every run (learning,
+    # frozen, random): the mean of the per-trial shares is the published mean.
+    for run in ("vacancy", "vacancy-frozen", "vacancy-random"):
+        per = data["runs"][run]["per_trial"]
+        shares = per["state_share_pct"]["3:2"]
+        assert len(shares) == len(per["value_per_hour"]) == data["trials"]
+        assert np.mean(shares) == pytest.approx(
+            data["runs"][run]["state_time_distribution"]["3:2"]["mean"])
+        assert np.mean(per["value_per_hour"]) == pytest.approx(
+            data["runs"][run]["performance"]["mean"])
     assert set(data["runs"]) == set(ex.EXPERIMENTS["vacancy"].runs)
     # c[k, n] for 2 circuits and n = 0..6 (the robots table keeps the removed robot)
     assert [len(row) for row in data["measured_c"]] == [7, 7]
