@@ -42,9 +42,27 @@ def _time_constant(spec) -> float:
     return float("inf") if spec.alpha == 0 or spec.gamma == 1 else 1.0 / (spec.alpha * (1 - spec.gamma))
 
 
-#: The true gap between staying and switching, relative to the value of staying, for the
-#: paper's circuits (docs/learning.md, "The mechanism": 0.010 of 0.608).
-RELATIVE_GAP = 0.016
+#: The rewards behind the true gap (docs/learning.md, "The mechanism"), in the learner's
+#: unit (10^-3 value per second): staying as the 3rd robot on the high circuit,
+#: 2200 / 72.4 s; one traversal as the 4th robot on the low circuit, 2000 / 82.0 s.
+REWARD_STAY = 1e-3 * 2200.0 / 72.4
+REWARD_SWITCH = 1e-3 * 2000.0 / 82.0
+
+
+def relative_gap(gamma: float = 0.95) -> float:
+    """The true gap between staying and switching, relative to the value of staying.
+
+    Staying is worth ``r / (1 - γ)`` = 0.6077; switching for one traversal and coming
+    back is worth 0.02439 + 0.95 · 0.6077 = 0.6017: a gap of 0.0060, 0.99 % of the value.
+
+    Examples
+    --------
+    >>> round(relative_gap(), 4)
+    0.0099
+    """
+    stay = REWARD_STAY / (1.0 - gamma)
+    switch = REWARD_SWITCH + gamma * stay
+    return (stay - switch) / stay
 
 
 def updates_needed(spec) -> float:
@@ -53,12 +71,14 @@ def updates_needed(spec) -> float:
     Examples
     --------
     >>> from types import SimpleNamespace
-    >>> round(updates_needed(SimpleNamespace(alpha=0.1)))
-    39
+    >>> round(updates_needed(SimpleNamespace(alpha=0.1, gamma=0.95)))
+    44
     """
     import math
 
-    return math.log(RELATIVE_GAP) / math.log(1.0 - spec.alpha) if 0 < spec.alpha < 1 else math.inf
+    if not 0 < spec.alpha < 1:
+        return math.inf
+    return math.log(relative_gap(spec.gamma)) / math.log(1.0 - spec.alpha)
 
 
 def explored_rate(logs) -> float:
@@ -227,7 +247,8 @@ def run(ctx: Context) -> CheckResult:
             "§4.4" + tag, "how fast the explored action learns: its updates per hour in a "
             "robot's main state, against the updates it needs (docs/learning.md)", "-",
             f"median {rate:.2f} updates per hour; about {need:.0f} needed "
-            f"(ln(0.016)/ln(1-α), α = {spec.alpha:g}): predicted onset {need / rate:.0f} h"
+            f"(ln({relative_gap(spec.gamma):.4f})/ln(1-α), α = {spec.alpha:g}): predicted "
+            f"onset {need / rate:.0f} h"
             if rate > 0 else "no explored updates", "reported, no criterion", "info",
             must_hold=False))
         resp = vacancy_response(base.logs["base"], vac.logs["vacancy"])
@@ -256,9 +277,10 @@ def run(ctx: Context) -> CheckResult:
             notes.append(
                 f"What limits learning is the explored action: it is taken with probability "
                 f"ε/|A| of its state's decisions, {rate:.2f} times per hour in a robot's main "
-                f"state here, and must be updated about {need:.0f} times (ln(0.016)/ln(1 - α)) "
+                f"state here, and must be updated about {need:.0f} times (ln(gap)/ln(1 - α)) "
                 f"before its estimate is within the true gap between staying and switching "
-                f"(1.6 % of the value), so a robot keeps its initial table's argmax for about "
+                f"({100 * relative_gap(spec.gamma):.2g} % of the value), so a robot keeps its "
+                f"initial table's argmax for about "
                 f"{need / rate:.0f} h. The greedy action's own time constant 1/(α(1-γ)) = "
                 f"{_time_constant(spec):.0f} updates is reached in a few hours. The learning "
                 "curves of Tables 1-3 measure the onset (docs/learning.md derives both).")
