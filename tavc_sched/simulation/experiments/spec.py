@@ -72,6 +72,7 @@ __all__ = [
     "EXPERIMENTS_DIR",
     "frozen_name",
     "load_experiment",
+    "check_meaning",
     "experiment_from_mapping",
     "shipped_experiments",
     "shipped_runs",
@@ -487,7 +488,127 @@ def load_experiment(path: str | Path) -> ExperimentSpec:
         if not scenario.is_file():
             raise ModelError(f"no scenario file {scenario}", file=str(path),
                              key=f"runs.{run}.scenario")
+    check_meaning(spec)
     return spec
+
+
+# --------------------------------------------------------------------------------------
+# Meaning: what a file names must exist in the scenarios it runs
+
+
+@dataclass(frozen=True)
+class _States:
+    """The states a run's stable period can be in: by circuit (``h:l``, robots per
+    circuit) or, when its robots form groups, by group (robots of each group on the
+    highest-value circuit). ``sizes`` is the most robots of each group (or in all) that
+    can be present at the end of a trial."""
+
+    by: str
+    n_circuits: int
+    groups: tuple[str, ...]
+    sizes: tuple[int, ...]
+    total: int
+
+    def describe(self) -> str:
+        if self.by == "circuit":
+            example = ":".join(str(self.total // self.n_circuits + (i < self.total % self.n_circuits))
+                               for i in range(self.n_circuits))
+            return (f"{self.total} robots on {self.n_circuits} circuits: states are counts per "
+                    f"circuit summing to {self.total}, e.g. {example}")
+        return (f"groups {', '.join(self.groups)} of at most {', '.join(map(str, self.sizes))} "
+                "robots: states count each group's robots on the high-value circuit, e.g. "
+                + ":".join(str(n) for n in self.sizes))
+
+    def contains(self, label: str) -> bool:
+        parts = label.split(":")
+        if not all(p.isdigit() for p in parts):
+            return False
+        counts = [int(p) for p in parts]
+        if self.by == "circuit":
+            return len(counts) == self.n_circuits and sum(counts) == self.total
+        return (len(counts) == len(self.groups) and sum(counts) <= self.total
+                and all(c <= n for c, n in zip(counts, self.sizes, strict=True)))
+
+
+def _run_states(scenario: Any) -> _States:
+    """The state space at the end of a trial of ``scenario`` (its events applied)."""
+    groups: dict[str, int] = {}
+    for robot in scenario.robots:
+        if robot.group:
+            groups[robot.group] = groups.get(robot.group, 0) + 1
+    total = len(scenario.robots)
+    for e in scenario.events:
+        if e.kind == "add_robot":
+            total += 1
+            if e.group:
+                groups[e.group] = groups.get(e.group, 0) + 1
+        elif e.kind == "remove_robot":
+            total -= 1
+    k = len(scenario.circuits)
+    if len(groups) > 1:
+        return _States("group", k, tuple(groups), tuple(groups.values()), total)
+    return _States("circuit", k, (), (total,), total)
+
+
+#: Which learner kinds a run role needs (a role not listed takes any learner).
+_ROLE_LEARNERS = {"random": ("random",), "hand-coded": ("fixed",)}
+
+
+def check_meaning(spec: ExperimentSpec) -> None:
+    """Check that what ``spec`` names exists in the scenarios it runs.
+
+    Every state (``predicted``), group (a ``group_gap`` claim's ``groups``), compared
+    run (the control, the runs a claim compares with, which must have the main run's
+    state space) and role (a ``random`` run needs a random learner, a ``hand-coded`` one a
+    fixed allocation, a ``tavc`` run a learner) must fit the scenarios; otherwise a
+    :class:`~tavc_sched._errors.ModelError` naming the file and key. :func:`load_experiment`
+    calls it; a file that is valid in form but wrong in meaning never starts a run.
+
+    Examples
+    --------
+    >>> spec = experiment_spec("base")
+    >>> check_meaning(spec)
+    >>> import dataclasses
+    >>> try:
+    ...     check_meaning(dataclasses.replace(spec, predicted="7:0", file=None))
+    ... except Exception as e:
+    ...     print(e)
+    experiment.predicted: state '7:0' does not exist in run 'base' (6 robots on 2 circuits: states are counts per circuit summing to 6, e.g. 3:3)
+    """
+    from tavc_sched.simulation.scenario import load_scenario
+
+    scenarios = {run: load_scenario(spec.scenario_path(run)) for run in spec.own_runs}
+    for run, scenario in scenarios.items():
+        role = spec.run(run).role
+        kind = scenario.learner.kind
+        needed = _ROLE_LEARNERS.get(role)
+        wrong = (kind not in needed) if needed else (
+            role == "tavc" and kind in ("random", "fixed"))
+        if wrong:
+            want = " or ".join(needed) if needed else "a learning kind (not random or fixed)"
+            raise ModelError(f"run {run!r} has role {role!r} but its scenario's learner is "
+                             f"kind {kind!r}; expected {want}", file=spec.file,
+                             key=f"runs.{run}.role")
+    main = _run_states(scenarios[spec.main])
+    if spec.predicted is not None and not main.contains(spec.predicted):
+        raise ModelError(f"state {spec.predicted!r} does not exist in run {spec.main!r} "
+                         f"({main.describe()})", file=spec.file, key="experiment.predicted")
+    compared = [("experiment.control", spec.control)] + [
+        (f"claims[{i}].against", c.against) for i, c in enumerate(spec.claims)
+        if c.kind in ("states_not_different",) and c.against is not None]
+    for key, run in compared:
+        if run in scenarios and _run_states(scenarios[run]) != main:
+            raise ModelError(f"run {run!r} is compared state by state with {spec.main!r} but "
+                             f"its states differ ({_run_states(scenarios[run]).describe()}; "
+                             f"{spec.main}: {main.describe()})", file=spec.file, key=key)
+    for i, c in enumerate(spec.claims):
+        if c.groups is None:
+            continue
+        missing = [g for g in c.groups if g not in main.groups]
+        if missing:
+            have = ", ".join(main.groups) if main.groups else "none (its robots form no groups)"
+            raise ModelError(f"run {spec.main!r} has no robots of group {missing[0]!r}; its "
+                             f"groups: {have}", file=spec.file, key=f"claims[{i}].groups")
 
 
 @functools.cache
