@@ -22,6 +22,7 @@ from typing import Any
 import pandas as pd
 
 from paper_checks._figures import Figures
+from tavc_sched._io import writing
 from tavc_sched.simulation.backends import BACKENDS
 
 #: Verdicts. ``pass``/``fail`` for claims, ``erratum`` for a confirmed error of the paper,
@@ -83,6 +84,10 @@ class CheckResult:
 
     def save(self, directory: Path) -> None:
         """Write the result (JSON + one CSV per table) atomically into ``directory``."""
+        with writing(directory):
+            self._save(directory)
+
+    def _save(self, directory: Path) -> None:
         directory.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{self.name}-", dir=directory.parent))
         for key, frame in self.tables.items():

@@ -31,6 +31,7 @@ import pandas as pd
 from paper_checks._figures import Figures
 from paper_checks._framework import CheckResult, Claim, Context, models_fingerprint
 from tavc_sched._errors import ModelError
+from tavc_sched._io import OutputError, writing
 
 __all__ = ["CHECKS", "check_names", "select_checks", "run_checks", "summary_frame",
            "claims_text", "tally", "write_report", "open_output", "SUMMARY_SENTENCES"]
@@ -112,10 +113,11 @@ def open_output(ctx: Context, *, fresh: bool) -> None:
                 "this directory holds a reproduce with another configuration ("
                 + "; ".join(f"{k}: {old.get(k)!r} there, {config.get(k)!r} now" for k in differ)
                 + "); use another --out, or --fresh to replace it", file=str(path))
-    ctx.out.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{CONFIG}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(config, indent=1, sort_keys=True), encoding="utf-8")
-    tmp.replace(path)
+    with writing(path):
+        ctx.out.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{CONFIG}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(config, indent=1, sort_keys=True), encoding="utf-8")
+        tmp.replace(path)
 
 
 #: Checks that share no simulation with the others while they run (Table 4's
@@ -137,7 +139,9 @@ def _run_one(ctx: Context, name: str) -> CheckResult:
     start = time.perf_counter()
     try:
         result = module.run(ctx)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, OutputError):
+        # A file that cannot be written stops the run (exit 2, naming it): the disk is
+        # full for every check, and what was written is kept for the rerun.
         raise
     except Exception as exc:  # a broken check is reported, not fatal for the others
         return CheckResult(
@@ -505,7 +509,8 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
     from tavc_sched.simulation.analysis.stats import PAIRED_TEST
 
     summary = summary_frame(results)
-    summary.to_csv(data_dir / "summary.csv", index=False)
+    with writing(data_dir / "summary.csv"):
+        summary.to_csv(data_dir / "summary.csv", index=False)
     parts = ["# tavc-sched: the paper's claims, reproduced", "", *_header(ctx, results, total_s), "",
              "**Tally:** " + ", ".join(f"{n} {k}" for k, n in counts.items()) + ".", "",
              *([f"Not run: {', '.join(f'`{n}`' for n in left_out)} (it runs the spatial "
@@ -543,7 +548,8 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
         if len(claims):
             parts.append(_md_table(claims))
         for key, frame in r.tables.items():
-            frame.to_csv(data_dir / f"{r.name}__{key}.csv", index=False)
+            with writing(data_dir / f"{r.name}__{key}.csv"):
+                frame.to_csv(data_dir / f"{r.name}__{key}.csv", index=False)
             parts += ["", f"**{key}**", "", _md_table(frame)]
         for caption, path in r.figures.items():
             parts += ["", f"![{caption}]({_relative(ctx, path)})", "", f"*{caption}*"]
@@ -551,8 +557,9 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
             parts += ["", "> " + note.replace("\n", "\n> ")]
     report = ctx.out / "report.md"
     tmp = report.with_suffix(".md.tmp")
-    tmp.write_text("\n".join(parts) + "\n", encoding="utf-8")
-    tmp.replace(report)
+    with writing(report):
+        tmp.write_text("\n".join(parts) + "\n", encoding="utf-8")
+        tmp.replace(report)
     return report
 
 

@@ -12,8 +12,10 @@ This module imports nothing heavy (it is used while ``tavc`` commands start).
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
+import re
 import tempfile
 import threading
 from collections.abc import Callable, Iterator
@@ -21,6 +23,8 @@ from pathlib import Path
 from typing import IO, Any
 
 __all__ = [
+    "OutputError",
+    "writing",
     "atomic_path",
     "atomic_open",
     "write_text",
@@ -30,6 +34,55 @@ __all__ = [
     "write_with",
     "same_file",
 ]
+
+
+#: The errors of a write that failed for the file system's reasons, not the toolkit's:
+#: a file too large, a full disk or quota, a read-only or unwritable folder, an I/O error.
+WRITE_ERRNOS = frozenset({errno.EFBIG, errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES,
+                          errno.EPERM, errno.EIO})
+
+
+class OutputError(OSError):
+    """A file could not be written: ``filename`` names it, ``strerror`` says why.
+
+    The command line reports it in one line with exit 2 (a user's disk, not a bug);
+    what was written before stays, so a rerun resumes.
+    """
+
+
+def _errno_of(exc: OSError) -> int | None:
+    # pyarrow's errors carry the errno in their text only ("... [errno 27] File too large").
+    if exc.errno is not None:
+        return exc.errno
+    found = re.search(r"\[errno (\d+)\]", str(exc), flags=re.IGNORECASE)
+    return int(found.group(1)) if found else None
+
+
+@contextlib.contextmanager
+def writing(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Turn a failed write in the block into an :class:`OutputError` naming ``path``.
+
+    A write that fails inside a library (``write()`` on a full disk, pyarrow, matplotlib)
+    raises an ``OSError`` without a file name; this names the file the user asked for.
+
+    Examples
+    --------
+    >>> try:
+    ...     with writing("out/report.md"):
+    ...         raise OSError(errno.ENOSPC, "No space left on device")
+    ... except OutputError as e:
+    ...     print(e.filename, "--", e.strerror)
+    out/report.md -- No space left on device
+    """
+    try:
+        yield
+    except OutputError:
+        raise
+    except OSError as exc:
+        code = _errno_of(exc)
+        if code not in WRITE_ERRNOS:
+            raise
+        raise OutputError(code, os.strerror(code), os.fspath(path)) from exc
 
 
 def _fsync_dir(directory: Path) -> None:
@@ -84,31 +137,37 @@ def atomic_path(path: str | os.PathLike[str], *, suffix: str | None = None,
     """
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
-    if durable:
-        fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=(
-            target.suffix if suffix is None else suffix) + ".tmp", dir=directory)
-        os.close(fd)
-        tmp = Path(name)
-    else:
-        # An index rewritten after every trial: one temporary name per process and
-        # thread is enough (no other writer shares it) and costs no mkstemp.
-        tmp = directory / (f".{target.name}.{os.getpid()}.{threading.get_ident()}"
-                           f"{target.suffix if suffix is None else suffix}.tmp")
+    with writing(target):
+        tmp = _temporary(target, directory, suffix, durable)
     try:
-        yield tmp
-        if durable:
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-            # mkstemp makes the file private (0600); give it the mode a plain open() would
-            # (the old file's, or 0666 less the umask).
-            os.chmod(tmp, _mode_for(target))
-        os.replace(tmp, target)
+        with writing(target):
+            yield tmp
+            if durable:
+                with open(tmp, "rb+") as fh:
+                    os.fsync(fh.fileno())
+                # mkstemp makes the file private (0600); give it the mode a plain open()
+                # would (the old file's, or 0666 less the umask).
+                os.chmod(tmp, _mode_for(target))
+            os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
     if durable:
         _fsync_dir(directory)
+
+
+def _temporary(target: Path, directory: Path, suffix: str | None, durable: bool) -> Path:
+    """The temporary file :func:`atomic_path` writes before its rename."""
+    if durable:
+        fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=(
+            target.suffix if suffix is None else suffix) + ".tmp", dir=directory)
+        os.close(fd)
+        return Path(name)
+    # An index rewritten after every trial: one temporary name per process and thread is
+    # enough (no other writer shares it) and costs no mkstemp.
+    return directory / (f".{target.name}.{os.getpid()}.{threading.get_ident()}"
+                        f"{target.suffix if suffix is None else suffix}.tmp")
 
 
 @contextlib.contextmanager

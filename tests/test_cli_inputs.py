@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import subprocess
 
 import pytest
 
@@ -154,19 +155,36 @@ def test_out_directory_below_a_file_says_cannot_write(capsys, tmp_path):
     assert status == 2 and f"cannot write {f}/store: {f} is a file" in _error_line(err)
 
 
-@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0,
-                    reason="root may write anywhere, so nothing is unwritable")
-def test_out_in_an_unwritable_directory_says_cannot_write(capsys, tmp_path):
+@pytest.fixture
+def unwritable(tmp_path):
+    """A directory nobody may write into, root included (CI runs as root): immutable
+    (``chattr +i``) where the file system allows it, else read-only by its mode for a
+    user that is not root; otherwise the test skips, saying why."""
     ro = tmp_path / "ro"
     ro.mkdir()
+    chattr = shutil.which("chattr")
+    if chattr and subprocess.run([chattr, "+i", str(ro)], capture_output=True).returncode == 0:
+        try:
+            yield ro
+        finally:
+            subprocess.run([chattr, "-i", str(ro)], check=True)
+        return
+    if os.name != "posix" or os.geteuid() == 0:
+        pytest.skip("root may write anywhere and chattr +i is not available here")
     ro.chmod(0o500)
     try:
-        status, err = _run(capsys, ["response-graph", TABLE5, "--out", str(ro / "g.png")])
-        assert status == 2 and "permission denied" in _error_line(err)
-        status, err = _run(capsys, ["sweep", SWEEP, "--out", str(ro / "store")])
-        assert status == 2 and "not writable" in _error_line(err)
+        yield ro
     finally:
         ro.chmod(0o700)
+
+
+def test_out_in_an_unwritable_directory_says_cannot_write(capsys, unwritable):
+    status, err = _run(capsys, ["response-graph", TABLE5, "--out", str(unwritable / "g.png")])
+    line = _error_line(err)
+    assert status == 2 and str(unwritable / "g.png") in line
+    assert "permission denied" in line.lower() or "not permitted" in line.lower()
+    status, err = _run(capsys, ["sweep", SWEEP, "--out", str(unwritable / "store")])
+    assert status == 2 and "not writable" in _error_line(err)
 
 
 def test_render_gif_needs_a_gif_name(capsys, tmp_path):

@@ -26,6 +26,7 @@ _PARTS = (
     "games",
     "simulation",
     "mva",
+    "equilibria",
     "spatial",
     "sweeps",
 )
@@ -55,6 +56,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("simulation", "simulate trials of a scenario file"),
     "experiment": ("simulation", "run one of the paper's experiments"),
     "mva": ("mva", "mean value analysis of a closed network or of a scenario's circuits"),
+    "equilibria": ("equilibria", "pure equilibria, optimum and price of anarchy of a scenario"),
     "calibrate": ("spatial", "fit the queueing model to the spatial simulation"),
     "render": ("spatial", "draw the spatial simulation (Fig. 3 style)"),
     "sweep": ("sweeps", "run a parameter sweep (local processes or a Dask cluster)"),
@@ -176,6 +178,11 @@ def _os_error(exc: OSError) -> str | None:
         return f"{name}: a part of the path is not a directory"
     if isinstance(exc, PermissionError):
         return f"{name}: permission denied"
+    from tavc_sched._io import OutputError
+
+    if isinstance(exc, OutputError):
+        return (f"cannot write {name}: {exc.strerror}; what was written before is kept, "
+                "and a rerun with the same output resumes")
     return f"{name}: {exc.strerror or exc}"
 
 

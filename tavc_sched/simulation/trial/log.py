@@ -42,6 +42,7 @@ import numpy as np
 import pandas as pd
 
 from tavc_sched._errors import ModelError
+from tavc_sched._io import writing
 
 __all__ = ["TrialLog", "COLUMNS", "frame"]
 
@@ -215,9 +216,13 @@ class TrialLog:
         run cleaning up after a killed one leaves another live process's alone.
         """
         target = Path(directory)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        if not replace and target.is_dir():
-            return
+        with writing(target):
+            target.parent.mkdir(parents=True, exist_ok=True)
+            if not replace and target.is_dir():
+                return
+            self._save(target, replace)
+
+    def _save(self, target: Path, replace: bool) -> None:
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.", dir=target.parent))
         try:
             import pyarrow.feather as feather
