@@ -79,6 +79,9 @@ def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
     parser = argparse.ArgumentParser(
         prog="tavc", description=__doc__.splitlines()[0], epilog=_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
+    from tavc_sched import __version__
+
+    parser.add_argument("--version", action="version", version=f"tavc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     return parser, sub

@@ -156,6 +156,26 @@ def _cmd_classify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_certificate(args: argparse.Namespace, problem: Any, result: Any) -> None:
+    """Write ``--certificate`` for a proven result; for any other, say why none is written.
+
+    The result itself (incumbent, bound, gap) is printed either way: a time limit or a
+    Ctrl-C must not lose it, nor may a certificate claim what the search did not prove.
+    """
+    if getattr(result, "certificate", None) is None:
+        why = (f"the search ended {result.status} (no proof of optimality)"
+               if result.solver == "branch_price" else
+               f"solver {result.solver!r} gives none; --solver branch_price does, for "
+               "integer times")
+        print(f"tavc solve: no certificate written to {args.certificate}: {why}",
+              file=sys.stderr)
+        return
+    from tavc_sched._io import write_text
+    from tavc_sched.scheduling.certificate import certificate
+
+    write_text(args.certificate, json.dumps(certificate(problem, result)))
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
     problem, result, evaluation = _solve(args)
     if args.write_schedule and result.schedule is not None:
@@ -166,10 +186,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         write_text(args.write_schedule,
                    tomli_w.dumps({"schedule": result.schedule.to_mapping(problem)}))
     if args.certificate:
-        from tavc_sched._io import write_text
-        from tavc_sched.scheduling.certificate import certificate
-
-        write_text(args.certificate, json.dumps(certificate(problem, result)))
+        _write_certificate(args, problem, result)
     status = EXIT_INTERRUPTED if result.status == "interrupted" else 0
     if args.json:
         out: dict[str, Any] = {"problem": problem.name, **result.to_dict()}

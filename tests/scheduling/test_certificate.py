@@ -114,8 +114,33 @@ def test_the_command_line_writes_and_rechecks(tmp_path, capsys):
     cert.write_text(json.dumps(data))
     bad = subprocess.run(run, capture_output=True, text=True, env=checkout_env(), timeout=120)
     assert bad.returncode == 1 and "NOT valid" in bad.stdout
-    # Another solver has no duals: a clear refusal, exit 2.
+    # Another solver has no duals: the result is printed (exit 0), no certificate is
+    # written, and stderr says why (at b0062a6: exit 2 and nothing on stdout).
     assert main(["solve", str(model), "--solver", "enumerate", "--certificate",
-                 str(tmp_path / "none.json")]) == 2
-    assert "no certificate" in capsys.readouterr().err
+                 str(tmp_path / "none.json"), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["status"] == "optimal"
+    assert "no certificate written" in err and "'enumerate' gives none" in err
     assert not (tmp_path / "none.json").exists()
+
+
+def test_an_unproven_result_gets_no_certificate(tmp_path, capsys):
+    # A branch-and-price search stopped by a limit (or Ctrl-C) has no proof: no file is
+    # written, stderr says so, and does not tell to use the solver that was used (at
+    # b0062a6: exit 2, 0 bytes on stdout, "try --solver branch_price").
+    from types import SimpleNamespace
+
+    from tavc_sched.cli.scheduling import _write_certificate
+
+    cert = tmp_path / "c.json"
+    stopped = SimpleNamespace(solver="branch_price", status="time_limit", certificate=None)
+    _write_certificate(SimpleNamespace(certificate=str(cert)), None, stopped)
+    err = capsys.readouterr().err
+    assert "no certificate written" in err and "ended time_limit (no proof" in err
+    assert "try --solver" not in err and not cert.exists()
+
+
+def test_version(capsys):
+    # At b0062a6 `tavc --version` was a usage error (exit 2).
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == "tavc 0.1.0"
