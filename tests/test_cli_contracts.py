@@ -64,6 +64,21 @@ def test_mva_json_keys(capsys, tmp_path):
         assert key in text
 
 
+def test_experiment_replicate_json_keys(capsys):
+    # docs/experiments.md, "Replication probability": the keys and the record columns.
+    data = _json(capsys, ["experiment", "vacancy", "--trials", "3", "--hours", "2",
+                          "--replicate", "2", "--jobs", "1", "--quiet", "--json"])
+    for key in ("experiments", "horizons_h", "parameters", "trials", "backend", "k",
+                "seed_root", "seed_sets", "level", "ci_method", "summary", "table"):
+        assert key in data
+    assert data["k"] == 2 and len(data["seed_sets"]) == 2 and data["level"] == 0.9
+    assert set(data["summary"][0]) == {"experiment", "claim", "horizon_h", "k", "held",
+                                       "probability", "ci_low", "ci_high"}
+    assert {"experiment", "claim", "horizon_h", "seed_set", "holds"} <= set(data["table"][0])
+    assert all(0 <= r["ci_low"] <= r["probability"] <= r["ci_high"] <= 1
+               for r in data["summary"])
+
+
 def test_simulate_json_keys(capsys, tmp_path):
     data = _json(
         capsys,

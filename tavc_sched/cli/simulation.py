@@ -74,7 +74,21 @@ def register(subparsers: Any) -> None:
                         "bands, and the horizon from which each claim holds; with --out, "
                         "writes DIR/NAME/curve/ (CSV, JSON, PNG)")
     e.add_argument("--horizons", type=_args.positive_float, nargs="+", metavar="H",
-                   help="training horizons of --curve in hours (default 10 20 30 50 100)")
+                   help="training horizons of --curve or --replicate in hours (--curve's "
+                        "default 10 20 30 50 100)")
+    e.add_argument("--replicate", type=_args.positive_int, metavar="K",
+                   help="the replication probability: run the experiment on K independent "
+                        "seed sets (--seed S gives the sets S, S+1, ..., default 1000000 on) at "
+                        "--hours H or at each of --horizons, and report per claim the fraction "
+                        "of sets on which it holds with its 90 %% Clopper-Pearson interval; "
+                        "with --out, resumable and written to DIR/NAME/replication/")
+    e.add_argument("--scheduler", metavar="ADDRESS",
+                   help="with --replicate: address of a running Dask scheduler, e.g. "
+                        "tcp://host:8786, whose workers run the trials (default: local "
+                        "processes, --jobs)")
+    e.add_argument("--figure", type=_args.out_file(_args.IMAGE_EXTENSIONS), metavar="FILE",
+                   help="with --replicate: write the replication probability against the "
+                        "training horizon to FILE (png, pdf, svg ...)")
     e.set_defaults(func=_experiment)
 
 
@@ -141,12 +155,17 @@ def _experiment(args: argparse.Namespace) -> int:
         else:
             print(pd.DataFrame(rows).to_string(index=False))
         return 0
+    from tavc_sched._errors import ModelError
+
+    if args.replicate is not None:
+        return _replicate(args)
+    for flag in ("scheduler", "figure"):
+        if getattr(args, flag) is not None:
+            raise ModelError(f"--{flag} goes with --replicate", key=f"--{flag}")
     if args.curve:
         return _curve(args)
     if args.horizons:
-        from tavc_sched._errors import ModelError
-
-        raise ModelError("--horizons goes with --curve", key="--horizons")
+        raise ModelError("--horizons goes with --curve or --replicate", key="--horizons")
     spec = experiment_spec(args.name)  # a name or a file: errors name the file and key
     result = run_experiment(spec, backend=args.backend, trials=args.trials,
                             hours=args.hours, jobs=args.jobs, out=args.out,
@@ -254,4 +273,66 @@ def _curve_text(curve: Any) -> str:
              f"modal = {curve.predicted} above its runner-up, effect = learning above frozen, "
              "both paired)", table, "", "onset (the claim holds at this horizon and every longer one):",
              onset[["claim", "onset"]].to_string(index=False)]
+    return "\n".join(lines)
+
+
+def _replicate(args: argparse.Namespace) -> int:
+    """``tavc experiment NAME --replicate K``: each claim's replication probability."""
+    from tavc_sched._errors import ModelError
+    from tavc_sched.simulation.experiments.replication import REPLICATION_ROOT, replicate
+    from tavc_sched.simulation.experiments.spec import experiment_spec
+
+    if args.curve:
+        raise ModelError("--replicate runs its own horizons: give them with --horizons, "
+                         "without --curve", key="--curve")
+    if args.hours is not None and args.horizons:
+        raise ModelError("--replicate takes --hours H or --horizons H ..., not both",
+                         key="--hours")
+    spec = experiment_spec(args.name)
+    horizons = args.horizons or (None if args.hours is None else [args.hours])
+    root = REPLICATION_ROOT if args.seed is None else args.seed
+    result = replicate(
+        spec, seed_sets=args.replicate, horizons=horizons, trials=args.trials,
+        parameters=args.parameters, backend=args.backend, jobs=args.jobs,
+        scheduler=args.scheduler, root=root,
+        out=None if args.out is None else Path(args.out) / "replication-runs" / spec.name,
+        progress=_progress(args))
+    if args.out is not None:
+        written = result.save(Path(args.out) / spec.name / "replication")
+        print(f"tavc experiment: replication tables and figure in {written[0].parent}",
+              file=sys.stderr)
+    else:
+        print("tavc experiment: replication not stored: add --out DIR to keep its trials "
+              "and tables and to resume", file=sys.stderr)
+    if args.figure is not None:
+        from tavc_sched._io import save_figure
+        from tavc_sched._plot import pyplot
+
+        fig = result.figure()
+        save_figure(fig, args.figure, dpi=110, bbox_inches="tight")
+        pyplot().close(fig)
+    if args.json:
+        print(_args.dumps(result.to_json(), indent=1))
+        return 0
+    print(_replication_text(result))
+    return 0
+
+
+def _replication_text(result: Any) -> str:
+    """The replication probability for people, within 100 columns."""
+    trials = ", ".join(sorted({str(n) for n in result.trials.values()}))
+    lines = [f"replication of {', '.join(result.experiments)} on {result.k} seed sets "
+             f"({trials} trials each, {result.parameters} parameters, {result.backend} "
+             "backend)",
+             f"probability: the fraction of seed sets on which the claim holds; "
+             f"{result.level:.0%} {result.ci_method}",
+             "",
+             f"{'claim':<60} {'H (h)':>6} {'held':>7} {'prob.':>6}  interval"]
+    several = len(result.experiments) > 1
+    for row in result.summary.itertuples(index=False):
+        claim = f"{row.experiment}: {row.claim}" if several else str(row.claim)
+        if len(claim) > 60:
+            claim = claim[:57] + "..."
+        lines.append(f"{claim:<60} {row.horizon_h:>6g} {f'{row.held}/{row.k}':>7} "
+                     f"{row.probability:>6.2f}  [{row.ci_low:.2f}, {row.ci_high:.2f}]")
     return "\n".join(lines)

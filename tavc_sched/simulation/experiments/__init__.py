@@ -6,6 +6,8 @@
   controls, the analysis and the judged claims (the old ``simulation.experiments``
   module, whose names stay importable from here);
 * :mod:`.curves` -- learning curves: an experiment at several training horizons.
+* :mod:`.replication` -- the replication probability: how often each claim holds on
+  K independent seed sets (:func:`~.replication.replicate`).
 
 Examples
 --------
