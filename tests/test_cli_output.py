@@ -191,3 +191,14 @@ def test_equilibria_as_floats_unless_exact_and_by_name():
     mixed = [e for e in floats.extreme if not e.is_pure()]
     assert mixed and mixed[0].by_name[0] == dict(zip(g.strategy_names[0],
                                                      mixed[0].strategies[0], strict=True))
+
+
+@pytest.mark.parametrize("name", ["base", "heterogeneous"])
+def test_experiment_text_fits_a_terminal(name, capsys):
+    # At b0062a6 the claims table of `tavc experiment` was 486 columns wide.
+    assert main(["experiment", name, "--trials", "3", "--hours", "1"]) == 0
+    out = capsys.readouterr().out
+    too_wide = [line for line in out.splitlines() if len(line) > 100]
+    assert not too_wide, too_wide[:3]
+    # One block per claim: its verdict, its name and the state it tested.
+    assert "claims (" in out and "[state " in out and "expected: " in out

@@ -180,38 +180,65 @@ def _experiment(args: argparse.Namespace) -> int:
     if args.json:
         print(_args.dumps(data, indent=1))
         return 0
+    print(_experiment_text(result, data, args.backend))
+    if args.out is not None:
+        print(f"\ntables and figures in {Path(args.out) / spec.name}", file=sys.stderr)
+    return 0
+
+
+#: The width ``tavc experiment`` keeps its text within (a terminal's).
+WIDTH = 100
+
+
+def _wrapped(text: str, indent: str = "", first: str | None = None) -> str:
+    """``text`` wrapped at :data:`WIDTH`, continuation lines indented by ``indent``."""
+    import textwrap
+
+    return textwrap.fill(text, WIDTH, initial_indent=indent if first is None else first,
+                         subsequent_indent=indent, break_on_hyphens=False)
+
+
+def _experiment_text(result: Any, data: dict[str, Any], backend: str) -> str:
+    """An experiment's result for people, within :data:`WIDTH` columns: the state table,
+    the learning effect, then one block per claim (its state, verdict, expectation and
+    observation)."""
     spec = result.spec
-    print(f"{spec.title} ({spec.paper}); {data['trials']} trials per run, "
-          f"{args.backend} backend, {data['runtime_s']:.1f} s")
+    head = (f"{spec.title}" + (f" ({spec.paper})" if spec.paper else "")
+            + f"; {data['trials']} trials per run, {backend} backend, {data['runtime_s']:.1f} s")
     control = data["runs"][spec.control]["state_time_distribution"]
-    print(f"\nstate-time distribution of {spec.main} (stable period "
-          f"{data['window_hours'][0]:g}-{data['window_hours'][1]:g} h), "
-          f"random control {spec.control} and binomial baseline:")
-    print(_state_table(
-        data["state_time_distribution"],
-        **{"random %": {s: v["mean"] for s, v in control.items()},
-           "random sd": {s: v["sd"] for s, v in control.items()},
-           "binomial %": data["baseline"]}))
-    print(_footer(data))
+    lines = [_wrapped(head), "", _wrapped(
+        f"state-time distribution of {spec.main} (stable period {data['window_hours'][0]:g}-"
+        f"{data['window_hours'][1]:g} h), random control {spec.control} and binomial "
+        "baseline:"),
+        _state_table(data["state_time_distribution"],
+                     **{"random %": {s: v["mean"] for s, v in control.items()},
+                        "random sd": {s: v["sd"] for s, v in control.items()},
+                        "binomial %": data["baseline"]}),
+        _footer(data)]
     effects = data.get("learning_effect", {})
     if effects:
         from tavc_sched.simulation.analysis.stats import p_text
 
         test = next(iter(effects.values()))["test"]
-        print(f"\nlearning effect ({spec.main} against its frozen twin, same seeds, α = 0; "
-              f"{test}):")
-        for what, e in effects.items():
-            print(f"  {what}: learning {e['learning_mean']:.2f}, frozen {e['frozen_mean']:.2f}, "
-                  f"difference {e['difference']:.2f}, {p_text(e['p'])}, {e['n_positive']} of "
-                  f"{e['n_nonzero']} differing pairs higher"
-                  f"{'' if e['significant'] else ' -- not significant at 90 %'}")
-    print("\nclaims:")
-    checks = result.checks[["claim", "expected", "observed", "holds"]].copy()
-    checks["holds"] = checks["holds"].map({True: "yes", False: "NO"})
-    print(checks.to_string(index=False))
-    if args.out is not None:
-        print(f"\ntables and figures in {Path(args.out) / spec.name}", file=sys.stderr)
-    return 0
+        lines += ["", _wrapped(f"learning effect ({spec.main} against its frozen twin, same "
+                               f"seeds, α = 0; {test}):")]
+        lines += [_wrapped(
+            f"{what}: learning {e['learning_mean']:.2f}, frozen {e['frozen_mean']:.2f}, "
+            f"difference {e['difference']:.2f}, {p_text(e['p'])}, {e['n_positive']} of "
+            f"{e['n_nonzero']} differing pairs higher"
+            + ("" if e["significant"] else " -- not significant at 90 %"), "    ", "  ")
+            for what, e in effects.items()]
+    checks = result.checks
+    held = int(checks["holds"].sum()) if len(checks) else 0
+    lines += ["", f"claims ({held} of {len(checks)} hold):"]
+    for row in checks.itertuples(index=False):
+        state = getattr(row, "state", None)
+        about = "" if state is None or state != state else f" [state {state}]"
+        lines += [_wrapped(f"{'yes' if row.holds else 'NO '}  {row.claim}{about}", "       ",
+                           "  "),
+                  _wrapped(f"expected: {row.expected}", "                 ", "       "),
+                  _wrapped(f"observed: {row.observed}", "                 ", "       ")]
+    return "\n".join(lines)
 
 
 def _curve(args: argparse.Namespace) -> int:
