@@ -108,6 +108,27 @@ class Figures:
         if block:
             self._finish_upto(len(self._drawing))
 
+    def rescue(self) -> None:
+        """After a Ctrl-C: draw here every figure the pool has not drawn, then run every
+        waiting callback (which stores the checks that finished), so that no check
+        reported finished is lost. A second Ctrl-C meanwhile is held back."""
+        from tavc_sched.simulation.batch._interrupt import sigint_ignored
+
+        with sigint_ignored():
+            held, self._held = self._held, []
+            for data, path, dpi in held:
+                lost: Future = Future()
+                lost.set_exception(RuntimeError("interrupted"))
+                self._drawing.append((lost, data, path, dpi))
+            for future, data, path, dpi in self._drawing[self._finished:]:
+                drawn = future.done() and not future.cancelled() and future.exception() is None
+                if not drawn and not path.is_file():
+                    draw(pickle.loads(data), path, dpi)  # noqa: S301 - our own figure
+            self._finished = len(self._drawing)
+            waiting, self._waiting = self._waiting, []
+            for _, then in waiting:
+                then()
+
     def _finish_upto(self, upto: int) -> None:
         """Wait for the first ``upto`` figures; one the pool lost is drawn here."""
         for future, data, path, dpi in self._drawing[self._finished:upto]:

@@ -218,8 +218,10 @@ def run_checks(ctx: Context, names: Sequence[str], *, fresh: bool = False,
             results[name] = _run_here(ctx, name, log)
         worker.collect()
         ctx.figures.settle()
-    except BaseException:
+    except BaseException as exc:
         worker.abandon()
+        if isinstance(exc, KeyboardInterrupt):
+            ctx.figures.rescue()  # every check reported finished is stored
         raise
     return [results[n] for n in names]
 

@@ -7,6 +7,7 @@ shutdown (a second Ctrl-C right after the first).
 
 from __future__ import annotations
 
+import json
 import random
 import time
 from pathlib import Path
@@ -118,3 +119,31 @@ def test_reproduce_ctrl_c_keeps_finished_trials_and_the_rerun_resumes(tmp_path):
     rerun = Command(*argv)
     assert rerun.finish(timeout=600) == 0, rerun.stderr
     assert all(p.read_bytes() == data for p, data in before.items())
+
+
+@pytest.mark.slow
+def test_reproduce_ctrl_c_keeps_every_check_it_reported_finished(tmp_path):
+    # At b0062a6 a Ctrl-C after "[table1] 20 claims, 4 failed, 8.1 s" left only the
+    # checks whose figures were already drawn: table1's figures waited in the pool, its
+    # result was never stored, and the rerun computed it again.
+    import re
+
+    # Here table4 runs in a worker (paper_checks.report.INDEPENDENT) for about ten
+    # seconds, and the figures wait until that worker is free: the Ctrl-C comes while
+    # this process waits for it, table1 reported finished, its figures not yet drawn.
+    out = tmp_path / "out"
+    argv = ("reproduce", "--only", "table1", "table4", "--quick", "--out", str(out),
+            "--jobs", "2")
+    cmd = Command(*argv)
+    ended = re.compile(r"^\[table1\] \d+ claims, \d+ failed, ")
+    cmd.wait_for(lambda: any(ended.match(line) for line in cmd.lines), timeout=300)
+    cmd.interrupt()
+    assert cmd.finish() == 130, cmd.stderr
+    assert not any(line.startswith("[table4] ") and " claims, " in line for line in cmd.lines)
+    assert (out / "checks" / "table1" / "result.json").is_file()
+    stored = json.loads((out / "checks" / "table1" / "result.json").read_text())
+    assert all((out / "figures" / Path(p).name).is_file() or Path(p).is_file()
+               for p in stored["figures"].values())
+    rerun = Command(*argv)
+    assert rerun.finish(timeout=600) == 0, rerun.stderr
+    assert any(line.startswith("[table1] stored result") for line in rerun.lines), rerun.stderr
