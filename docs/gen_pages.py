@@ -36,6 +36,7 @@ GUIDES = (
     ("Scenario files", "scenario-format.md"),
     ("Scheduling", "scheduling.md"),
     ("Games and slot values", "games.md"),
+    ("Equilibria of a scenario", "equilibria.md"),
     ("Mean value analysis", "mva.md"),
     ("Learners", "learning.md"),
     ("The paper's experiments", "experiments.md"),

@@ -24,7 +24,9 @@ import pytest
 from tavc_sched.cli import main
 from tavc_sched.model import load_problem
 from tavc_sched.model.kinds import file_kind
+from tavc_sched.simulation.analysis.equilibria import MAX_STATES, count_states
 from tavc_sched.simulation.experiments.running import experiment_names
+from tavc_sched.simulation.scenario import load_scenario
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 FILES = sorted(MODELS.rglob("*.toml"))
@@ -121,6 +123,16 @@ def test_simulate(path, capsys):
     _run(["simulate", str(path), "--trials", "2", "--hours", "0.1"], capsys)
 
 
+#: Scenarios whose allocation states ``tavc equilibria`` simulates one by one: all but
+#: those with too many (spatial_large: 100 robots on 12 circuits), decided from the file.
+EQUILIBRIA_SCENARIOS = [f for f in SCENARIOS if count_states(load_scenario(f)) <= MAX_STATES]
+
+
+@pytest.mark.parametrize("path", EQUILIBRIA_SCENARIOS, ids=_rel)
+def test_equilibria(path, capsys):
+    _run(["equilibria", str(path), "--trials", "2", "--hours", "0.2"], capsys)
+
+
 @pytest.mark.parametrize("path", SCENARIOS, ids=_rel)
 def test_render(path, tmp_path, capsys):
     _run(["render", str(path), "--out", str(tmp_path / "arena.png")], capsys)
@@ -136,6 +148,11 @@ def test_calibrate(path, capsys):
 @pytest.mark.parametrize("name", experiment_names())
 def test_experiment(name, capsys):
     _run(["experiment", name, "--trials", "2", "--hours", "0.2"], capsys)
+
+
+def test_experiment_replicate(capsys):
+    # --replicate K: the replication probability per claim (size flags keep it short).
+    _run(["experiment", "vacancy", "--trials", "3", "--hours", "2", "--replicate", "2"], capsys)
 
 
 @pytest.mark.parametrize("path", EXPERIMENT_FILES, ids=_rel)

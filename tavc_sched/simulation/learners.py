@@ -34,6 +34,7 @@ __all__ = [
     "QLearner",
     "RandomLearner",
     "FixedLearner",
+    "PinnedLearner",
     "WolfPHCLearner",
     "make_learner",
     "register_learner",
@@ -541,6 +542,47 @@ class FixedLearner:
         pass  # the kernel never changes a hand-coded allocation
 
 
+class PinnedLearner(FixedLearner):
+    """Control: every robot held on its own circuit, ``params.circuits[robot]``.
+
+    :class:`FixedLearner` pins *counts* (which robot goes where follows the order robots
+    are added); this one pins each robot by id, which a heterogeneous allocation needs
+    (``2`` fast and ``1`` slow robot on the first circuit names *which* robots).
+    ``[learner.params] circuits = [k0, k1, ...]`` gives robot ``i``'s circuit index; a
+    robot beyond the list (one added by an event) goes to the circuit with the fewest
+    robots. The compiled queueing kernel takes it as ``fixed`` (it keeps
+    :meth:`FixedLearner.choose`). Used by :mod:`tavc_sched.simulation.analysis.equilibria`.
+
+    Examples
+    --------
+    >>> spec = LearnerSpec(kind="pinned", params={"circuits": [1, 0, 1]})
+    >>> lrn = PinnedLearner(spec, 2, [0, 1, 2], rng=0)
+    >>> [lrn.choose(r, -1) for r in (0, 1, 2)], lrn.kernel_kind()
+    ([1, 0, 1], 'fixed')
+    """
+
+    kind = "pinned"
+
+    def __init__(self, spec: LearnerSpec, n_actions: int, robots: Sequence[int], rng: RngLike):
+        circuits = list(spec.params.get("circuits", []))
+        for i, k in enumerate(circuits):
+            if not 0 <= k < n_actions:
+                raise ModelError(f"expected a circuit index 0..{n_actions - 1}, got {k!r}",
+                                 key=f"learner.params.circuits[{i}]")
+        self.circuits = tuple(int(k) for k in circuits)
+        self.counts = (0,) * n_actions  # no shortfall: unlisted robots join the emptiest
+        self.n_actions = n_actions
+        self.assigned: dict[int, int] = {}
+        for r in robots:
+            self.add_robot(r)
+
+    def add_robot(self, robot: int, state: Mapping[str, Any] | None = None) -> None:
+        if state is None and 0 <= robot < len(self.circuits):
+            self.assigned[robot] = self.circuits[robot]
+        else:
+            super().add_robot(robot, state)
+
+
 class WolfPHCLearner(_TableLearner):
     """WoLF-PHC: "Win or Learn Fast" policy hill-climbing (Bowling & Veloso 2002).
 
@@ -723,7 +765,19 @@ def _wolf_params(params: Mapping[str, Any], file: str | None) -> None:
         raise ModelError("WoLF needs delta_lose > delta_win", file=file, key="learner.params.delta_lose")
 
 
+def _pinned_params(params: Mapping[str, Any], file: str | None) -> None:
+    for name in params:
+        if name != "circuits":
+            raise ModelError("unknown key; expected circuits", file=file, key=f"learner.params.{name}")
+    circuits = params.get("circuits")
+    if not isinstance(circuits, list | tuple) or any(
+            isinstance(k, bool) or not isinstance(k, int) or k < 0 for k in circuits):
+        raise ModelError(f"expected a list of circuit indices (one per robot), got {circuits!r}",
+                         file=file, key="learner.params.circuits")
+
+
 register_learner("q", QLearner, validate=_no_params)
 register_learner("random", RandomLearner, validate=_no_params)
 register_learner("fixed", FixedLearner, validate=_no_params)
+register_learner("pinned", PinnedLearner, validate=_pinned_params)
 register_learner("wolf-phc", WolfPHCLearner, validate=_wolf_params)
