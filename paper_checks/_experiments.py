@@ -510,6 +510,12 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
                                                        strict=True))))
         if parameters == "paper" and spec.predicted is not None:
             notes.insert(0, share_note(source, result))
+            eq = equilibria_of(ctx, result)
+            if eq is not None:
+                rows, line = equilibrium_claims(source, eq, result)
+                claims = rows + claims
+                notes.insert(0, line)
+                tables["equilibria"] = equilibria_table(eq)
         if parameters == "paper" and verdicts is not None:
             rows, line = published_claims(source, verdicts, result.checks)
             claims = rows + claims
@@ -524,6 +530,106 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
         notes.append(f"Performance{tag} (value per hour, stable period): "
                      + "; ".join(f"{r} {m:,.0f} (s.d. {s:,.0f})" for r, (m, s) in perf.iterrows()))
     return CheckResult(name, title, claims, tables=tables, figures=figures, notes=notes)
+
+
+#: Trials and hours per pinned allocation of the equilibrium computation (§7.2), by run
+#: kind: the full run, ``--quick``, and the spatial backend (0.7 s per 10-h trial).
+EQUILIBRIA_SIZE = {"full": (8, 20.0), "quick": (3, 5.0), "spatial": (2, 2.0)}
+
+
+def settled_scenario(scenario):
+    """``scenario`` as its stable period finds it: the robots its breakdowns remove are
+    gone (the named robot, else the last one: identical robots are interchangeable) and
+    no event is left. None when a breakdown by circuit leaves unknown which group lost
+    a robot (robots of several groups)."""
+    import dataclasses
+
+    robots = list(scenario.robots)
+    groups = {r.group for r in robots}
+    for e in scenario.events:
+        if e.kind != "remove_robot":
+            continue
+        if e.robot is not None:
+            robots = [r for r in robots if r.name != e.robot]
+        elif len(groups) > 1:
+            return None
+        else:
+            robots.pop()
+    return dataclasses.replace(scenario, robots=tuple(robots), events=())
+
+
+def equilibria_of(ctx: Context, result):
+    """The pinned-allocation equilibria (``tavc equilibria``) of the main run's settled
+    scenario, shared through the context, or None (see :func:`settled_scenario`)."""
+    from tavc_sched.simulation.analysis.equilibria import scenario_equilibria
+    from tavc_sched.simulation.experiments.running import _load
+
+    spec = result.spec
+    scenario = settled_scenario(_load(spec, spec.main, {}))
+    if scenario is None:
+        return None
+    size = "spatial" if ctx.backend == "spatial" else ("quick" if ctx.quick else "full")
+    trials, hours = EQUILIBRIA_SIZE[size]
+    return ctx.shared(f"equilibria:{spec.name}", lambda: scenario_equilibria(
+        scenario, backend=ctx.backend, trials=trials, hours=hours))
+
+
+def equilibrium_claims(source: str, eq, result) -> tuple[list[Claim], str]:
+    """§7.2's argument beside the learners: the optimum, the equilibria of the learners'
+    reward and whether the predicted state is one (info rows), and the table's sentence
+    saying why the predicted state is or is not where learners can settle."""
+    labels = eq.labels
+    pred = result.spec.predicted
+    optimum, equilibria = labels[eq.optimum], [labels[i] for i in eq.equilibria]
+    modal = result.run_table(result.spec.main).set_index("state")["mean"].idxmax()
+    size = f"{eq.trials} trials x {eq.hours:g} h per allocation, {eq.backend}"
+    poa = "-" if eq.price_of_anarchy is None else f"{eq.price_of_anarchy:.4f}"
+    rows = [
+        Claim(f"{source} [§7.2 equilibria]", "the throughput optimum of the pinned allocations",
+              f"{pred} (the TAVC model)", f"{optimum} ({eq.throughput[eq.optimum].mean:,.0f} "
+              f"value/h)", f"pinned-allocation simulation ({size})", "info", must_hold=False),
+        Claim(f"{source} [§7.2 equilibria]", "allocations where no robot gains by changing "
+              "circuit alone (payoff E[w/t], the learners' reward)", "-",
+              f"{', '.join(equilibria) or 'none'}; price of anarchy {poa}; learners' largest "
+              f"mean state {modal}" + ("" if modal in equilibria else " (not an equilibrium)"),
+              f"every unilateral deviation tested ({size})", "info", must_hold=False)]
+    if pred in equilibria:
+        why = (f"{pred} is an equilibrium of the learners' reward (no robot gains by changing "
+               "circuit alone), so §7.2's argument does not explain a failure to reach it")
+    else:
+        index = labels.index(pred) if pred in labels else None
+        moves = sorted((d for d in eq.deviations if d.state == index and d.profitable),
+                       key=lambda d: -d.gain.mean)
+        why = f"{pred} is not an equilibrium of the learners' reward"
+        if moves:
+            d = moves[0]
+            cls = eq.classes[d.robot_class].name
+            ci = ("" if d.gain.low is None else
+                  f", 90 % CI {d.gain.low:+.2f}..{d.gain.high:+.2f}")
+            why += (f": a {cls} robot on {eq.circuits[d.source]} earns "
+                    f"{d.payoff_now.mean:.2f} value/s per traversal, and moving to "
+                    f"{eq.circuits[d.target]} ({labels[d.to_state]}) earns "
+                    f"{d.payoff_after.mean:.2f} (gain {d.gain.mean:+.2f}{ci})")
+        why += (f"; the equilibria are {', '.join(equilibria) or 'none'}, so §7.2's own argument "
+                f"predicts that the learners do not settle on {pred}"
+                + (" although it is the throughput optimum" if optimum == pred else ""))
+    return rows, f"{source}: §7.2's argument, computed ({size}): {why}"
+
+
+def equilibria_table(eq) -> pd.DataFrame:
+    """One row per allocation: its throughput, whether it is an equilibrium, and its most
+    profitable unilateral move (the gain and its interval; negative: none pays)."""
+    rows = []
+    for d in eq.to_dict()["states"]:
+        move = d.get("best_deviation") or {}
+        gain = move.get("gain") or {}
+        ci = gain.get("ci") or [None, None]
+        rows.append({"state": d["state"], "value_per_hour": d["throughput"]["mean"],
+                     "equilibrium": d["equilibrium"],
+                     "best_move": (f"{move['class']} {move['from']} -> {move['to']} "
+                                   f"({move['to_state']})") if move else None,
+                     "gain": gain.get("mean"), "gain_ci_low": ci[0], "gain_ci_high": ci[1]})
+    return pd.DataFrame(rows)
 
 
 def share_note(source: str, result) -> str:

@@ -451,9 +451,10 @@ def _table_sentences(results: Sequence[CheckResult]) -> list[str]:
                    None)
         if own is not None:
             text += " " + _sentence(own.removeprefix(f"{table}: "))
-        share = next((n for n in notes if n.startswith(f"{table}: the predicted state")), None)
-        if share is not None:
-            text += " " + _sentence(share.removeprefix(f"{table}: "))
+        for start in ("the predicted state", "§7.2's argument"):
+            line = next((n for n in notes if n.startswith(f"{table}: {start}")), None)
+            if line is not None:
+                text += " " + _sentence(line.removeprefix(f"{table}: "))
         for name, what in (("paper-horizon", _horizon_text()), ("working", "the working set")):
             by_seeds = {}
             for c in claims:
