@@ -6,7 +6,8 @@ Prints the median wall time of ``tavc --help`` and ``tavc validate
 models/paper/table5.toml`` and of ``python -c pass`` (the floor: the interpreter's own
 start), each run ``N`` times (default 15) in fresh processes, interleaved so that a busy
 machine slows all three alike. The target (issue 14) is 0.3 s for both commands.
-Run from the repository root.
+It runs the commands in the repository root, wherever it is started from. ``--smoke``:
+one run of each (does it still run?), the same lines.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def _command(*argv: str) -> list[str]:
     # The console script next to this interpreter if installed, else the module.
@@ -28,14 +31,18 @@ def _command(*argv: str) -> list[str]:
 
 def _time(cmd: list[str]) -> float:
     start = time.perf_counter()
-    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   check=True)
     return time.perf_counter() - start
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15, help="runs of each (default 15)")
+    parser.add_argument("--smoke", action="store_true", help="one run of each (--repeat 1)")
     args = parser.parse_args()
+    if args.smoke:
+        args.repeat = 1
     cases = {
         "python -c pass": [sys.executable, "-c", "pass"],
         "tavc --help": _command("--help"),

@@ -25,6 +25,7 @@ deterministic times and distinct speeds on congested legs, the exact visit seque
 The compile (or cache load) of the kernel is timed first and kept out of the trials.
 
 Run: ``.venv/bin/python benchmarks/bench_engine.py [--trials N] [--repeats R] [--hours H]``
+(``--smoke``: its smallest size, 2 trials of 0.2 h, one repeat, the same lines).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "simulation"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from reference_engine import reference_simulate  # noqa: E402
 from simpy_circuits import simpy_cycle_rate, simpy_trial  # noqa: E402
@@ -170,7 +171,11 @@ def main() -> int:
     ap.add_argument("--trials", type=int, default=10, help="trials per timed batch")
     ap.add_argument("--repeats", type=int, default=5, help="timed batches per simulator")
     ap.add_argument("--hours", type=float, default=10.0)
+    ap.add_argument("--smoke", action="store_true",
+                    help="smallest size (2 trials of 0.2 h, 1 repeat): does it still run?")
     args = ap.parse_args()
+    if args.smoke:
+        args.trials, args.repeats, args.hours = 2, 1, 0.2
     bare = load_scenario(ROOT / "models/scenarios/hand_coded.toml")
     learning = load_scenario(ROOT / "models/scenarios/base.toml")
     _, warm = _timed(lambda: simulate(learning, 0, hours=0.1))

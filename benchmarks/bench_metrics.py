@@ -3,12 +3,14 @@
 Runs the base experiment once in memory (20 learning trials of 10 h, their 20 frozen
 twins, 20 random trials), then times each per-run metric of ``analyse`` on its three runs
 with the metrics module of this tree and with that of a baseline revision (read with
-``git show REV:tavc_sched/simulation/analysis/metrics.py``; default ``f317f2f``, the last commit
-before the metrics were vectorised), checks that both give identical frames, and times
+``git show REV:tavc_sched/simulation/analysis/metrics.py``, or ``tavc_sched/simulation/metrics.py``
+at a revision before the layout of issue 19; default ``f317f2f``, the last commit before the
+metrics were vectorised; it needs the repository's history), checks that both give identical frames, and times
 ``analyse`` itself: the first call and a second call on the same logs (the per-run memo
 that ``tavc reproduce`` hits when base runs come back in the vacancy experiments).
 
-Run: ``.venv/bin/python benchmarks/bench_metrics.py [--baseline REV] [--repeat N]``.
+Run: ``.venv/bin/python benchmarks/bench_metrics.py [--baseline REV] [--repeat N]``
+(``--smoke``: one timing each, the same lines).
 """
 
 from __future__ import annotations
@@ -30,15 +32,31 @@ FUNCTIONS = ("state_time_distribution", "traversal_time_summary", "eq9_check", "
              "measured_completion_frequencies")
 
 
+#: Where the metrics module lives, newest layout first: before the layout of issue 19 it
+#: was ``tavc_sched/simulation/metrics.py`` (the default baseline predates the move).
+METRICS_PATHS = ("tavc_sched/simulation/analysis/metrics.py", "tavc_sched/simulation/metrics.py")
+
+
+def _baseline_source(rev: str) -> str:
+    """The metrics module's source at ``rev``, at whichever path it had then."""
+    for path in METRICS_PATHS:
+        shown = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, capture_output=True,
+                               text=True)
+        if shown.returncode == 0:
+            return shown.stdout
+    raise SystemExit(f"bench_metrics: no metrics module at revision {rev!r} "
+                     f"(looked for {', '.join(METRICS_PATHS)}): {shown.stderr.strip()}")
+
+
 def _baseline_module(rev: str):
-    source = subprocess.run(["git", "show", f"{rev}:tavc_sched/simulation/analysis/metrics.py"],
-                            cwd=ROOT, capture_output=True, text=True, check=True).stdout
-    path = Path(tempfile.mkdtemp()) / "baseline_metrics.py"
-    path.write_text(source, encoding="utf-8")
-    spec = importlib.util.spec_from_file_location("baseline_metrics", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["baseline_metrics"] = module
-    spec.loader.exec_module(module)
+    source = _baseline_source(rev)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "baseline_metrics.py"
+        path.write_text(source, encoding="utf-8")
+        spec = importlib.util.spec_from_file_location("baseline_metrics", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["baseline_metrics"] = module
+        spec.loader.exec_module(module)
     return module
 
 
@@ -65,7 +83,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default="f317f2f", help="git revision of the old metrics")
     parser.add_argument("--repeat", type=int, default=3, help="best of N timings")
+    parser.add_argument("--smoke", action="store_true", help="one timing each (--repeat 1)")
     args = parser.parse_args()
+    if args.smoke:
+        args.repeat = 1
 
     from tavc_sched.simulation.analysis import metrics
     from tavc_sched.simulation.experiments import running as experiments

@@ -1,6 +1,7 @@
 """Time exact, load-dependent, Schweitzer and multi-class MVA for growing populations.
 
-Run: ``.venv/bin/python benchmarks/bench_mva.py [--quick]``. Prints seconds per
+Run: ``.venv/bin/python benchmarks/bench_mva.py [--quick | --smoke]`` (``--smoke``: the
+smallest sizes, does it still run?). Prints seconds per
 solution, the ratio to the exact single-class solution of the same network and
 population measured in the same run, and Schweitzer's relative throughput error.
 """
@@ -62,7 +63,12 @@ def multi_class(sizes: list[int]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes only")
+    parser.add_argument("--smoke", action="store_true", help="the smallest sizes only")
     args = parser.parse_args()
+    if args.smoke:
+        single_class([10, 100])
+        multi_class([2, 5])
+        return
     single_class([10, 100, 300] if args.quick else [10, 100, 1000, 3000])
     multi_class([2, 5, 10] if args.quick else [2, 5, 10, 20, 40, 60])
 

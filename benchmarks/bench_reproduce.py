@@ -11,8 +11,11 @@ Beside each figure it prints the one measured before the analysis was made faste
 (issue 14 item 2: commit f317f2f, same 2-core machine, warm numba cache), so old and new
 can be read side by side; ``benchmarks/bench_metrics.py`` compares the metrics themselves.
 
-Run: ``.venv/bin/python benchmarks/bench_reproduce.py [--mode quick|full|both] [--jobs N]``
-(the numba caches should be warm: run it twice, or once after ``tavc reproduce --quick``).
+Run: ``.venv/bin/python benchmarks/bench_reproduce.py [--mode quick|full|both] [--jobs N]
+[--only CHECK ...]`` (the numba caches should be warm: run it twice, or once after ``tavc
+reproduce --quick``). ``--only`` passes on to ``tavc reproduce`` (its wall time is then
+that of those checks, not the whole run's); ``--smoke`` is ``--mode quick --only``
+``SMOKE_CHECKS``: a few short checks, the same lines, to see that it still runs.
 """
 
 from __future__ import annotations
@@ -39,6 +42,10 @@ BEFORE = {
 }
 
 
+#: The checks of ``--smoke``: short ones, one of them with simulated trials (learning).
+SMOKE_CHECKS = ("theorem1", "learning", "slots", "errata")
+
+
 def _reference(jobs: int | None) -> float:
     from tavc_sched.simulation.experiments.running import run_experiment
 
@@ -47,7 +54,8 @@ def _reference(jobs: int | None) -> float:
     return time.perf_counter() - start
 
 
-def _reproduce(quick: bool, jobs: int | None) -> tuple[float, list[tuple[str, float]], int]:
+def _reproduce(quick: bool, jobs: int | None,
+               only: list[str] | None = None) -> tuple[float, list[tuple[str, float]], int]:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "r"
         argv = [sys.executable, "-m", "tavc_sched.cli", "reproduce", "--out", str(out), "--quiet"]
@@ -55,6 +63,8 @@ def _reproduce(quick: bool, jobs: int | None) -> tuple[float, list[tuple[str, fl
             argv.append("--quick")
         if jobs is not None:
             argv += ["--jobs", str(jobs)]
+        if only:
+            argv += ["--only", *only]
         start = time.perf_counter()
         subprocess.run(argv, check=True, capture_output=True)
         wall = time.perf_counter() - start
@@ -70,12 +80,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mode", choices=("quick", "full", "both"), default="both")
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument("--only", nargs="+", metavar="CHECK",
+                        help="run only these checks (tavc reproduce --only)")
+    parser.add_argument("--smoke", action="store_true",
+                        help=f"--mode quick --only {' '.join(SMOKE_CHECKS)}: does it still run?")
     args = parser.parse_args()
+    if args.smoke:
+        args.mode, args.only = "quick", list(SMOKE_CHECKS)
     ref = _reference(args.jobs)
     print(f"reference: one base experiment (60 trials of 10 h), {ref:.1f} s")
     modes = {"quick": [True], "full": [False], "both": [True, False]}[args.mode]
     for quick in modes:
-        wall, checks, trials = _reproduce(quick, args.jobs)
+        wall, checks, trials = _reproduce(quick, args.jobs, args.only)
         label = "tavc reproduce --quick" if quick else "tavc reproduce"
         before_wall, before = BEFORE[quick]
         print(f"\n{label}: {wall:.1f} s wall (before: {before_wall:.1f} s), {trials} simulated "

@@ -4,6 +4,9 @@ Run on one core (the process pins itself to one CPU where the OS allows it):
 
     .venv/bin/python benchmarks/bench_scheduling.py [--instances 5] [--seed 0] [--rows ...]
 
+(``--smoke``: one instance per row, 1 s limits for CP-SAT and the reference: does it still
+run? The rows ``classical12`` and ``classical20`` need OR-Tools, ``pip install ".[bench]"``.)
+
 Targets (issue): classical R||ΣwC with 3 machines and 12 jobs proven optimal in <= 1 s,
 4 machines and 20 jobs in <= 10 s; R_ID with a count-based interaction, 3 machines and
 8 jobs, in <= 10 s; the UPMSP-TWCT benchmark size, 4 machines and 40 jobs (p_ij on 1..30,
@@ -129,6 +132,13 @@ def bench_classical(
         print(f"  -> {s:10s} {summary(ts)}")
 
 
+def warm_up() -> None:
+    """Numba compiles the pricing DP of branch and price on first use (cached on disk
+    afterwards): pay it before the first timed row that runs it, not inside it."""
+    _, dt = timed(solve, random_twct_problem(np.random.default_rng(0), 6, 2), "branch_price")
+    print(f"  (warm-up solve incl. numba load/compile: {dt:.2f} s)")
+
+
 def bench_interaction(
     n: int, m: int, instances: int, seed: int, growth: tuple[float, float], label: str
 ) -> None:
@@ -150,9 +160,6 @@ def bench_interaction(
 
 def bench_twct(n: int, m: int, instances: int, seed: int, ref: str, ref_limit: float) -> None:
     """Branch and price (no limit) beside a reference solver with a time limit."""
-    # Numba compiles the pricing DP on first use (cached on disk afterwards): pay it here.
-    warm, dt = timed(solve, random_twct_problem(np.random.default_rng(0), 6, 2), "branch_price")
-    print(f"  (warm-up solve incl. numba load/compile: {dt:.2f} s)")
     rng = np.random.default_rng(seed)
     ts, ref_ts, proven = [], [], 0
     for k in range(instances):
@@ -194,12 +201,19 @@ def main() -> None:
         "--ref", default="milp", choices=("milp", "enumerate"), help="reference for twct40"
     )
     parser.add_argument("--ref-limit", type=float, default=10.0, help="its time limit (s)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="one instance per row, 1 s limits (--instances 1 --cp-limit 1 "
+                             "--ref-limit 1)")
     args = parser.parse_args()
+    if args.smoke:
+        args.instances, args.cp_limit, args.ref_limit = 1, 1.0, 1.0
     rows = set(args.rows.split(","))
     print(
         f"bench_scheduling: {pin_one_core()}; {args.instances} instances per row, seed {args.seed}"
     )
     solvers = ("enumerate", "milp", "branch_price")
+    if rows & {"classical12", "classical20", "twct40"}:
+        warm_up()
     if "classical12" in rows:
         print("classical R3||ΣwC, 12 jobs (target <= 1 s):")
         bench_classical(12, 3, args.instances, args.seed, solvers, args.cp_limit)

@@ -5,6 +5,10 @@ Usage::
     python benchmarks/bench_spatial.py [SCENARIO] [--trials N] [--hours H] [--workers W]
                                        [--repeat K] [--no-reference]
     python benchmarks/bench_spatial.py --scaling
+    python benchmarks/bench_spatial.py --smoke
+
+``--smoke``: the smallest size (1 trial of 0.01 h, one repeat), the same lines: does it
+still run?
 
 Runs ``N`` trials of ``H`` simulated hours through :func:`run_seeds` (default
 scenario: ``models/scenarios/base.toml``, the base run of ``tavc reproduce --backend
@@ -434,7 +438,11 @@ def main() -> None:
     ap.add_argument("--no-reference", action="store_true",
                     help="time the current kernel only")
     ap.add_argument("--scaling", action="store_true", help="cost per robot-step vs group size")
+    ap.add_argument("--smoke", action="store_true",
+                    help="smallest size: --trials 1 --hours 0.01 --repeat 1")
     args = ap.parse_args()
+    if args.smoke:
+        args.trials, args.hours, args.repeat = 1, 0.01, 1
     if args.scaling:
         scaling()
         return

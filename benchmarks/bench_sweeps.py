@@ -12,7 +12,8 @@ Then (``--big``, default 1000) a sweep of that many short queueing trials on 2 w
 timed from the command (cluster start-up included), as ``tavc sweep`` would run it.
 
 Run: ``.venv/bin/python benchmarks/bench_sweeps.py [--trials 10] [--hours 10]
-[--big 1000] [--big-hours 2]``
+[--big 1000] [--big-hours 2]`` (``--smoke``: 1 trial of 0.1 h per point, a large sweep of
+20 trials of 0.1 h; the same lines: does it still run?)
 """
 
 from __future__ import annotations
@@ -65,7 +66,11 @@ def main() -> None:
     ap.add_argument("--hours", type=float, default=10.0, help="hours per trial")
     ap.add_argument("--big", type=int, default=1000, help="trials of the large sweep (0: skip)")
     ap.add_argument("--big-hours", type=float, default=2.0, help="hours per trial, large sweep")
+    ap.add_argument("--smoke", action="store_true",
+                    help="smallest size: --trials 1 --hours 0.1 --big 20 --big-hours 0.1")
     args = ap.parse_args()
+    if args.smoke:
+        args.trials, args.hours, args.big, args.big_hours = 1, 0.1, 20, 0.1
     print(f"machine: {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f}")
     spec = make_spec(args.trials, args.hours, (4, 5))
     with tempfile.TemporaryDirectory() as tmp:

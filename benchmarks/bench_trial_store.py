@@ -1,12 +1,13 @@
 """How long a trial log takes to store and to load: Arrow IPC (ours) beside Parquet.
 
-    .venv/bin/python benchmarks/bench_trial_store.py [--hours 10 100] [--repeat N]
+    .venv/bin/python benchmarks/bench_trial_store.py [--hours 10 100] [--repeat N] [--smoke]
 
 Simulates one base trial per horizon, then saves and loads it ``N`` times (default 20)
 as :meth:`TrialLog.save` / :meth:`TrialLog.load` do (Arrow IPC, Feather v2), and as the
 earlier Parquet format (``DataFrame.to_parquet`` per table, ``pd.read_parquet`` and the
 dtype normalisation), in the same run. Prints milliseconds per trial and the ratios.
 A ``tavc reproduce`` stores about 1,300 trials and loads them all again on a resume.
+``--smoke``: one trial of 0.1 h, stored and loaded once (does it still run?).
 """
 
 from __future__ import annotations
@@ -56,7 +57,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hours", type=float, nargs="+", default=[10.0, 100.0])
     parser.add_argument("--repeat", type=int, default=20)
+    parser.add_argument("--smoke", action="store_true", help="--hours 0.1 --repeat 1")
     args = parser.parse_args()
+    if args.smoke:
+        args.hours, args.repeat = [0.1], 1
     scenario = load_scenario(model_path("scenarios/base.toml"))
     root = Path(tempfile.mkdtemp(prefix="bench-trial-store-"))
     try:

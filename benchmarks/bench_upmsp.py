@@ -14,6 +14,7 @@ Instances run in ``--jobs`` local processes, or on a running Dask cluster
 Run: ``.venv/bin/python benchmarks/bench_upmsp.py ../shared/benchmarks/upmsp-twct/instances
 --results ../shared/benchmarks/upmsp-twct/results-bpc [--time-limit 300] [--sizes 4x40,8x60]
 [--jobs 1] [--out bench_upmsp.csv] [--plot FIG.png]`` (needs ``pip install ".[benchmarks]"`` for openpyxl).
+``--smoke``: only the smallest size class of the folder, 10 s per instance (does it still run?).
 """
 
 from __future__ import annotations
@@ -199,10 +200,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scheduler", help="address of a running Dask scheduler")
     ap.add_argument("--out", type=Path, default=Path("bench_upmsp.csv"), help="results CSV")
     ap.add_argument("--plot", type=Path, help="also draw time to optimality against n (PNG)")
+    ap.add_argument("--smoke", action="store_true",
+                    help="the smallest size class only, --time-limit 10")
     args = ap.parse_args(argv)
     if not args.dir.is_dir():
         print(f"bench_upmsp: {args.dir}: not a folder of instances", file=sys.stderr)
         return 2
+    if args.smoke:
+        smallest = _instances(args.dir, None)[:1]
+        args.sizes = ",".join("{}x{}".format(*size_of(p)[:2]) for p in smallest)
+        args.time_limit = 10.0
     rows = _load(args.out)
     # A row counts as done for this run when it ran with this time limit and solver (a
     # row records the solver that ran, which "auto" accepts whatever it was).

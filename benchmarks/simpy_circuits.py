@@ -19,19 +19,24 @@ SimPy's and not ours:
 The learner, when there is one, is the toolkit's own (``make_learner``), called once
 per traversal; ``learner=False`` gives the bare network: each robot keeps the circuit
 a ``fixed`` learner assigns it, without calling any learner. Only used by
-``benchmarks/bench_engine.py`` (SimPy is a bench-only dependency).
+``benchmarks/bench_engine.py`` (SimPy is a bench-only dependency, ``pip install ".[bench]"``:
+it is imported when a SimPy model first runs, so that this module, and the scripts that
+import it, load without it and fail only on the missing SimPy).
 """
 
 from __future__ import annotations
 
 import heapq
 import itertools
+from typing import TYPE_CHECKING
 
 import numpy as np
-import simpy
 
 from tavc_sched.simulation.learners import FixedLearner, make_learner
 from tavc_sched.simulation.scenario import LearnerSpec, Scenario
+
+if TYPE_CHECKING:
+    import simpy
 
 
 class _Units:
@@ -111,6 +116,8 @@ def simpy_trial(scenario: Scenario, seed: int, hours: float, *, learner: bool = 
         ``visits``: ``(time, robot, target)`` with target ``2k`` (source) or ``2k + 1``
         (sink); ``traversals``: ``(robot, circuit, duration)``.
     """
+    import simpy
+
     params = scenario.queueing_params
     rng = np.random.default_rng(seed)
     units = _Units(params, rng)
@@ -168,6 +175,8 @@ def simpy_cycle_rate(seconds: float = 0.5) -> float:
     """Events per second of a plain SimPy closed cycle (one process, ``yield timeout``),
     the ceiling of any SimPy model on this machine, measured now."""
     import time
+
+    import simpy
 
     env = simpy.Environment()
 

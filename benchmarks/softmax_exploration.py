@@ -5,7 +5,8 @@ Runs ``models/scenarios/heterogeneous.toml`` (3 fast + 3 slow robots) for each
 Q-table rows (states 0 and 1), and the share of stable-period traversals on the
 high-value circuit by fast and by slow robots. Results are quoted in docs/learning.md.
 
-Run: ``.venv/bin/python benchmarks/softmax_exploration.py [--trials 10]``  (~70 s)
+Run: ``.venv/bin/python benchmarks/softmax_exploration.py [--trials 10]``  (~70 s;
+``--smoke``: one trial per row, the same lines: does it still run?)
 """
 
 from __future__ import annotations
@@ -25,7 +26,10 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--smoke", action="store_true", help="one trial per row (--trials 1)")
     args = ap.parse_args()
+    if args.smoke:
+        args.trials = 1
     base = load_scenario(ROOT / "models/scenarios/heterogeneous.toml")
     print("reward_scale  mean P(non-greedy)  median  fast on high  slow on high")
     for scale in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5):
