@@ -24,6 +24,12 @@ exclude_docs: |
   /api_plan.py
   /check_site.py
   /griffe_roles.py
+  /site_hooks.py
+
+# SUMMARY.md is read for the navigation, then not built; the notebooks' prompts and copy
+# buttons are kept out of the search index (docs/site_hooks.py).
+hooks:
+  - docs/site_hooks.py
 
 validation:
   links:
@@ -68,7 +74,12 @@ plugins:
         python:
           options:
             docstring_style: numpy
-            # The docstrings' Sphinx roles (:func:`x`) as inline code (docs/griffe_roles.py).
+            # The docstrings' Sphinx roles (:func:`x`, :class:`~.runner.x`) as autorefs
+            # cross-references ([`x`][tavc_sched.pkg.mod.x]), resolved against the
+            # docstring's module and its imports; a doctest outside an Examples section
+            # as a pycon code block (docs/griffe_roles.py). A reference that resolves to
+            # nothing fails the strict build; another project's name (numpy...) stays
+            # inline code, as the build has no network for its objects.inv.
             extensions:
               - docs/griffe_roles.py:SphinxRoles
             show_root_heading: true

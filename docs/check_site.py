@@ -6,6 +6,10 @@
 2. **In a real browser** (Playwright driving the system's Chromium, headless): the
    landing page, an API page and an example page load with their figures, and the
    search box finds a known API name. A screenshot of each is saved in ``--shots``.
+3. **The API pages read as a reference** (same browser): on ``api/games/index.html``
+   the module's ``>>>`` example is a code block (``pre > code``, no ``blockquote``),
+   and the docstrings' cross-references are ``<a class="autorefs">`` links to other
+   API entries: their number on a few API pages is printed, and none is a failure.
 
 Usage: ``python docs/check_site.py [--site site] [--shots site-check]``. Exit 0 when all
 holds, 1 with the failures listed, 2 when the site is missing. Without a browser
@@ -36,6 +40,11 @@ PAGES = {
 }
 #: What the search box is asked, and the page its results must offer.
 SEARCH = ("choose_solver", "api/scheduling/solvers.html")
+#: The API page whose module example must be a code block (screenshot: api-example.png).
+EXAMPLE_PAGE = "api/games/index.html"
+#: API pages whose cross-reference links are counted (docstrings' :func:`x` roles).
+LINK_PAGES = ("api/games/index.html", "api/games/bimatrix.html", "api/scheduling/index.html",
+              "api/model/index.html", "api/simulation/batch/runner.html")
 
 
 def inventory(site: Path) -> set[str]:
@@ -77,6 +86,53 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-
                  "--disable-sync"]
 
 
+#: The module docstring's example on an API page: code blocks and quotes in it, and the
+#: text of the first code block.
+EXAMPLE_JS = """() => {
+  const doc = document.querySelector('.doc-module > .doc-contents');
+  if (!doc) return null;
+  const own = [...doc.children].filter(e => !e.classList.contains('doc-children'));
+  const codes = own.flatMap(e => [...e.querySelectorAll('pre > code')]);
+  const quotes = own.filter(e => e.matches('blockquote') || e.querySelector('blockquote'));
+  return {codes: codes.length, quotes: quotes.length,
+          first: codes.length ? codes[0].textContent : ''};
+}"""
+#: The cross-reference links of an API page that lead to another page of the API.
+LINKS_JS = """() => [...document.querySelectorAll('.md-content a.autorefs')]
+  .map(a => new URL(a.href, location.href))
+  .filter(u => u.pathname.includes('/api/'))
+  .map(u => u.pathname + u.hash)"""
+
+
+def api_failures(page: object, base: str, shots: Path) -> list[str]:
+    """Part 3 (see the module docstring) on an open Playwright page."""
+    failures = []
+    page.goto(base + EXAMPLE_PAGE)
+    example = page.evaluate(EXAMPLE_JS)
+    if example is None:
+        failures.append(f"{EXAMPLE_PAGE}: no module docstring (.doc-module > .doc-contents)")
+    else:
+        if example["quotes"] or ">>>" not in example["first"]:
+            failures.append(f"{EXAMPLE_PAGE}: the module example is not a code block "
+                            f"({example['codes']} pre > code, {example['quotes']} blockquote)")
+        print(f"{EXAMPLE_PAGE}: module example in {example['codes']} code block(s), "
+              f"{example['quotes']} blockquote(s)")
+    page.screenshot(path=str(shots / "api-example.png"), full_page=False)
+    total = 0
+    for path in LINK_PAGES:
+        if not page.goto(base + path).ok:
+            failures.append(f"{path}: not found")
+            continue
+        here = "/" + path
+        links = [link for link in page.evaluate(LINKS_JS) if not link.startswith(here + "#")]
+        print(f"{path}: {len(links)} cross-reference links to other API pages")
+        total += len(links)
+    print(f"cross-reference links to other API pages: {total} on {len(LINK_PAGES)} pages")
+    if total == 0:
+        failures.append("no docstring cross-reference is a link to another API page")
+    return failures
+
+
 def browser_failures(site: Path, browser: str, shots: Path) -> list[str]:
     from playwright.sync_api import sync_playwright
 
@@ -112,16 +168,31 @@ def browser_failures(site: Path, browser: str, shots: Path) -> list[str]:
             if not any(expected in link for link in links):
                 failures.append(f"search for {query!r}: no result on {expected} ({links[:5]})")
         page.screenshot(path=str(shots / "search.png"))
+        failures += api_failures(page, base, shots)
         chromium.close()
     return failures
 
 
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        epilog="Exit status: 0 when every check holds, 1 with the failures listed, 2 when "
+               "the site is missing. Without the browser or playwright the browser checks "
+               "are skipped, saying so.")
+    ap.add_argument("--site", type=Path, default=Path("site"), metavar="DIR",
+                    help="the built site, the output of mkdocs build --strict "
+                         "(default: %(default)s)")
+    ap.add_argument("--shots", type=Path, default=Path("site-check"), metavar="DIR",
+                    help="where the browser check saves its screenshots, one PNG per page "
+                         "checked; made if missing (default: %(default)s)")
+    ap.add_argument("--browser", default="/usr/bin/chromium", metavar="PATH",
+                    help="the Chromium executable Playwright drives headless; the browser "
+                         "checks are skipped if there is none (default: %(default)s)")
+    return ap
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--site", type=Path, default=Path("site"))
-    ap.add_argument("--shots", type=Path, default=Path("site-check"))
-    ap.add_argument("--browser", default="/usr/bin/chromium")
-    args = ap.parse_args(argv)
+    args = parser().parse_args(argv)
     if not (args.site / "objects.inv").is_file():
         print(f"{args.site}: no built site here (run mkdocs build --strict)", file=sys.stderr)
         return 2
@@ -135,7 +206,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         if Path(args.browser).is_file():
             found = browser_failures(args.site, args.browser, args.shots)
-            print(f"browser check: {len(PAGES)} pages and a search, {len(found)} failures; "
+            print(f"browser check: {len(PAGES)} pages, a search and {len(LINK_PAGES)} API "
+                  f"pages, {len(found)} failures; "
                   f"screenshots in {args.shots}/")
             failures += found
         else:

@@ -333,7 +333,7 @@ def learning_curve(
     ----------
     name
         An experiment whose main run learns: a name (:func:`experiments.experiment_names`),
-        an experiment file or an :class:`~.experiment_spec.ExperimentSpec`.
+        an experiment file or an :class:`~.spec.ExperimentSpec`.
     horizons
         Trial lengths in hours (default :data:`DEFAULT_HORIZONS`).
     parameters, seed, trials, backend, jobs, progress, cache, executor, scenario_dir
