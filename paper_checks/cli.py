@@ -20,7 +20,8 @@ from tavc_sched.simulation.batch._interrupt import interruptible
 #: The report's names of the checks (``--only`` takes these); kept here so that the parser
 #: does not import the checks.
 CHECK_NAMES = ("theorem1", "calibration", "table1", "table2", "table3", "table4", "learning",
-               "baselines", "predictions", "tables5_6", "slots", "backends", "errata")
+               "replication", "baselines", "predictions", "tables5_6", "slots", "backends",
+               "errata")
 
 #: Seed of the deterministic checks when --seed is not given.
 DEFAULT_SEED = 20040501

@@ -45,6 +45,7 @@ CHECKS = (
     "check_table3",
     "check_table4",
     "check_learning",
+    "check_replication",
     "check_baselines",
     "check_predictions",
     "check_tables5_6",

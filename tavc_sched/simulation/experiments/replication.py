@@ -239,9 +239,9 @@ class ReplicationResult:
                 "ci_method": self.ci_method, "summary": _records(self.summary),
                 "table": _records(self.table)}
 
-    def figure(self) -> Any:
+    def figure(self, *, onset: tuple[float, float] | None = None) -> Any:
         """The replication figure (:func:`replication_figure`)."""
-        return replication_figure(self)
+        return replication_figure(self, onset=onset)
 
     def save(self, directory: str | os.PathLike[str]) -> list[Path]:
         """Write ``replication_table.csv``, ``replication_summary.csv``, ``replication.json``
@@ -262,8 +262,12 @@ class ReplicationResult:
         return written
 
 
-def replication_figure(result: ReplicationResult) -> Any:
+def replication_figure(result: ReplicationResult, *,
+                       onset: tuple[float, float] | None = None) -> Any:
     """Replication probability against training time: one line per claim, its interval a band.
+
+    ``onset`` (hours, low and high) shades a predicted onset of learning beside the
+    curves (``docs/learning.md``, "The mechanism": 26-31 h for the paper's learners).
 
     Examples
     --------
@@ -277,35 +281,55 @@ def replication_figure(result: ReplicationResult) -> Any:
     from tavc_sched._plot import pyplot
 
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8.0, 4.6))
-    several = len(result.experiments) > 1
-    for (experiment, claim), sub in result.summary.groupby(["experiment", "claim"], sort=False):
-        sub = sub.sort_values("horizon_h")
-        label = f"{experiment}: {claim}" if several else str(claim)
-        line, = ax.plot(sub["horizon_h"], sub["probability"], marker="o", ms=3,
-                        label=label if len(label) <= 60 else label[:57] + "...")
-        if len(sub) > 1:
-            ax.fill_between(sub["horizon_h"], sub["ci_low"], sub["ci_high"],
-                            color=line.get_color(), alpha=0.12)
-        else:
-            ax.errorbar(sub["horizon_h"], sub["probability"],
-                        yerr=[sub["probability"] - sub["ci_low"],
-                              sub["ci_high"] - sub["probability"]],
-                        color=line.get_color(), capsize=3, ls="none")
-    ax.axhline(0.9, color="grey", lw=0.8, ls="--")
-    ax.set_ylim(-0.03, 1.03)
-    ax.set_xlabel("training horizon H (h)")
-    ax.set_ylabel(f"replication probability (of {result.k} seed sets)")
-    if len(result.horizons) > 1:
-        ax.set_xscale("log")
-        ax.set_xticks(list(result.horizons), [f"{h:g}" for h in result.horizons])
-        ax.minorticks_off()
-    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    fig.suptitle(f"{', '.join(result.experiments)}: claims holding on {result.k} seed sets "
-                 f"({result.parameters} parameters; bands: {result.level:.0%} "
-                 f"{result.ci_method} interval)", fontsize=9)
+    experiments = list(dict.fromkeys(result.summary["experiment"])) or list(result.experiments)
+    n = max(1, len(experiments))
+    cols = min(n, 2)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.2 * cols, 3.6 * rows), squeeze=False,
+                             sharey=True)
+    for ax, experiment in zip(axes.flat, experiments, strict=False):
+        sub_all = result.summary[result.summary["experiment"] == experiment]
+        for claim, sub in sub_all.groupby("claim", sort=False):
+            _claim_line(ax, sub.sort_values("horizon_h"), str(claim))
+        _replication_axes(ax, result, onset)
+        ax.set_title(str(experiment), fontsize=9)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle(f"Claims holding on {result.k} seed sets ({result.parameters} parameters; "
+                 f"bands: {result.level:.0%} {result.ci_method} interval)", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def _claim_line(ax: Any, sub: pd.DataFrame, label: str) -> None:
+    """One claim's probability against the horizon, its interval as a band (or bars)."""
+    line, = ax.plot(sub["horizon_h"], sub["probability"], marker="o", ms=3,
+                    label=label if len(label) <= 48 else label[:45] + "...")
+    if len(sub) > 1:
+        ax.fill_between(sub["horizon_h"], sub["ci_low"], sub["ci_high"],
+                        color=line.get_color(), alpha=0.08)
+    else:
+        ax.errorbar(sub["horizon_h"], sub["probability"],
+                    yerr=[sub["probability"] - sub["ci_low"], sub["ci_high"] - sub["probability"]],
+                    color=line.get_color(), capsize=3, ls="none")
+
+
+def _replication_axes(ax: Any, result: ReplicationResult,
+                      onset: tuple[float, float] | None) -> None:
+    """The 90 % line, the predicted onset, the axes' scales, labels and legend."""
+    ax.axhline(0.9, color="grey", lw=0.8, ls="--")
+    if onset is not None:
+        ax.axvspan(onset[0], onset[1], color="tab:orange", alpha=0.18, lw=0,
+                   label=f"predicted onset {onset[0]:.0f}-{onset[1]:.0f} h")
+    ax.set_ylim(-0.03, 1.03)
+    ax.set_xlabel("training horizon H (h)")
+    ax.set_ylabel(f"replication probability (of {result.k})")
+    horizons = sorted(result.summary["horizon_h"].unique()) or list(result.horizons)
+    if len(horizons) > 1:
+        ax.set_xscale("log")
+        ax.set_xticks(list(horizons), [f"{h:g}" for h in horizons])
+        ax.minorticks_off()
+    ax.legend(fontsize=6.5, loc="lower right")
 
 
 def _executor_of(scheduler: Any) -> tuple[Any, Any]:
