@@ -504,9 +504,12 @@ def _which_fail(claims: Sequence[Claim]) -> str:
 
 
 def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float = 0.0,
-                 left_out: Sequence[str] = ()) -> Path:
+                 left_out: Sequence[str] = (), not_run: Sequence[str] = (),
+                 earlier: Sequence[str] = ()) -> Path:
     """Write ``report.md`` (header, tally, what fails and why, one section per check) and
-    the CSVs behind it; ``left_out`` names the checks a default run did not run."""
+    the CSVs behind it; ``left_out`` names the checks a default run did not run,
+    ``not_run`` those a ``--only`` run neither ran nor found a result of, ``earlier``
+    those whose result it took from an earlier run in the same directory."""
     data_dir = ctx.out / "data"
     data_dir.mkdir(parents=True, exist_ok=True)
     counts = tally(results)
@@ -520,6 +523,10 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
              *([f"Not run: {', '.join(f'`{n}`' for n in left_out)} (it runs the spatial "
                 "backend, which `tavc reproduce` runs only when asked: `--backend spatial`, "
                 "or `--only " + " ".join(left_out) + "`).", ""] if left_out else []),
+             *([f"Not run (`--only` named other checks, and this directory holds no result "
+                f"of theirs): {', '.join(f'`{n}`' for n in not_run)}.", ""] if not_run else []),
+             *([f"From an earlier run in this directory (`--only` did not name them): "
+                f"{', '.join(f'`{n}`' for n in earlier)}.", ""] if earlier else []),
              "Verdicts: `pass`/`fail` for claims the paper makes, `erratum` for a confirmed error "
              "of the paper, `info` for a figure reported without a criterion, `error` for a check "
              "that crashed (a bug of ours). A claim about the learners passes only if the learning "
@@ -585,5 +592,16 @@ def reproduce(ctx: Context, *, only: Sequence[str] | None = None, fresh: bool = 
     start = time.perf_counter()
     results = run_checks(ctx, names, fresh=fresh, log=log)
     total = time.perf_counter() - start
-    left_out = [] if only else [c.removeprefix("check_") for c in CHECKS if c not in names]
-    return results, write_report(ctx, results, total_s=total, left_out=left_out), total
+    if not only:
+        left_out = [c.removeprefix("check_") for c in CHECKS if c not in names]
+        return results, write_report(ctx, results, total_s=total, left_out=left_out), total
+    # --only updates the checks it names; the report keeps every other check this
+    # directory holds a result of (from an earlier run), and names those it has none of.
+    ran = dict(zip(names, results, strict=True))
+    earlier = {c: _stored(ctx, c, False) for c in CHECKS if c not in ran}
+    report_results = [ran.get(c) or earlier.get(c) for c in CHECKS]
+    report_results = [r for r in report_results if r is not None]
+    kept = [c.removeprefix("check_") for c, r in earlier.items() if r is not None]
+    missing = [c.removeprefix("check_") for c, r in earlier.items() if r is None]
+    report = write_report(ctx, report_results, total_s=total, not_run=missing, earlier=kept)
+    return results, report, total

@@ -229,3 +229,21 @@ def test_a_ctrl_c_while_the_worker_is_handed_its_checks_stops_the_pool(tmp_path,
     with pytest.raises(KeyboardInterrupt):
         report.run_checks(ctx, ["check_table1", "check_errata"], log=lambda s: None)
     assert stopped == [pool]
+
+
+def test_only_keeps_the_other_checks_of_the_directory_and_names_the_rest(tmp_path, capsys):
+    # At b0062a6 `--only tables5_6` into a directory with a full report replaced it with
+    # a report of that one check and no word of the others.
+    out = str(tmp_path / "r")
+    assert main(["reproduce", "--quick", "--out", out, "--only", "tables5_6", "slots",
+                 "--quiet"]) == 0
+    assert main(["reproduce", "--quick", "--out", out, "--only", "errata", "--quiet"]) == 0
+    capsys.readouterr()
+    report = (tmp_path / "r" / "report.md").read_text()
+    assert "From an earlier run in this directory (`--only` did not name them): " \
+           "`tables5_6`, `slots`." in report
+    assert "Not run (`--only` named other checks" in report and "`table1`" in report
+    for title in ("Tables 5", "slot"):
+        assert title.lower() in report.lower()
+    summary = (tmp_path / "r" / "data" / "summary.csv").read_text()
+    assert "tables5_6" in summary and "slots" in summary and "errata" in summary
