@@ -401,11 +401,11 @@ def _anchor(title: str) -> str:
 
 def _header(ctx: Context, results: Sequence[CheckResult], total_s: float) -> list[str]:
     import tavc_sched
-    from tavc_sched._provenance import git_output
+    from tavc_sched._provenance import git_revision
 
-    commit = git_output("rev-parse", "--short", "HEAD", cwd=Path(__file__).parent) or "none"
-    dirty = " (with uncommitted changes)" if git_output(
-        "status", "--porcelain", cwd=Path(__file__).parent) else ""
+    rev, changed = git_revision()  # the trial manifests' definition (tracked files only)
+    commit = rev or "none"
+    dirty = " (with uncommitted changes)" if changed else ""
     seeds = ("the scenarios' own seeds (models/scenarios/*.toml: 20040501-20040510)"
              if ctx.run_seed is None else f"--seed {ctx.run_seed} (every run's root [seed, scenario seed])")
     times = ", ".join(f"{r.name} {r.runtime_s:.1f} s" for r in results)

@@ -11,7 +11,7 @@ import importlib.metadata
 import subprocess
 from pathlib import Path
 
-__all__ = ["code_version", "git_output", "package_version"]
+__all__ = ["code_version", "git_output", "git_revision", "package_version"]
 
 
 def package_version() -> str:
@@ -45,6 +45,27 @@ def git_output(*args: str, cwd: Path) -> str:
 
 
 @functools.cache
+def git_revision() -> tuple[str, bool]:
+    """The package's git commit and whether tracked files differ from it: ``("", False)``
+    outside a checkout.
+
+    The one definition of "uncommitted changes" in the toolkit (trial manifests, sweep
+    stores and the report all use it): ``git describe --dirty`` looks at tracked files
+    only, so a figure a user wrote into the repository (``tavc gantt ... --out
+    idling.png``) does not make the code dirty; an edit to a module does.
+
+    Examples
+    --------
+    >>> rev, dirty = git_revision()
+    >>> isinstance(rev, str) and isinstance(dirty, bool)
+    True
+    """
+    rev = git_output("describe", "--always", "--dirty", "--abbrev=12",
+                     cwd=Path(__file__).resolve().parent)
+    return rev.removesuffix("-dirty"), rev.endswith("-dirty")
+
+
+@functools.cache
 def code_version() -> str:
     """The package's version plus its git commit (``-dirty`` with uncommitted changes).
 
@@ -63,6 +84,5 @@ def code_version() -> str:
     import tavc_sched
 
     version = getattr(tavc_sched, "__version__", None) or package_version()
-    rev = git_output("describe", "--always", "--dirty", "--abbrev=12",
-                     cwd=Path(__file__).resolve().parent)
-    return f"{version}+{rev}" if rev else version
+    rev, dirty = git_revision()
+    return f"{version}+{rev}{'-dirty' if dirty else ''}" if rev else version
