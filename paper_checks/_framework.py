@@ -96,7 +96,8 @@ class CheckResult:
             "name": self.name,
             "title": self.title,
             "claims": [asdict(c) for c in self.claims],
-            "tables": sorted(self.tables),
+            # In the order the check made them: the report lists them so, stored or not.
+            "tables": list(self.tables),
             "figures": self.figures,
             "notes": self.notes,
             "runtime_s": self.runtime_s,

@@ -387,7 +387,17 @@ def _md_table(frame: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def _read_back(path: Path) -> pd.DataFrame:
+    """A table as the report prints it: read from its CSV (an empty one has no rows)."""
+    try:
+        return pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        return pd.DataFrame()
+
+
 def _cell(v: Any) -> str:
+    if v is None or (isinstance(v, float) and v != v):
+        return ""  # one way to print a missing value, whether NaN, None or empty
     if isinstance(v, float):
         v = f"{v:.4g}"
     return str(v).replace("|", "\\|").replace("\n", " ")
@@ -559,9 +569,12 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
         if len(claims):
             parts.append(_md_table(claims))
         for key, frame in r.tables.items():
-            with writing(data_dir / f"{r.name}__{key}.csv"):
-                frame.to_csv(data_dir / f"{r.name}__{key}.csv", index=False)
-            parts += ["", f"**{key}**", "", _md_table(frame)]
+            path = data_dir / f"{r.name}__{key}.csv"
+            with writing(path):
+                frame.to_csv(path, index=False)
+            # Rendered from the CSV just written: a check run now and one loaded from an
+            # earlier run (its tables read back from CSV) print the same cells.
+            parts += ["", f"**{key}**", "", _md_table(_read_back(path))]
         for caption, path in r.figures.items():
             parts += ["", f"![{caption}]({_relative(ctx, path)})", "", f"*{caption}*"]
         for note in r.notes:

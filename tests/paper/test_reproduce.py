@@ -247,3 +247,26 @@ def test_only_keeps_the_other_checks_of_the_directory_and_names_the_rest(tmp_pat
         assert title.lower() in report.lower()
     summary = (tmp_path / "r" / "data" / "summary.csv").read_text()
     assert "tables5_6" in summary and "slots" in summary and "errata" in summary
+
+
+@pytest.mark.slow
+def test_a_resumed_report_is_byte_identical_but_for_its_times(quick_run, tmp_path):
+    # At b0062a6 a rerun (every check loaded from its stored result) reordered the
+    # sub-tables and printed empty cells as nan, None or nothing. Here the report of the
+    # resumed run and of a fresh run with one worker equal the first but for run times.
+    import re
+
+    out, _ = quick_run
+    first = (out / "report.md").read_text()
+    assert main(["reproduce", "--quick", "--out", str(out), "--quiet"]) == 0
+    again = (out / "report.md").read_text()
+    other = tmp_path / "one-worker"
+    assert main(["reproduce", "--quick", "--out", str(other), "--jobs", "1", "--quiet"]) == 0
+    fresh = (other / "report.md").read_text()
+
+    def timeless(text: str) -> list[str]:
+        return [re.sub(r"\d+(\.\d+)? s\b", "T s", line) for line in text.splitlines()]
+
+    assert timeless(again) == timeless(first)
+    assert timeless(fresh) == timeless(first)
+    assert "| nan |" not in first and "| None |" not in first
