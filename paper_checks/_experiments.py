@@ -129,12 +129,33 @@ def parameter_sets(ctx: Context, extra_seeds: Sequence[int] = (),
         if selection is not None and any(same_sets(name, k, selection) for k in kept):
             continue
         kept.append(name)
-        out.append((f"{name}, validation seeds", name, None))
+        out.append((f"{name}, scenarios' seeds", name, None))
         if calibration and "calibration_seed" in read_toml(path).get("parameters", {}):
             cal = int(read_toml(path)["parameters"]["calibration_seed"])
             out.append((f"{name}, calibration seeds", name, cal))
-        out += [(f"{name}, validation seeds {s}", name, s) for s in extra_seeds]
+        out += [(f"{name}, seed set {s} (--seed {s})", name, s) for s in extra_seeds]
     return out
+
+
+#: What the seed-set labels of the rows mean (each table check notes it).
+SEED_LABELS = ("Seed sets of the rows: 'scenarios' seeds' are the scenario files' own seeds, "
+               "which no parameter set was chosen on; 'calibration seeds' the set a parameter "
+               "set was chosen on (20261216); 'seed set N (--seed N)' the runs of "
+               "tavc experiment NAME --seed N, further sets no choice saw.")
+
+
+def label_suffix(label: str) -> str:
+    """The table-name suffix of a row label (``__working_seed_set_1``).
+
+    Examples
+    --------
+    >>> label_suffix("working, seed set 1 (--seed 1)"), label_suffix("paper-horizon, scenarios' seeds")
+    ('__working_seed_set_1', '__paper-horizon_scenarios_seeds')
+    """
+    import re
+
+    words = re.sub(r"\(.*?\)", "", label).replace("'", "")
+    return "__" + re.sub(r"[^A-Za-z0-9-]+", "_", words).strip("_")
 
 
 def same_sets(a: str, b: str, selection: str) -> bool:
@@ -468,7 +489,7 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
     """One check of Tables 1-4: paper beside ours, the measured claims, TV distances, the
     learning curve, and the other parameter sets on their seed sets."""
     tables, claims, figures = {}, [], {}
-    notes = [learning_note(), *quick_note(ctx)]
+    notes = [learning_note(), *quick_note(ctx), SEED_LABELS]
     c = curve(ctx, experiment_name)
     figures.update(save_curve(ctx, c, name, paper))
     tables["learning_curve"] = c.points
@@ -495,7 +516,7 @@ def table_check(ctx: Context, *, name: str, title: str, experiment_name: str, so
     for label, parameters, seed in chosen:
         result = experiment(ctx, experiment_name, parameters, seed)
         tag = "" if parameters == "paper" else f" [{label}]"
-        suffix = "" if parameters == "paper" else "__" + label.replace(", ", "_").replace(" ", "_")
+        suffix = "" if parameters == "paper" else label_suffix(label)
         src = source + tag
         if parameters == "paper":
             for run, prefix in rows:

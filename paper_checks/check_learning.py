@@ -26,6 +26,7 @@ import pandas as pd
 
 from paper_checks._experiments import (
     experiment,
+    label_suffix,
     learning_note,
     parameter_sets,
     quick_note,
@@ -222,7 +223,7 @@ def run(ctx: Context) -> CheckResult:
         vac = experiment(ctx, "vacancy", parameters, seed)
         spec = learner_of(base)
         tag = "" if parameters == "paper" else f" [{label}]"
-        suffix = "" if parameters == "paper" else "__" + label.replace(", ", "_").replace(" ", "_")
+        suffix = "" if parameters == "paper" else label_suffix(label)
         census = base.census["base"]
         end = census["time_h"].max()
         at_end = census[census["time_h"] == end].set_index("policy")["robots"]

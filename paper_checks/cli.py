@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from tavc_sched.cli import _args
 from tavc_sched.simulation.batch._interrupt import interruptible
@@ -59,6 +61,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--strict", action="store_true",
                    help="exit 1 if a claim the paper makes (a required claim) fails")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr, no claim table")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object on stdout instead of the claim table and tally: "
+                        "the tally, each check's verdict counts and runtime, the report's path "
+                        "(keys in docs/experiments.md)")
     p.set_defaults(func=_reproduce)
 
 
@@ -82,15 +88,48 @@ def _reproduce(args: argparse.Namespace) -> int:
     log = (lambda s: None) if args.quiet else None
     results, report, total = reproduce(ctx, only=args.only, fresh=args.fresh, log=log)
     counts = tally(results)
-    if not args.quiet:
-        import shutil
+    if args.json:
+        print(_args.dumps(summary_json(results, counts, report, total)))
+    else:
+        if not args.quiet:
+            import shutil
 
-        print(claims_text(results, width=min(100, shutil.get_terminal_size().columns)))
-        print()
-    print(f"{sum(counts.values())} claims: " + ", ".join(f"{n} {k}" for k, n in counts.items()))
-    print(f"report: {report} ({total:.0f} s)")
+            print(claims_text(results, width=min(100, shutil.get_terminal_size().columns)))
+            print()
+        print(f"{_args.plural(sum(counts.values()), 'claim')}: "
+              + ", ".join(f"{n} {k}" for k, n in counts.items()))
+        print(f"report: {report} ({total:.0f} s)")
     if counts["error"]:
         print("tavc reproduce: a check crashed (verdict 'error'; its traceback is in the report); "
               "please report it", file=sys.stderr)
         return 3
     return 1 if args.strict and counts["fail"] else 0
+
+
+def summary_json(results: Sequence[Any], counts: dict[str, int], report: Path,
+                 total_s: float) -> dict[str, Any]:
+    """What ``tavc reproduce --json`` prints: the tally and one record per check.
+
+    Keys: ``claims`` (how many), ``tally`` (verdict -> count, as the text's last lines),
+    ``checks`` (per check in report order: ``name``, ``title``, ``verdicts`` with the same
+    keys as ``tally``, ``runtime_s``), ``report`` (the path of ``report.md``) and
+    ``runtime_s`` (the whole run, seconds).
+
+    Examples
+    --------
+    >>> from paper_checks._framework import CheckResult, Claim
+    >>> r = CheckResult("x", "X", [Claim("s", "a", "-", "-", "-", "pass")], runtime_s=1.5)
+    >>> out = summary_json([r], {"pass": 1, "fail": 0}, Path("out/report.md"), 2.0)
+    >>> out["checks"][0]["verdicts"]["pass"], out["report"], out["claims"]
+    (1, 'out/report.md', 1)
+    """
+    from paper_checks.report import tally
+
+    return {
+        "claims": sum(counts.values()),
+        "tally": dict(counts),
+        "checks": [{"name": r.name, "title": r.title, "verdicts": tally([r]),
+                    "runtime_s": r.runtime_s} for r in results],
+        "report": str(report),
+        "runtime_s": total_s,
+    }

@@ -473,7 +473,8 @@ def _table_sentences(results: Sequence[CheckResult]) -> list[str]:
                 if c.source.startswith(prefix) and c.verdict in ("pass", "fail"):
                     by_seeds.setdefault(c.source[len(prefix):-1], []).append(c)
             if by_seeds:
-                parts = [f"{sum(c.verdict == 'pass' for c in cs)} of {len(cs)} on the {seeds}"
+                parts = [f"{sum(c.verdict == 'pass' for c in cs)} of {len(cs)} on "
+                         f"{'' if seeds.startswith('seed set') else 'the '}{seeds}"
                          f"{_which_fail(cs)}" for seeds, cs in by_seeds.items()]
                 text += f" With {what}: " + "; ".join(parts) + "."
         onsets = [c for c in claims if c.source == f"{table} [learning curve]"]
@@ -564,8 +565,11 @@ def write_report(ctx: Context, results: Sequence[CheckResult], *, total_s: float
               else "(no claims)"]
     for r in results:
         parts += ["", f"## {r.title}", "", f"Check `{r.name}`, {r.runtime_s:.1f} s.", ""]
-        claims = pd.DataFrame([{"claim": c.statement, "paper": c.paper, "ours": c.ours,
-                                "criterion": c.criterion, "verdict": c.verdict} for c in r.claims])
+        # The row's source names its run (the parameter set and seed set, or "paper's own
+        # numbers"): the same claim appears once per run.
+        claims = pd.DataFrame([{"source": c.source, "claim": c.statement, "paper": c.paper,
+                                "ours": c.ours, "criterion": c.criterion,
+                                "verdict": c.verdict} for c in r.claims])
         if len(claims):
             parts.append(_md_table(claims))
         for key, frame in r.tables.items():
