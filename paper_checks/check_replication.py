@@ -101,7 +101,7 @@ def _live(ctx: Context):
     return replicate("vacancy", seed_sets=k, horizons=horizons,
                      trials=QUICK_TRIALS if ctx.quick else None, backend=ctx.backend,
                      jobs=ctx.jobs, out=trials_dir(ctx, ctx.backend) / "replication",
-                     progress=not ctx.quiet)
+                     progress=not ctx.quiet, keep_trials=False)
 
 
 @timed

@@ -36,6 +36,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -418,6 +419,7 @@ def replicate(
     progress: bool | TextIO = True,
     root: int = REPLICATION_ROOT,
     scenario_dir: str | os.PathLike[str] | None = None,
+    keep_trials: bool = True,
 ) -> ReplicationResult:
     """Run experiment(s) ``name`` on K seed sets at every horizon; judge each claim on each.
 
@@ -448,6 +450,12 @@ def replicate(
         or a stream.
     root
         Root of the seed sets when ``seed_sets`` is a count.
+    keep_trials
+        With ``out``: keep every set's trial logs (the default; a changed judge then
+        re-judges them without running them again), or delete a set's logs once its
+        verdicts are stored, so that the store holds one set's logs at most (a
+        100-h replication writes about 370 MB of logs per set of the vacancy
+        experiment). An interrupted set resumes trial by trial either way.
 
     Returns
     -------
@@ -513,6 +521,8 @@ def replicate(
                 path.parent.mkdir(parents=True, exist_ok=True)
                 write_text(path, json.dumps({**header, "seed_set": seed, "rows": these},
                                             indent=1))
+                if not keep_trials:  # the verdicts are stored: the logs are not needed
+                    shutil.rmtree(base / "trials" / f"seed-{seed}", ignore_errors=True)
             rows.extend(these)
             del cache
     finally:

@@ -229,3 +229,19 @@ def test_command_prints_a_probability_per_claim(tmp_path, capsys):
     assert data["k"] == 2 and data["horizons_h"] == [2.0] and data["trials"] == {"vacancy": 3}
     assert {row["claim"] for row in data["summary"]} >= {"modal state",
                                                           "performance drops after the breakdown"}
+
+
+def test_without_keep_trials_only_the_verdicts_stay(tmp_path):
+    # keep_trials=False: a set's logs go once its verdicts are stored; a rerun loads the
+    # verdicts (no trial runs) and gives the same table.
+    from tavc_sched.simulation.experiments.replication import replicate
+
+    first = replicate("base", seed_sets=2, horizons=(0.3,), trials=2, jobs=1, progress=False,
+                      out=tmp_path, keep_trials=False)
+    assert not any((tmp_path / "trials").glob("seed-*/*"))
+    assert sorted(p.name for p in (tmp_path / "sets").iterdir()) == [
+        f"seed-{s}.json" for s in sorted(first.seed_sets)]
+    again = replicate("base", seed_sets=2, horizons=(0.3,), trials=2, jobs=1, progress=False,
+                      out=tmp_path, keep_trials=False)
+    assert again.resumed == first.seed_sets
+    assert again.table.equals(first.table)
