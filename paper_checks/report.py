@@ -499,7 +499,7 @@ def _judged(claims: Any) -> list[Claim]:
 
 
 def _horizon_text() -> str:
-    """``paper-horizon (H = 50 h)``, read from the parameter file."""
+    """``paper-horizon (the paper's learners trained H = 75 h)``, read from the file."""
     try:
         from tavc_sched.simulation.experiments.running import parameter_overrides
 
