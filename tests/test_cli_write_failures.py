@@ -19,6 +19,7 @@ import pytest
 from subprocesses import checkout_env, default_sigint
 
 from tavc_sched._io import OutputError, write_text, writing
+from tavc_sched._outlock import LOCK_NAME
 
 
 def _limited(blocks: int):
@@ -48,7 +49,8 @@ def test_experiment_on_a_full_disk_exits_2_naming_the_file_and_resumes(tmp_path)
     assert "e1/runs/" in line
     # RLIMIT_FSIZE bounds each file, so here no trial log fits; none is left half-written
     # (no temporary file or directory stays behind either).
-    left = [p for p in (tmp_path / "e1").rglob("*") if p.name.startswith(".")]
+    left = [p for p in (tmp_path / "e1").rglob("*") if p.name.startswith(".")
+            and p.name != LOCK_NAME]  # the lock file of the output directory stays
     assert not left, left
     again = _tavc(["experiment", "base", "--out", "e1"], tmp_path)
     assert again.returncode == 0, again.stderr[-2000:]

@@ -12,11 +12,72 @@ each command imports what it needs when it runs, so ``tavc --help`` starts at on
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import os
 import signal
 import sys
+
+
+def _is_console() -> bool:
+    """Whether this process is the ``tavc`` command: the console script, or ``python -m
+    tavc_sched`` (whose ``__main__`` imports this module)."""
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    if getattr(spec, "name", None) == "tavc_sched.__main__":
+        return True
+    return bool(sys.argv) and os.path.basename(sys.argv[0]) in ("tavc", "tavc.exe")
+
+
+#: The Ctrl-Cs the ``tavc`` process took outside a command: while it started (before
+#: :func:`main` took over) and after the command returned (while :func:`console` winds
+#: down). Recorded by :func:`_record_ctrl_c`; :func:`main` and :func:`console` end the
+#: process with 130 and the one line for them.
+_CAUGHT: list[int] = []
+
+
+def _record_ctrl_c(signum: int, frame: object) -> None:
+    _CAUGHT.append(signum)
+
+
+#: The status :func:`console` returned (``None`` until it has), for :func:`_exit_now`.
+_STATUS: int | None = None
+
+
+def _exit_now() -> None:
+    """The tavc process's last exit function: end the process here, with 130 and the
+    command's one line if a Ctrl-C came since the command returned.
+
+    Registered first, so run last: the pools' threads are joined and every other exit
+    function (multiprocessing's clean-up among them) has run. What the interpreter does
+    after it frees memory (0.3-0.5 s once numba and LLVM are loaded), a time in which a
+    Ctrl-C could only be ignored or kill the process by SIGINT; nothing of ours is left
+    to do, so the process ends at once, its output flushed.
+    """
+    if _STATUS is None:  # console() did not return: leave the exit to the interpreter
+        return
+    status = _STATUS
+    if _CAUGHT and status != 130:
+        if _main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        command, args = _ENDED if _ENDED is not None else ("?", None)
+        _say(command, _interrupted(args))
+        status = 130
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(status)
+
+
+# First thing, in the tavc process only: a Ctrl-C while the rest of the command line is
+# imported would print a KeyboardInterrupt traceback from the middle of an import.
+if _is_console() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    import atexit
+
+    signal.signal(signal.SIGINT, _record_ctrl_c)
+    atexit.register(_exit_now)
+
+import argparse  # noqa: E402 - after the handler: these imports can take a Ctrl-C
+import importlib  # noqa: E402
 
 #: Modules of this package that define ``register(subparsers)``; a missing one is skipped
 #: so that the command line works while parts are still being built.
@@ -199,7 +260,10 @@ def _run(args: argparse.Namespace) -> int:
     except argparse.ArgumentTypeError as exc:
         _say(command, f"error: {exc}")
         return 2
+    created = False
+    status: int | None = None
     try:
+        created = _hold_output(args)
         status = args.func(args)
     except TavcError as exc:
         _say(command, f"error: {exc}")
@@ -212,7 +276,49 @@ def _run(args: argparse.Namespace) -> int:
             raise
         _say(command, f"error: {line}")
         return 2
+    finally:
+        if created and status is None:
+            _drop_output(args.out)  # the command never ran: nothing written, no lock left
     return int(status or 0)
+
+
+#: Commands whose ``--out DIR`` is a store they resume from and add to: one process at a
+#: time (two would both run every trial and write over each other). ``tavc reproduce``
+#: holds its directory itself (``paper_checks.report.open_output``).
+_HOLD_OUT = ("simulate", "experiment", "sweep")
+
+
+def _hold_output(args: argparse.Namespace) -> bool:
+    """Hold the command's ``--out`` (:func:`tavc_sched._outlock.hold_directory`) for the
+    rest of this process; whether the directory was created for it."""
+    out = getattr(args, "out", None)
+    if args.command not in _HOLD_OUT or out is None:
+        return False
+    from tavc_sched._outlock import hold_directory
+
+    created = not os.path.exists(out)
+    hold_directory(out, f"tavc {args.command}")
+    return created
+
+
+def _drop_output(out: str | os.PathLike[str]) -> None:
+    """Remove a directory created only to be held, if the command wrote nothing into it."""
+    from tavc_sched._outlock import LOCK_NAME, release_directory
+
+    release_directory(out)
+    try:
+        if [p.name for p in os.scandir(out)] == [LOCK_NAME]:
+            os.remove(os.path.join(out, LOCK_NAME))
+            os.rmdir(out)
+    except OSError:
+        pass
+
+
+def _interrupted(args: argparse.Namespace | None) -> str:
+    """What the command line says when ``args``'s command is interrupted (see
+    :func:`~tavc_sched.simulation.batch._interrupt.interruptible`)."""
+    line = getattr(getattr(args, "func", None), "interrupted", None)
+    return line(args) if callable(line) else "interrupted; nothing was written"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -226,14 +332,22 @@ def main(argv: list[str] | None = None) -> int:
     >>> main(["validate", "no/such/file.toml"])
     2
     """
-    command = "?"
+    global _ENDED
+    command, args = "?", None
+    from tavc_sched import _outlock
     from tavc_sched.simulation.batch._interrupt import install_handler, stop_handling
 
+    held_before = _outlock.held()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    first = argv[0] if argv else None
     previous = signal.getsignal(signal.SIGINT) if _main_thread() else None
     try:
+        if previous is _record_ctrl_c:  # the tavc process: a Ctrl-C while it started?
+            if _CAUGHT:
+                command = first if first and not first.startswith("-") else command
+                raise KeyboardInterrupt
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         install_handler()  # a Ctrl-C before a command's own handling: one line too
-        argv = sys.argv[1:] if argv is None else list(argv)
-        first = argv[0] if argv else None
         if first is None or first.startswith("-"):
             parser = _index_parser()   # --help, or a usage error before any command
         else:
@@ -243,10 +357,12 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as exc:  # --help (0) or a usage error (2), already printed
             return int(exc.code or 0) if isinstance(exc.code, int) else 2
         command = args.command
-        return _run(args)
+        status = _run(args)
+        _ENDED = (command, args)
+        return status
     except KeyboardInterrupt:
         stop_handling()
-        _say(command, "interrupted; nothing was written")
+        _say(command, _interrupted(args))
         return 130
     except BrokenPipeError:  # output piped into `head` and the like: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -267,9 +383,14 @@ def main(argv: list[str] | None = None) -> int:
         # main() called in a process that goes on (tests, scripts): give SIGINT back,
         # also after an interrupted command. The console script keeps it ignored once
         # a command was interrupted: a second Ctrl-C during the exit must stay silent.
+        # In the tavc process, previous is _record_ctrl_c: a Ctrl-C from now on is recorded,
+        # and console() ends with 130 for it.
         ignoring = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
         if previous is not None and not (ignoring and _CONSOLE):
             signal.signal(signal.SIGINT, previous)
+        if not _CONSOLE:  # main() called in a process that goes on: its --out is free again
+            for directory in _outlock.held() - held_before:
+                _outlock.release_directory(directory)
 
 
 def _main_thread() -> bool:
@@ -281,20 +402,65 @@ def _main_thread() -> bool:
 #: Whether :func:`main` runs as the console script (set by :func:`console`).
 _CONSOLE = False
 
+#: The command :func:`main` ran to its end and its arguments (for :func:`console`'s line).
+_ENDED: tuple[str, argparse.Namespace] | None = None
+
 
 def console() -> int:
-    """The ``tavc`` console script: :func:`main`, then a quiet exit.
+    """The ``tavc`` console script: :func:`main`, its worker pools stopped, a quiet exit.
 
-    A Ctrl-C while the interpreter shuts down after a finished command would otherwise
-    kill the process by SIGINT (no message, a signal status instead of ``main``'s), so
-    once ``main`` has returned, SIGINT is ignored.
+    Until the process ends, a Ctrl-C ends it with 130 and one line, also one that comes
+    after the command printed its output: while its pools stop (:func:`_wind_down`) and
+    while the interpreter runs its exit functions (:func:`_exit_now`, the last of them,
+    ends the process). Meanwhile SIGINT is only recorded, never raised.
     """
-    global _CONSOLE
+    global _CONSOLE, _STATUS
     _CONSOLE = True
     status = main()
+    if status != 130:
+        status = _wind_down(status)
+    if signal.getsignal(signal.SIGINT) is not _record_ctrl_c and _main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # no _exit_now to record it for
+    _forget_keyboard_interrupt()
+    _STATUS = status
+    return status
+
+
+def _wind_down(status: int) -> int:
+    """Stop the worker pools the command left running and return the exit status: 130,
+    with the command's one line, if a Ctrl-C came since the command returned.
+
+    Left to the interpreter's exit, a pool lets each worker shut its own interpreter
+    down (half a second after ``tavc experiment`` printed its tables), a time in which
+    a Ctrl-C used to be ignored and the command ended with 0. Meanwhile SIGINT is only
+    recorded (:func:`_record_ctrl_c`, what :func:`main` left installed).
+    """
+    try:
+        runner = sys.modules.get("tavc_sched.simulation.batch.runner")
+        if runner is not None:
+            runner.stop_shared()
+    except KeyboardInterrupt:  # pragma: no cover - SIGINT had Python's handler after all
+        _CAUGHT.append(signal.SIGINT)
+    if not _CAUGHT:
+        return status
     if _main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-    return status
+    command, args = _ENDED if _ENDED is not None else ("?", None)
+    _say(command, _interrupted(args))
+    return 130
+
+
+def _forget_keyboard_interrupt() -> None:
+    """Make the status :func:`console` returns the process's exit status.
+
+    CPython sets a flag when a ``KeyboardInterrupt`` leaves code run from a string
+    (``exec``/``eval`` of source text: what ``dataclasses``, ``namedtuple`` and numba do
+    to build functions), even when Python code then catches it, as :func:`main` does;
+    after finalisation, a set flag makes the interpreter kill itself by SIGINT instead of
+    exiting with the status (exit -2 after the "interrupted" line, seen in the Ctrl-C
+    soak, ``tests/soak_interrupts.py``). Running a string's code resets the flag.
+    """
+    exec("pass")
 
 
 if __name__ == "__main__":  # pragma: no cover

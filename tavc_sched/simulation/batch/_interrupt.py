@@ -366,6 +366,9 @@ def interruptible(kept: Callable[[argparse.Namespace], str]) -> Callable:
                 signal.signal(signal.SIGINT, previous)
             return status
 
+        # What the command line says for a Ctrl-C that comes after the command returned
+        # but before the process ended (``tavc_sched.cli.console``).
+        run.interrupted = lambda args: f"interrupted; {kept(args)}"  # type: ignore[attr-defined]
         return run
 
     return wrap

@@ -270,6 +270,25 @@ def shared_executor(jobs: int | None = None) -> Executor | None:
     return pool
 
 
+def stop_shared() -> None:
+    """Stop every :func:`shared_executor` pool now (its workers terminated and joined).
+
+    What the ``tavc`` console script does once its command has returned: left to the
+    interpreter's exit, a pool ends its workers by asking each to exit and waiting while
+    each one shuts its own interpreter down (about half a second), a time in which the
+    command has printed its output but has not ended. The next run starts a fresh pool.
+
+    Examples
+    --------
+    >>> stop_shared()
+    >>> _SHARED
+    {}
+    """
+    while _SHARED:
+        _, pool = _SHARED.popitem()
+        stop_pool(pool)
+
+
 #: With the default ``jobs``, queueing runs of at most this many trial-hours run in this
 #: process: a queueing trial takes milliseconds (about 0.5 ms per simulated hour plus
 #: ~10 ms to store it), less than handing it to a worker, and far less than starting
