@@ -14,7 +14,8 @@ from tavc_sched.scheduling.classify import classify
 problem = load_problem(model_path("teaching/idling.toml"))
 print(classify(problem))
 best = solve(problem, solver="bnb")
-print(best.status, best.objective, best.schedule_class)
+print(f"{best.status}: sum wC = {best.objective:g}")
+print(f"optimal over: {best.schedule_class}")
 
 # %% [markdown]
 # The rate reading: while allocation A holds a job progresses at rate 1/g(A). The

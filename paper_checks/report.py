@@ -99,7 +99,15 @@ def select_checks(only: Sequence[str] | None, backend: str = "queueing") -> list
 
 
 def open_output(ctx: Context, *, fresh: bool) -> None:
-    """Create ``ctx.out`` or check that it holds a reproduce of the same configuration."""
+    """Create ``ctx.out`` or check that it holds a reproduce of the same configuration.
+
+    The directory is held for the rest of this process's run
+    (:func:`~tavc_sched._outlock.hold_directory`): a second ``tavc reproduce`` with the same
+    ``--out`` fails at once (exit 2) instead of doing all the work again beside this one.
+    """
+    from tavc_sched._outlock import hold_directory
+
+    hold_directory(ctx.out, "tavc reproduce")
     path = ctx.out / CONFIG
     config = {k: v for k, v in ctx.settings().items()}
     if path.is_file() and not fresh:

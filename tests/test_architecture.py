@@ -158,11 +158,13 @@ def test_no_library_function_is_over_120_lines():
 
 
 #: What each part of the package may import (docs/architecture.md, "Layers"): the base
-#: modules (``_errors``, ``_io``, ``_json``, ``_plot``, ``_provenance``, ``_rng``) import
+#: modules (``_errors``, ``_io``, ``_json``, ``_outlock``, ``_plot``, ``_provenance``, ``_rng``,
+#: ``_text``) import
 #: no part; ``model`` is the problem model everything stands on; ``scheduling`` and
 #: ``games`` are parts 1 and 3 over it; ``simulation`` (part 2) uses the games for
 #: predictions; ``sweeps`` runs simulations; only ``cli`` sees them all.
-BASE = {"tavc_sched", "_errors", "_io", "_json", "_plot", "_provenance", "_rng", "models"}
+BASE = {"tavc_sched", "_errors", "_io", "_json", "_outlock", "_plot", "_provenance", "_rng",
+        "_text", "models"}
 LAYERS = {
     "model": set(),
     "scheduling": {"model"},

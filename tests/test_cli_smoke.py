@@ -29,7 +29,9 @@ from tavc_sched.simulation.experiments.running import experiment_names
 from tavc_sched.simulation.scenario import load_scenario
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
-FILES = sorted(MODELS.rglob("*.toml"))
+#: Every shipped model file: TOML, and the UPMSP-TWCT workbooks (.xlsx, problems; read
+#: with openpyxl, the test extra's).
+FILES = sorted([*MODELS.rglob("*.toml"), *MODELS.rglob("*.xlsx")])
 KIND = {f: file_kind(f) for f in FILES}
 
 
@@ -64,6 +66,14 @@ def test_the_matrix_covers_every_shipped_file():
         _of_kind("parameters")) | set(EXPERIMENT_FILES)
     assert covered == set(FILES)
     assert SCHEDULES and COUNT_BASED and SCENARIOS and NETWORKS and SWEEPS and EXPERIMENT_FILES
+
+
+def test_the_matrix_has_the_shipped_workbook():
+    # models/benchmarks/upmsp_4_8_example.xlsx (the README's `tavc convert` line) is a
+    # problem with jobs, so validate, convert, classify, nash, solve, gantt and evaluate
+    # run on it above.
+    xlsx = [f for f in FILES if f.suffix == ".xlsx"]
+    assert xlsx and all(f in SCHEDULES for f in xlsx)
 
 
 @pytest.mark.parametrize("path", FILES, ids=_rel)

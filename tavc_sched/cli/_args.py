@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from tavc_sched._json import dumps, jsonable
+from tavc_sched._text import plural
 from tavc_sched.simulation.backends import BACKENDS
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "out_dir",
     "plain",
     "plain_help",
+    "plural",
     "out_file",
     "positive_float",
     "positive_int",

@@ -114,7 +114,8 @@ def parse_allocation(problem, text: str, *, idle: bool = False) -> tuple[int, ..
             raise ModelError(f"expected counts like 3:3, got {text!r}", key="--target") from None
         if len(counts) != problem.K or sum(counts) != problem.m or min(counts) < 0:
             raise ModelError(
-                f"expected {problem.K} non-negative counts summing to {problem.m} machines, got {text!r}",
+                f"expected {problem.K} non-negative counts summing to "
+                f"{_args.plural(problem.m, 'machine')}, got {text!r}",
                 key="--target",
             )
         return tuple(k for k, n in enumerate(counts) for _ in range(n))
@@ -192,8 +193,9 @@ def _cmd_slots(args: argparse.Namespace) -> int:
         # class, m = the number of [[machines]]; slot values beyond m are not defined.
         raise ModelError(
             f"--robots {args.robots} is more than the file defines: its times cover n = 1.."
-            f"{limit} robots per class (one entry per [[machines]] entry, {problem.m} "
-            f"machines); expected 1..{limit}", file=str(args.file), key="machines")
+            f"{_args.plural(limit, 'robot')} per class (one entry per [[machines]] entry, "
+            f"{_args.plural(problem.m, 'machine')}); expected 1..{limit}",
+            file=str(args.file), key="machines")
     c = c[:, : args.robots + 1]
     names = [k.name for k in problem.classes]
     with _about(args.file):
@@ -242,7 +244,7 @@ def _cmd_slots(args: argparse.Namespace) -> int:
         print(_args.dumps(out, indent=2))
         return 0
     h = _args.human
-    print(f"{problem.name}: {args.robots} robots, classes {', '.join(names)} (values {h(w)})")
+    print(f"{problem.name}: {_args.plural(args.robots, 'robot')}, classes {', '.join(names)} (values {h(w)})")
     print("slot values s[k, n] (n = 1..N):")
     for k, nm in enumerate(names):
         print(f"  {nm:>10}: " + " ".join(f"{x:9.3f}" for x in rep.slot_values[k, 1:]))

@@ -11,16 +11,10 @@ import argparse
 import sys
 from typing import Any
 
-from tavc_sched.cli._args import dumps, out_file
+from tavc_sched.cli._args import dumps, out_file, plural
 
 #: The line of ``tavc --help`` for ``convert`` (cli._COMMANDS holds the same).
 CONVERT_HELP = "write a problem file (TOML or UPMSP-TWCT .xlsx) as the project's TOML model"
-
-
-def _n(count: int, word: str) -> str:
-    """``1 class``, ``2 classes``."""
-    plural = word + ("es" if word.endswith(("s", "ch")) else "s")
-    return f"{count} {word if count == 1 else plural}"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -65,7 +59,7 @@ def _problem_summary(path: str) -> dict[str, Any]:
         "description": problem.description,
         "holds": holds,
         "commands": uses,
-        "_text": f"{_n(problem.m, 'machine')}, {_n(problem.K, 'class')}, {_n(problem.n, 'job')}, "
+        "_text": f"{plural(problem.m, 'machine')}, {plural(problem.K, 'class')}, {plural(problem.n, 'job')}, "
                  f"interaction {problem.interaction.kind!r}\n  {holds}",
     }
 
@@ -76,7 +70,7 @@ def _scenario_summary(path: str) -> dict[str, Any]:
     sc = load_scenario(path)
     return {"name": sc.name, "circuits": list(sc.circuit_names), "robots": len(sc.robots),
             "description": sc.description,
-            "_text": f"{_n(len(sc.circuit_names), 'circuit')}, {_n(len(sc.robots), 'robot')}"}
+            "_text": f"{plural(len(sc.circuit_names), 'circuit')}, {plural(len(sc.robots), 'robot')}"}
 
 
 def _network_summary(path: str) -> dict[str, Any]:
@@ -85,16 +79,27 @@ def _network_summary(path: str) -> dict[str, Any]:
     net = load_network(path)
     return {"name": net.name, "stations": [st.name for st in net.stations],
             "classes": list(net.classes),
-            "_text": f"{_n(len(net.stations), 'station')}, {_n(len(net.classes), 'class')}"}
+            "_text": f"{plural(len(net.stations), 'station')}, {plural(len(net.classes), 'class')}"}
+
+
+#: ``tavc validate`` says, before it starts, how big a sweep of at least this many points
+#: is: it builds and checks every point's scenario (about 0.6 ms a point), so 100,000
+#: points take a minute and a gigabyte.
+LARGE_SWEEP_POINTS = 1000
 
 
 def _sweep_summary(path: str) -> dict[str, Any]:
-    from tavc_sched.sweeps.spec import load_sweep
+    from tavc_sched.sweeps.spec import estimate_size, load_sweep
 
+    size = estimate_size(path)  # from the axes alone: no point is built yet
+    if size.points >= LARGE_SWEEP_POINTS:
+        print(f"tavc validate: {path}: {size.text()}; building and checking every point's "
+              "scenario ...", file=sys.stderr, flush=True)
     spec = load_sweep(path)
+    size = type(size)(points=len(spec.points), trials=spec.trials, runs=size.runs)
     return {"name": spec.name, "points": len(spec.points), "trials": spec.trials,
-            "description": spec.description,
-            "_text": f"{_n(len(spec.points), 'point')} x {_n(spec.trials, 'trial')}"}
+            "runs_per_trial": size.runs, "total_trials": size.total,
+            "description": spec.description, "_text": size.text()}
 
 
 def _parameters_summary(path: str) -> dict[str, Any]:
@@ -113,9 +118,9 @@ def _experiment_summary(path: str) -> dict[str, Any]:
     return {"name": spec.name, "runs": list(spec.runs), "main": spec.main,
             "control": spec.control, "trials": spec.trials, "predicted": spec.predicted,
             "claims": [c.kind for c in spec.claims],
-            "_text": f"experiment {spec.name!r}: {_n(len(spec.own_runs), 'run')} (and "
-                     f"{_n(len(spec.runs) - len(spec.own_runs), 'frozen twin')}), "
-                     f"{_n(spec.trials, 'trial')}, {_n(len(spec.claims), 'claim')}"}
+            "_text": f"experiment {spec.name!r}: {plural(len(spec.own_runs), 'run')} (and "
+                     f"{plural(len(spec.runs) - len(spec.own_runs), 'frozen twin')}), "
+                     f"{plural(spec.trials, 'trial')}, {plural(len(spec.claims), 'claim')}"}
 
 
 _SUMMARY = {"problem": _problem_summary, "scenario": _scenario_summary,
@@ -158,5 +163,5 @@ def _convert(args: argparse.Namespace) -> int:
     if args.out is None:
         print(text, end="")
     else:
-        print(f"{args.file}: {problem.m} machines, {problem.n} jobs -> {args.out}")
+        print(f"{args.file}: {plural(problem.m, 'machine')}, {plural(problem.n, 'job')} -> {args.out}")
     return 0

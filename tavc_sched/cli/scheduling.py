@@ -48,6 +48,14 @@ def load_schedule(problem: Any, path: str | Path) -> Any:
     return Schedule.from_mapping(problem, data["schedule"], file=str(path))
 
 
+#: :data:`tavc_sched.scheduling.gantt.SLICES_EXPLAINED`, spelled out so that building the
+#: parser does not import the scheduling package (pandas); tests/scheduling/test_cli.py
+#: checks that they agree.
+SLICES_EXPLAINED = ("A1, A2, ...: the allocation slices, the intervals between dashed lines "
+                    "over which the allocation (the job each machine processes, ∅ = idle) "
+                    "stays the same; processing times, and so each job's rate of progress, "
+                    "depend on the allocation.")
+
 #: Exit status of `tavc solve` / `tavc gantt` when Ctrl-C stopped the search (128 + SIGINT).
 EXIT_INTERRUPTED = 130
 
@@ -147,7 +155,8 @@ def _cmd_classify(args: argparse.Namespace) -> int:
             )
         )
         return 0
-    print(f"{problem.name}: {c.notation}   (m = {c.m} machines, n = {c.n} jobs)")
+    print(f"{problem.name}: {c.notation}   (m = {_args.plural(c.m, 'machine')}, "
+          f"n = {_args.plural(c.n, 'job')})")
     print(f"complexity: {c.complexity}")
     print(f"references: {'; '.join(c.references)}")
     limited = choose_solver(problem, limited=True)
@@ -199,7 +208,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     print(
         f"{problem.name}: Σ w C = {_fmt(result.objective)}  [{result.status}, solver "
         f"{result.solver}, bound {_fmt(result.best_bound)}, gap {_gap(result)}, "
-        f"{result.nodes} nodes, {result.runtime:.3f} s]"
+        f"{_args.plural(result.nodes, 'node')}, {result.runtime:.3f} s]"
     )
     if result.status == "optimal":
         print(f"optimal over: {result.schedule_class}")
@@ -308,7 +317,11 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=_cmd_solve)
 
     p = subparsers.add_parser(
-        "gantt", help="solve and draw the optimal schedule with allocation slices"
+        "gantt", help="solve and draw the optimal schedule with allocation slices",
+        description="Solve exactly (as tavc solve) and draw the schedule as a Gantt chart: "
+                    "one bar per job, rows machines (--view machine) or jobs (--view job, "
+                    "the paper's Fig. 1). " + SLICES_EXPLAINED + " A caption under the "
+                    "chart lists each slice's interval and allocation.",
     )
     p.add_argument("file", help="problem model file (TOML)")
     _solver_options(p)

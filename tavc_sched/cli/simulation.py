@@ -104,20 +104,96 @@ def _simulate(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.file)  # names a missing file, a directory, bad bytes
     trials = 1 if args.trials is None else args.trials
+    warned = _warn_too_short("simulate", [scenario], args.hours)
     logs = run_trials(scenario, trials=trials, seed=args.seed, backend=args.backend,
                       hours=args.hours, jobs=args.jobs, out=args.out,
                       progress=_progress(args))
     window = stable_window(scenario, args.hours)
+    _warn_no_traversals("simulate", {scenario.name: logs}, args.hours or scenario.hours,
+                        warned=warned)
     summary = run_summary(logs, window)
     summary = {"scenario": scenario.name, "backend": args.backend, **summary}
     if args.json:
         print(_args.dumps(summary, indent=1))
         return 0
-    print(f"{scenario.name}: {trials} trial(s), {args.backend} backend, "
+    print(f"{scenario.name}: {_args.plural(trials, 'trial')}, {args.backend} backend, "
           f"stable period {window[0]:g}-{window[1]:g} h")
     print(_state_table(summary["state_time_distribution"]))
     print(_footer(summary))
     return 0
+
+
+def shortest_traversal(scenario: Any) -> tuple[float, float, float] | None:
+    """A lower bound on the time of one traversal: ``(seconds, metres, metres per second)``.
+
+    Every traversal covers at least one source-to-sink leg of its circuit, and no robot is
+    faster than the fastest of the scenario's (those present at the start and those its
+    events add), so no traversal completes sooner than the shortest leg at that speed.
+    ``None`` for a scenario without circuits or robots.
+
+    Examples
+    --------
+    >>> from tavc_sched.model import model_path
+    >>> from tavc_sched.simulation.scenario import load_scenario
+    >>> s, d, v = shortest_traversal(load_scenario(model_path("scenarios/base.toml")))
+    >>> round(d, 2), v, round(s, 1)
+    (4.53, 0.25, 18.1)
+    """
+    import math
+
+    speeds = [r.speed for r in scenario.robots]
+    speeds += [e.speed for e in scenario.events if getattr(e, "speed", None)]
+    if not speeds or not scenario.circuits:
+        return None
+    metres = min(math.dist(c.source, c.sink) for c in scenario.circuits)
+    speed = max(speeds)
+    return metres / speed, metres, speed
+
+
+def _scenarios(spec: Any) -> list[Any]:
+    """The scenarios of an experiment's own runs (their twins run the same files)."""
+    from tavc_sched.simulation.scenario import load_scenario
+
+    return [load_scenario(spec.scenario_path(run)) for run in spec.own_runs]
+
+
+def _warn_too_short(command: str, scenarios: list[Any], hours: float | None) -> bool:
+    """Warn on stderr when ``hours`` is shorter than one traversal of a scenario (and
+    say whether it did).
+
+    Not refused: the run is well defined (its table is the starting state and its
+    performance 0), a short run is a smoke test, and the queueing backend's random leg
+    times do not bound a traversal from below as geometry does.
+    """
+    for scenario in scenarios:
+        hours_here = scenario.hours if hours is None else hours
+        bound = shortest_traversal(scenario)
+        if bound is None or hours_here * 3600.0 >= bound[0]:
+            continue
+        seconds, metres, speed = bound
+        print(f"tavc {command}: warning: a trial of {hours_here:g} h is shorter than one "
+              f"traversal of {scenario.name} at the robots' speed ({metres:.3g} m from "
+              f"source to sink at {speed:g} m/s: {seconds:.3g} s = {seconds / 3600:.3g} h): "
+              "few or no traversals can complete, so the state table shows the starting "
+              "state and the performance is 0; give a longer --hours", file=sys.stderr)
+        return True
+    return False
+
+
+def _warn_no_traversals(command: str, logs: dict[str, list[Any]], hours: float | None,
+                        *, warned: bool = False) -> None:
+    """Warn on stderr when trials completed no traversal at all (unless ``warned``
+    before the run, by :func:`_warn_too_short`)."""
+    empty = {run: (sum(1 for log in run_logs if len(log.traversals) == 0), len(run_logs))
+             for run, run_logs in logs.items()}
+    empty = {run: counts for run, counts in empty.items() if counts[0]}
+    if warned or not empty:
+        return
+    each = "" if hours is None else f" ({hours:g} h each)"
+    print(f"tavc {command}: warning: trials{each} that completed no traversal: "
+          + "; ".join(f"{run} {n} of {total}" for run, (n, total) in empty.items())
+          + ": no robot delivered or learned in them, so their figures say nothing; give "
+          "a longer --hours", file=sys.stderr)
 
 
 def _state_table(dist: dict[str, dict[str, float | None]], **columns: dict[str, Any]) -> str:
@@ -167,10 +243,13 @@ def _experiment(args: argparse.Namespace) -> int:
     if args.horizons:
         raise ModelError("--horizons goes with --curve or --replicate", key="--horizons")
     spec = experiment_spec(args.name)  # a name or a file: errors name the file and key
+    warned = args.hours is not None and _warn_too_short("experiment", _scenarios(spec),
+                                                        args.hours)
     result = run_experiment(spec, backend=args.backend, trials=args.trials,
                             hours=args.hours, jobs=args.jobs, out=args.out,
                             progress=_progress(args), parameters=args.parameters,
                             seed=args.seed)
+    _warn_no_traversals("experiment", result.logs, args.hours, warned=warned)
     if args.out is not None:
         result.save(Path(args.out) / spec.name)
     else:
@@ -198,13 +277,21 @@ def _wrapped(text: str, indent: str = "", first: str | None = None) -> str:
                          subsequent_indent=indent, break_on_hyphens=False)
 
 
+def _head(spec: Any, *, trials: int, backend: str, runtime_s: float) -> str:
+    """The first line of an experiment's text: its title, the paper's table or figure
+    when the file names one (no empty parentheses otherwise), trials, backend, time."""
+    from tavc_sched._text import titled
+
+    return (f"{titled(spec.title, spec.paper)}; {_args.plural(trials, 'trial')} per run, "
+            f"{backend} backend, {runtime_s:.1f} s")
+
+
 def _experiment_text(result: Any, data: dict[str, Any], backend: str) -> str:
     """An experiment's result for people, within :data:`WIDTH` columns: the state table,
     the learning effect, then one block per claim (its state, verdict, expectation and
     observation)."""
     spec = result.spec
-    head = (f"{spec.title}" + (f" ({spec.paper})" if spec.paper else "")
-            + f"; {data['trials']} trials per run, {backend} backend, {data['runtime_s']:.1f} s")
+    head = _head(spec, trials=data["trials"], backend=backend, runtime_s=data["runtime_s"])
     control = data["runs"][spec.control]["state_time_distribution"]
     lines = [_wrapped(head), "", _wrapped(
         f"state-time distribution of {spec.main} (stable period {data['window_hours'][0]:g}-"
@@ -230,7 +317,7 @@ def _experiment_text(result: Any, data: dict[str, Any], backend: str) -> str:
             for what, e in effects.items()]
     checks = result.checks
     held = int(checks["holds"].sum()) if len(checks) else 0
-    lines += ["", f"claims ({held} of {len(checks)} hold):"]
+    lines += ["", f"claims ({held} of {len(checks)} {'holds' if held == 1 else 'hold'}):"]
     for row in checks.itertuples(index=False):
         state = getattr(row, "state", None)
         about = "" if state is None or state != state else f" [state {state}]"
@@ -251,6 +338,8 @@ def _curve(args: argparse.Namespace) -> int:
     if args.hours is not None:
         raise ModelError("--curve runs several horizons: give them with --horizons, not --hours",
                          key="--hours")
+    if args.horizons:
+        _warn_too_short("experiment", _scenarios(spec), min(args.horizons))
     curve = learning_curve(
         spec, horizons=args.horizons, parameters=args.parameters, seed=args.seed,
         trials=args.trials, backend=args.backend, jobs=args.jobs,
@@ -317,6 +406,8 @@ def _replicate(args: argparse.Namespace) -> int:
                          key="--hours")
     spec = experiment_spec(args.name)
     horizons = args.horizons or (None if args.hours is None else [args.hours])
+    if horizons:
+        _warn_too_short("experiment", _scenarios(spec), min(horizons))
     root = REPLICATION_ROOT if args.seed is None else args.seed
     result = replicate(
         spec, seed_sets=args.replicate, horizons=horizons, trials=args.trials,
@@ -347,9 +438,11 @@ def _replicate(args: argparse.Namespace) -> int:
 
 def _replication_text(result: Any) -> str:
     """The replication probability for people, within 100 columns."""
-    trials = ", ".join(sorted({str(n) for n in result.trials.values()}))
-    lines = [f"replication of {', '.join(result.experiments)} on {result.k} seed sets "
-             f"({trials} trials each, {result.parameters} parameters, {result.backend} "
+    counts = sorted(set(result.trials.values()))
+    trials = ", ".join(str(n) for n in counts) + (" trial" if counts == [1] else " trials")
+    lines = [f"replication of {', '.join(result.experiments)} on "
+             f"{_args.plural(result.k, 'seed set')} "
+             f"({trials} each, {result.parameters} parameters, {result.backend} "
              "backend)",
              f"probability: the fraction of seed sets on which the claim holds; "
              f"{result.level:.0%} {result.ci_method}",

@@ -138,7 +138,8 @@ def _calibrate(args: argparse.Namespace) -> int:
             f"tavc calibrate --tune-layout (seed {seed}): dwell by Brent's method so that "
             f"3 robots per circuit average t3 = {target:g} s (paper: ~3000 traversals by 6 "
             f"robots in 10 h), avoid_margin by an outer Brent search so that t4/t3 = "
-            f"{args.target_ratio:g}; {tuned['trials']} trials x {tuned['hours']:g} h per "
+            f"{args.target_ratio:g}; {_args.plural(tuned['trials'], 'trial')} x "
+            f"{tuned['hours']:g} h per "
             f"evaluation, common random numbers; measured t3 = {tuned['t_n']:.2f} s, "
             f"t4 = {tuned['t_next']:.2f} s.")
         spatial = {**params.to_mapping(), "dwell": tuned["dwell"],

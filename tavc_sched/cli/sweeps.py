@@ -12,6 +12,18 @@ from tavc_sched.simulation.batch._interrupt import NOTHING_WRITTEN, interruptibl
 #: Seconds to wait for a Dask scheduler given by --scheduler before saying it is not there.
 CONNECT_TIMEOUT_S = 5
 
+#: ``tavc sweep`` refuses a sweep of more trials than this (points x trials x runs,
+#: :func:`tavc_sched.sweeps.spec.estimate_size`) unless ``--max-trials`` allows it: a
+#: typo in a grid (an extra axis, a ``range`` of thousands) must not start hours of
+#: work and a gigabyte of points without a word. At the paper's 10 h trials the
+#: queueing backend runs about 10 trials a second on one core: 100,000 trials are
+#: hours on a laptop.
+MAX_TRIALS = 100_000
+
+#: ``tavc sweep`` warns, on stderr, before a sweep of more trials than this
+#: (``models/sweeps/vacancy_chains.toml``, 28,800 trials, about 30 min on two cores).
+WARN_TRIALS = 10_000
+
 
 def _level(text: str) -> float:
     value = _args.finite_float(text)
@@ -57,13 +69,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="address of a running Dask scheduler, e.g. tcp://host:8786 "
                             f"(given up on after {CONNECT_TIMEOUT_S} s)")
-    where.add_argument("--local", metavar="N", type=_local_workers,
+    where.add_argument("--jobs", metavar="N", type=_args.jobs, dest="jobs",
                        help="start a local Dask cluster of N worker processes, a positive "
-                            "integer (default: one per core)")
+                            "integer (default: one per core); --local N is an alias")
+    # The older spelling, kept working (and out of the usage line): same destination.
+    where.add_argument("--local", metavar="N", type=_local_workers, dest="jobs",
+                       help=argparse.SUPPRESS)
     p.add_argument("--out", metavar="DIR", type=_args.out_dir(),
                    help="results store directory (default: sweep-<name>; rerun to resume)")
     p.add_argument("--trials", metavar="N", type=_args.positive_int,
                    help="trials per point, a positive integer (overrides the file)")
+    p.add_argument("--max-trials", metavar="N", type=_args.positive_int, default=MAX_TRIALS,
+                   help="refuse (exit 2) a sweep of more trials than N, counted as points x "
+                        f"trials x runs before any point is built (default {MAX_TRIALS:,}; "
+                        f"a warning past {WARN_TRIALS:,})")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object on stdout instead of the store's path "
+                        "(keys in docs/sweeps.md)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_sweep)
 
@@ -89,6 +111,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(e.g. models/parameters/working.toml); needs --sweep")
     r.add_argument("--sweep", metavar="FILE",
                    help="the sweep file the store was run from (for --working-set)")
+    r.add_argument("--json", action="store_true",
+                   help="print one JSON object (every point's row and the files written; "
+                        "keys in docs/sweeps.md) instead of the table")
     r.set_defaults(func=_results)
 
 
@@ -130,6 +155,7 @@ def _sweep(args: argparse.Namespace) -> int:
     from tavc_sched.sweeps.run import default_out, local_client, run_sweep
     from tavc_sched.sweeps.spec import load_sweep
 
+    size = _checked_size(args)
     spec = load_sweep(args.file)
     if args.trials is not None:
         spec = spec.with_trials(args.trials)
@@ -140,7 +166,7 @@ def _sweep(args: argparse.Namespace) -> int:
             client = _connect(args.scheduler)
         elif not _all_done(spec, out):  # a finished store needs no cluster
             # Its workers never take a Ctrl-C; this process does (local_client).
-            client = local_client(args.local)
+            client = local_client(args.jobs)
         run = run_sweep(spec, out, client=client, progress=not args.quiet)
     finally:
         if client is not None:
@@ -149,12 +175,48 @@ def _sweep(args: argparse.Namespace) -> int:
                 client.close()
                 if cluster is not None:
                     cluster.close()
-    rate = f", {run.throughput:.2f} trials/s on {run.workers} workers" if run.ran else ""
-    print(f"{spec.name}: {run.ran} trials run, {run.skipped} already done, "
-          f"{run.total} in all ({len(spec.points)} points x {spec.trials}) in "
-          f"{run.elapsed_s:.1f} s{rate}; store {out}", file=sys.stderr)
-    print(out)
+    rate = (f", {run.throughput:.2f} trials/s on {_args.plural(run.workers, 'worker')}"
+            if run.ran else "")
+    print(f"{spec.name}: {_args.plural(run.ran, 'trial')} run, {run.skipped} already done, "
+          f"{run.total} in all ({_args.plural(len(spec.points), 'point')} x "
+          f"{_args.plural(spec.trials, 'trial')}) in {run.elapsed_s:.1f} s{rate}; store {out}",
+          file=sys.stderr)
+    if args.json:
+        print(_args.dumps({
+            "name": spec.name, "store": str(out), "points": len(spec.points),
+            "trials_per_point": spec.trials, "runs_per_trial": size.runs,
+            "total": run.total, "ran": run.ran, "skipped": run.skipped,
+            "elapsed_s": run.elapsed_s, "workers": run.workers,
+            "throughput": run.throughput if run.ran else None,
+            "scheduler": run.scheduler}))
+    else:
+        print(out)
     return 0
+
+
+def _checked_size(args: argparse.Namespace) -> Any:
+    """The sweep's size (:func:`tavc_sched.sweeps.spec.estimate_size`), checked before
+    any point is built: refused past ``--max-trials``, a warning past :data:`WARN_TRIALS`.
+
+    Raises
+    ------
+    ModelError
+        The estimate exceeds ``--max-trials`` (exit 2), naming both and the flag.
+    """
+    from tavc_sched._errors import ModelError
+    from tavc_sched.sweeps.spec import estimate_size
+
+    size = estimate_size(args.file, trials=args.trials)
+    if size.total > args.max_trials:
+        raise ModelError(
+            f"the sweep is {size.text()}, more than the limit of {args.max_trials:,}; "
+            f"run it with --max-trials {size.total} (or shrink the grid or --trials)",
+            file=str(args.file), key="--max-trials")
+    if size.total > WARN_TRIALS:
+        print(f"tavc sweep: warning: {args.file} is {size.text()} (more than "
+              f"{WARN_TRIALS:,}): this takes a while; Ctrl-C keeps the finished trials",
+              file=sys.stderr)
+    return size
 
 
 @interruptible(lambda args: NOTHING_WRITTEN)
@@ -183,8 +245,13 @@ def _results(args: argparse.Namespace) -> int:
             raise ModelError("--working-set needs --sweep FILE (the sweep the store was run from)",
                              key="--sweep")
         written["working set"] = write_working_set(args.sweep, args.dir, args.working_set)
-    with pd.option_context("display.width", 160, "display.max_columns", 20):
-        print(table[cols].to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    if args.json:
+        print(_args.dumps({"points": table.to_dict(orient="records"),
+                           "files": {name.replace(" ", "_"): str(path)
+                                     for name, path in written.items()}}))
+    else:
+        with pd.option_context("display.width", 160, "display.max_columns", 20):
+            print(table[cols].to_string(index=False, float_format=lambda v: f"{v:.3g}"))
     for name, path in written.items():
         print(f"{name}: {path}", file=sys.stderr)
     return 0

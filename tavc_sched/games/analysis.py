@@ -14,6 +14,7 @@ from fractions import Fraction
 import numpy as np
 
 from tavc_sched._errors import SolverError, TooLargeError
+from tavc_sched._text import plural
 from tavc_sched.games.bimatrix import all_equilibria
 from tavc_sched.games.classify import MAX_GRAPH_PROFILES, classify
 from tavc_sched.games.congestion import congestion_structure
@@ -205,10 +206,58 @@ def _g(x) -> str:
     return "-" if x is None else f"{float(x):.7g}"
 
 
+def _probability(text: str, value: float) -> str:
+    """A probability for people: a fraction with a denominator up to 1000, else 4 digits.
+
+    Examples
+    --------
+    >>> _probability("1/2", 0.5), _probability("2/3", 2 / 3), _probability("1234/4321", 0.28558)
+    ('1/2', '2/3', '0.2856')
+    """
+    try:
+        exact = Fraction(text)
+    except (ValueError, ZeroDivisionError):
+        return f"{value:.4g}"
+    return str(exact) if exact.denominator <= 1000 else f"{float(exact):.4g}"
+
+
+def mixed_text(players: list[str], equilibrium: dict) -> str:
+    """One mixed equilibrium of :func:`analyse`'s ``mixed_equilibria`` for people.
+
+    Each player's strategy is named with the player: a pure one as ``m1 plays k2``, a
+    mixed one as ``m1 mixes k1 1/2, k2 1/2`` (the strategies it plays with a positive
+    probability, fractions when exact); an equilibrium every player plays purely says
+    so, then the players' expected payoffs.
+
+    Examples
+    --------
+    >>> e = {"strategies": [{"k1": "1/2", "k2": "1/2"}, {"k1": "0", "k2": "1"}],
+    ...      "probabilities_by_name": [{"k1": 0.5, "k2": 0.5}, {"k1": 0.0, "k2": 1.0}],
+    ...      "payoffs": [0.375, 0.75], "pure": False}
+    >>> mixed_text(["m1", "m2"], e)
+    'm1 mixes k1 1/2, k2 1/2; m2 plays k2 (pure)  payoffs m1 0.375, m2 0.75'
+    """
+    parts = []
+    for player, text, value in zip(players, equilibrium["strategies"],
+                                   equilibrium["probabilities_by_name"], strict=True):
+        support = [k for k, v in value.items() if v > 0]
+        if len(support) == 1:
+            parts.append(f"{player} plays {support[0]}"
+                         + ("" if equilibrium.get("pure") else " (pure)"))
+        else:
+            parts.append(f"{player} mixes "
+                         + ", ".join(f"{k} {_probability(text[k], value[k])}" for k in support))
+    head = "; ".join(parts) + (" (a pure equilibrium)" if equilibrium.get("pure") else "")
+    payoffs = ", ".join(f"{player} {_g(x)}"
+                        for player, x in zip(players, equilibrium["payoffs"], strict=True))
+    return f"{head}  payoffs {payoffs}"
+
+
 def format_report(r: dict) -> str:
     """Human-readable summary of :func:`analyse` output."""
     g = r["game"]
-    lines = [f"{g['name']}: {len(g['players'])} players, {g['profiles']} profiles, payoff {g['payoff']}"]
+    lines = [f"{g['name']}: {plural(len(g['players']), 'player')}, "
+             f"{plural(g['profiles'], 'profile')}, payoff {g['payoff']}"]
     if r["pure_equilibria"]:
         lines.append("pure equilibria" + (f" (epsilon {r['epsilon']})" if r["epsilon"] else "") + ":")
         for e in r["pure_equilibria"][:20]:
@@ -221,8 +270,7 @@ def format_report(r: dict) -> str:
     if r["mixed_equilibria"]:
         lines.append("mixed equilibria (extreme points):" + ("  [degenerate game]" if r.get("degenerate") else ""))
         for e in r["mixed_equilibria"]:
-            lines.append("  " + "; ".join(", ".join(f"{k}={v}" for k, v in s.items()) for s in e["strategies"])
-                         + f"  payoffs [{', '.join(_g(x) for x in e['payoffs'])}]")
+            lines.append("  " + mixed_text(g["players"], e))
         if r.get("has_continuum"):
             lines.append("  continua of equilibria exist (see nash_sets)")
     so = r["social_optimum"]

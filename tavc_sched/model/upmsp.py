@@ -29,6 +29,7 @@ Examples
 
 from __future__ import annotations
 
+import datetime
 import math
 import re
 from collections.abc import Sequence
@@ -234,11 +235,36 @@ def size_of(path: str | Path) -> tuple[int, int, int] | None:
     return None if match is None else (int(match[1]), int(match[2]), int(match[4]))
 
 
-def write_instance(path: str | Path, *, weights: Sequence[Any], times: Sequence[Sequence[Any]]) -> None:
+def write_instance(path: str | Path, *, weights: Sequence[Any], times: Sequence[Sequence[Any]],
+                   timestamp: datetime.datetime | None = None) -> None:
     """Write an instance workbook in the benchmark's layout (``times[i][j]`` = ``p_ij``).
 
     For tests and for sharing a problem with the benchmark's tools; values are written as
     given (a test may write a bad cell on purpose).
+
+    Parameters
+    ----------
+    path
+        The ``.xlsx`` file to write.
+    weights
+        ``w_j`` per job.
+    times
+        ``p_ij``: one row per machine, one value per job.
+    timestamp
+        When given, the workbook's created and modified properties and every entry of
+        its zip archive carry this time instead of now, so the bytes depend on the
+        values alone (with the same openpyxl and zlib): a file a repository ships can
+        be regenerated and compared (``models/benchmarks/make_upmsp_example.py``).
+
+    Examples
+    --------
+    >>> import datetime, os, tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> when = datetime.datetime(2000, 1, 1)
+    >>> for name in ("a.xlsx", "b.xlsx"):
+    ...     write_instance(os.path.join(d, name), weights=[1, 2], times=[[3, 4]], timestamp=when)
+    >>> open(os.path.join(d, "a.xlsx"), "rb").read() == open(os.path.join(d, "b.xlsx"), "rb").read()
+    True
     """
     openpyxl = _openpyxl()
     book = openpyxl.Workbook()
@@ -251,4 +277,49 @@ def write_instance(path: str | Path, *, weights: Sequence[Any], times: Sequence[
     pt.append(["Machine\\Job", *range(1, len(weights) + 1)])
     for i, row in enumerate(times, start=1):
         pt.append([i, *row])
-    book.save(path)
+    if timestamp is None:
+        book.save(path)
+    else:
+        _save_at(book, path, timestamp)
+
+
+def _save_at(book: Any, path: str | Path, when: datetime.datetime) -> None:
+    """Save ``book`` with every time stamp in it set to ``when`` (see :func:`write_instance`).
+
+    ``Workbook.save`` sets the modified property to now, ``ZipFile.writestr`` stamps each
+    entry with the current time and ``ZipFile.write`` (openpyxl's worksheets, from
+    temporary files) with the file's; this writes through openpyxl's ``ExcelWriter``
+    into a zip file that stamps ``when`` instead.
+    """
+    import zipfile
+
+    from openpyxl.writer.excel import ExcelWriter
+
+    from tavc_sched._io import write_with
+
+    stamp = (when.year, when.month, when.day, when.hour, when.minute, when.second)
+
+    class _Stamped(zipfile.ZipFile):
+        def writestr(self, zinfo_or_arcname: Any, data: Any, compress_type: Any = None,
+                     compresslevel: Any = None) -> None:
+            if not isinstance(zinfo_or_arcname, zipfile.ZipInfo):
+                info = zipfile.ZipInfo(zinfo_or_arcname, date_time=stamp)
+                info.compress_type = self.compression
+                info.external_attr = 0o600 << 16  # what ZipFile.writestr gives a name
+                zinfo_or_arcname = info
+            super().writestr(zinfo_or_arcname, data, compress_type, compresslevel)
+
+        def write(self, filename: Any, arcname: Any = None, compress_type: Any = None,
+                  compresslevel: Any = None) -> None:
+            # openpyxl writes each worksheet from a temporary file: its mtime is now.
+            with open(filename, "rb") as fh:
+                self.writestr(str(arcname or filename), fh.read(), compress_type,
+                              compresslevel)
+
+    book.properties.created = when
+    book.properties.modified = when
+
+    def write(tmp: Path) -> None:
+        ExcelWriter(book, _Stamped(tmp, "w", zipfile.ZIP_DEFLATED, allowZip64=True)).save()
+
+    write_with(path, write)

@@ -59,6 +59,30 @@ class Classification:
         """``α|β|γ`` (``||`` when β is empty)."""
         return f"{self.alpha}|{self.beta}|{self.gamma}"
 
+    def __str__(self) -> str:
+        """The class for people: notation and size, complexity, references, solver.
+
+        ``repr`` keeps the dataclass's field listing; ``print`` shows this.
+
+        Examples
+        --------
+        >>> c = Classification("R", "", "ΣwjCj", 3, 1, "NP-hard (R2||ΣwjCj is)", False,
+        ...                    ("Lenstra et al. 1977",), "milp")
+        >>> print(c)
+        R||ΣwjCj  (m = 3 machines, n = 1 job)
+        complexity: NP-hard (R2||ΣwjCj is)
+        references: Lenstra et al. 1977
+        exact solver ('auto' picks it): milp
+        """
+        from tavc_sched._text import plural
+
+        return "\n".join([
+            f"{self.notation}  (m = {plural(self.m, 'machine')}, n = {plural(self.n, 'job')})",
+            f"complexity: {self.complexity}",
+            f"references: {'; '.join(self.references) or 'none'}",
+            f"exact solver ('auto' picks it): {self.solver}",
+        ])
+
 
 def _environment(problem: Any) -> str:
     kind = problem.interaction.kind

@@ -76,6 +76,8 @@ __all__ = [
     "trial_seed",
     "canonical_json",
     "chain_experiments",
+    "SweepSize",
+    "estimate_size",
 ]
 
 
@@ -334,6 +336,104 @@ class SweepSpec:
     def with_trials(self, trials: int) -> SweepSpec:
         """The same sweep with another number of trials per point."""
         return replace(self, trials=int(trials))
+
+
+# --------------------------------------------------------------------------------------
+# Size, before the work
+
+
+@dataclass(frozen=True)
+class SweepSize:
+    """How much a sweep runs: ``points`` x ``trials`` per point x ``runs`` per trial.
+
+    ``runs`` is 1 for a scenario sweep and the number of simulations of one chain trial
+    (each learning run and its frozen twin) for an experiment sweep. :attr:`total` is
+    what ``tavc sweep --max-trials`` limits: every simulation counts once.
+
+    Examples
+    --------
+    >>> size = SweepSize(points=240, trials=20, runs=6)
+    >>> size.total, size.text()
+    (28800, '240 points x 20 trials x 6 runs = 28,800 trials')
+    >>> SweepSize(points=4, trials=3).text()
+    '4 points x 3 trials = 12 trials'
+    """
+
+    points: int
+    trials: int
+    runs: int = 1
+
+    @property
+    def total(self) -> int:
+        """Simulations of the whole sweep: points x trials x runs."""
+        return self.points * self.trials * self.runs
+
+    def text(self) -> str:
+        """The size for people: its factors and their product."""
+        from tavc_sched._text import plural
+
+        parts = [plural(self.points, "point", thousands=True),
+                 plural(self.trials, "trial", thousands=True)]
+        if self.runs != 1:
+            parts.append(plural(self.runs, "run"))
+        return " x ".join(parts) + f" = {plural(self.total, 'trial', thousands=True)}"
+
+
+def _count(value: Any, default: int = 1) -> int:
+    """A positive whole count from a file's value, else ``default`` (validation, later,
+    reports what is wrong with the value)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        return default
+    return value
+
+
+def estimate_size(path: str | Path, *, trials: int | None = None) -> SweepSize:
+    """The size of the sweep file at ``path`` from its axes, without building a point.
+
+    Reading and validating a sweep (:func:`load_sweep`) builds every point's scenario:
+    about 0.6 ms and 12 kB a point, a minute and a gigabyte for 100,000 points. This
+    reads only the lengths of the ``[grid]`` axes (their product is the number of
+    points), ``[sample] n``, ``[sweep] trials`` (or ``trials``, ``--trials``'s override)
+    and, for an experiment sweep, the runs of its chain, so a command can say how big
+    the work is, or refuse it, before doing it. Malformed values count as one (the
+    validation that follows names them); an unreadable file raises its
+    :class:`~tavc_sched._errors.ModelError` here.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> _ = open(os.path.join(d, "big.toml"), "w").write('''
+    ... [sweep]
+    ... base = "missing.toml"
+    ... trials = 2
+    ... [grid]
+    ... "learner.epsilon" = [0.0, 0.1, 0.2, 0.3]
+    ... "learner.gamma" = [0.5, 0.8, 0.9, 0.95, 0.99]
+    ... ''')
+    >>> estimate_size(os.path.join(d, "big.toml"))
+    SweepSize(points=20, trials=2, runs=1)
+    >>> estimate_size(os.path.join(d, "big.toml"), trials=10).total
+    200
+    """
+    data = read_toml(Path(path))
+    head = data.get("sweep", {}) if isinstance(data.get("sweep", {}), Mapping) else {}
+    if "sample" in data and isinstance(data["sample"], Mapping):
+        points = _count(data["sample"].get("n"))
+    else:
+        grid = data.get("grid", {})
+        points = 1
+        if isinstance(grid, Mapping):
+            for values in grid.values():
+                points *= len(values) if isinstance(values, list) and values else 1
+    per_point = trials if trials is not None else _count(head.get("trials", 1))
+    runs = 1
+    experiment = head.get("experiment")
+    if isinstance(experiment, str):
+        # An experiment sweep's trial runs each learning run of the chain and its frozen
+        # twin (chains.chain_runs).
+        runs = 2 * len(chain_experiments().get(experiment, ())) or 1
+    return SweepSize(points=points, trials=per_point, runs=runs)
 
 
 # --------------------------------------------------------------------------------------

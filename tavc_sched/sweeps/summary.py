@@ -26,6 +26,7 @@ from scipy import stats
 
 from tavc_sched._errors import ModelError
 from tavc_sched._io import save_figure, write_with
+from tavc_sched._text import plural
 from tavc_sched.sweeps.store import ResultStore, load_manifest
 
 __all__ = ["random_share", "t_interval", "point_table", "state_table", "plot_heatmaps",
@@ -427,8 +428,8 @@ def write_summary(root: str | os.PathLike[str], out: str | os.PathLike[str] | No
         n = int(table["n_trials"].min())
         plot = plot_scatter if _scattered(table, x, y) else plot_heatmaps
         fig = plot(table, x, y, share=share,
-                            title=f"{manifest.get('name', '')}: {len(table)} points, "
-                                  f">= {n} trials each")
+                            title=f"{manifest.get('name', '')}: {plural(len(table), 'point')}, "
+                                  f">= {plural(n, 'trial')} each")
         written["heatmaps"] = out_dir / "heatmaps.png"
         save_figure(fig, written["heatmaps"], dpi=110)
         plt.close(fig)
@@ -460,8 +461,8 @@ def _write_chain_summary(manifest: Mapping[str, Any], results: pd.DataFrame,
         import matplotlib.pyplot as plt
 
         fig = chain_heatmaps(table, x, y, facets,
-                             title=f"{manifest.get('name', '')}: {len(table)} points, "
-                                   f">= {int(table['n_trials'].min())} trials each "
+                             title=f"{manifest.get('name', '')}: {plural(len(table), 'point')}, "
+                                   f">= {plural(int(table['n_trials'].min()), 'trial')} each "
                                    "\n(*: learning effect; boxed: the predicted state beats its runner-up; both paired, "
                                    "Benjamini-Hochberg over the points, 10 %)")
         written["heatmaps"] = out_dir / "heatmaps.png"

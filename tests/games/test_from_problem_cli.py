@@ -130,4 +130,4 @@ def test_cli_nash_epsilon_and_text(capsys):
     assert d["price_of_anarchy"] == pytest.approx(4 / 3)
     assert main(["nash", str(model_path("paper/table6.toml")), "--payoff", "cost"]) == 0
     out = capsys.readouterr().out
-    assert "no pure equilibrium" in out and "k1=1/2" in out
+    assert "no pure equilibrium" in out and "m1 mixes k1 1/2, k2 1/2" in out

@@ -154,4 +154,6 @@ def test_local_0_names_the_local_option(capsys):
     err = capsys.readouterr().err
     assert ("argument --local: expected a positive integer number of worker processes "
             "(leave --local out for one per core), got '0'") in err
-    assert "--jobs" not in err
+    # --local is the alias of --jobs (the usage line shows --jobs): the error speaks of
+    # the option that was typed.
+    assert "--jobs" not in err.strip().splitlines()[-1]

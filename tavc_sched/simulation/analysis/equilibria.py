@@ -58,6 +58,7 @@ import numpy as np
 
 from tavc_sched._errors import ModelError, TooLargeError
 from tavc_sched._rng import RngLike
+from tavc_sched._text import plural
 from tavc_sched.games.game import Game
 from tavc_sched.simulation.backends import get_backend
 from tavc_sched.simulation.batch.runner import trial_seeds
@@ -225,8 +226,9 @@ def allocation_states(scenario: Scenario, *, max_states: int = MAX_STATES) -> li
     n = count_states(scenario)
     if n > max_states:
         raise TooLargeError(
-            f"{scenario.file or scenario.name}: {len(scenario.robots)} robots in "
-            f"{len(robot_classes(scenario))} classes on {len(scenario.circuits)} circuits have "
+            f"{scenario.file or scenario.name}: {plural(len(scenario.robots), 'robot')} in "
+            f"{plural(len(robot_classes(scenario)), 'class')} on "
+            f"{plural(len(scenario.circuits), 'circuit')} have "
             f"{n:,} allocation states, each simulated separately; at most {max_states:,}")
     k = len(scenario.circuits)
     per_class = [list(_compositions(len(c.robots), k)) for c in robot_classes(scenario)]
@@ -770,7 +772,8 @@ def _table(r: ScenarioEquilibria) -> str:
     else:
         fmt = "per class, robots per circuit"
     eq = set(r.equilibria)
-    lines = [f"{r.scenario} ({r.backend} backend, {r.trials} trials x {r.hours:g} h per state, "
+    lines = [f"{r.scenario} ({r.backend} backend, {plural(r.trials, 'trial')} x {r.hours:g} h "
+             "per state, "
              f"warm-up {r.warmup_hours:g} h)",
              f"robots: {classes}; circuits: {circuits}",
              f"payoff E[w/t], value/s per traversal; ± = half-width of the {level} CI over trials",
@@ -794,8 +797,9 @@ def _table(r: ScenarioEquilibria) -> str:
     lines += _mva_lines(r)
     g = _game_dict(r.game)
     if g is not None:
-        lines += ["", f"robot game (players = robots, payoffs E[w/t]): {g['players']} players, "
-                      f"{g['profiles']} profiles, {g['pure_equilibria']} pure equilibria;",
+        lines += ["", f"robot game (players = robots, payoffs E[w/t]): "
+                      f"{plural(g['players'], 'player')}, {plural(g['profiles'], 'profile')}, "
+                      f"{plural(g['pure_equilibria'], 'pure equilibrium', 'pure equilibria')};",
                   f"  exact potential: {'yes' if g['exact_potential'] else 'no'}; finite "
                   f"improvement property: {'yes' if g['finite_improvement_property'] else 'no'}"]
     return "\n".join(_wrapped(lines))

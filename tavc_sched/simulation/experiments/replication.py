@@ -467,7 +467,7 @@ def replicate(
     >>> r.k, list(r.summary.columns)[:4]
     (2, ['experiment', 'claim', 'horizon_h', 'k'])
     """
-    from tavc_sched.simulation.experiments.curves import _check_horizons, learning_curve
+    from tavc_sched.simulation.experiments.curves import _check_horizons
     from tavc_sched.simulation.experiments.running import _parameter_set
     from tavc_sched.simulation.experiments.spec import experiment_spec
 
@@ -475,13 +475,7 @@ def replicate(
     specs = [experiment_spec(n) for n in (name if many else [name])]
     if not specs:
         raise ModelError("expected at least one experiment", key="experiment")
-    if isinstance(seed_sets, int | np.integer) and not isinstance(seed_sets, bool):
-        sets, set_root = replication_seeds(int(seed_sets), root), int(root)
-    else:
-        sets, set_root = [int(s) for s in seed_sets], None
-        if not sets or len(set(sets)) != len(sets) or min(sets) < 0:
-            raise ModelError(f"expected distinct non-negative seed sets, got {seed_sets!r}",
-                             key="seed_sets")
+    sets, set_root = _seed_sets(seed_sets, root)
     sdir = None if scenario_dir is None else Path(scenario_dir)
     if horizons is None:
         hs_of = {s.name: [_default_horizon(s, parameters, sdir)] for s in specs}
@@ -507,24 +501,17 @@ def replicate(
                 _say(progress, f"replication: seed set {i}/{len(sets)} ({seed}) already done")
                 continue
             _say(progress, f"replication: seed set {i}/{len(sets)} ({seed})")
-            cache: dict[tuple, list[Any]] = {}  # one set's runs; the next set shares none
-            these: list[dict[str, Any]] = []
-            for spec in specs:
-                curve = learning_curve(
-                    spec, horizons=hs_of[spec.name], parameters=parameters, seed=seed,
-                    trials=n_trials[spec.name], backend=backend, jobs=jobs,
-                    out=None if base is None else base / "trials" / f"seed-{seed}" / spec.name,
-                    progress=progress, cache=cache, executor=executor, scenario_dir=sdir)
-                these.extend(_set_rows(curve, seed))
-                del curve
+            trials_at = None if base is None else base / "trials" / f"seed-{seed}"
+            these = _one_set(specs, seed, trials_at, hs_of=hs_of, n_trials=n_trials,
+                             parameters=parameters, backend=backend, jobs=jobs,
+                             progress=progress, executor=executor, scenario_dir=sdir)
             if path is not None:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 write_text(path, json.dumps({**header, "seed_set": seed, "rows": these},
                                             indent=1))
                 if not keep_trials:  # the verdicts are stored: the logs are not needed
-                    shutil.rmtree(base / "trials" / f"seed-{seed}", ignore_errors=True)
+                    shutil.rmtree(trials_at, ignore_errors=True)
             rows.extend(these)
-            del cache
     finally:
         if client is not None:
             client.close()
@@ -534,6 +521,37 @@ def replicate(
         experiments=tuple(s.name for s in specs), horizons=tuple(all_h), parameters=set_name,
         trials=n_trials, backend=backend, root=set_root, seed_sets=sets, table=table,
         summary=summarise(table), resumed=resumed)
+
+
+def _seed_sets(seed_sets: int | Sequence[int], root: int) -> tuple[list[int], int | None]:
+    """The seed sets :func:`replicate` runs, and their root (None when given one by one)."""
+    if isinstance(seed_sets, int | np.integer) and not isinstance(seed_sets, bool):
+        return replication_seeds(int(seed_sets), root), int(root)
+    sets = [int(s) for s in seed_sets]
+    if not sets or len(set(sets)) != len(sets) or min(sets) < 0:
+        raise ModelError(f"expected distinct non-negative seed sets, got {seed_sets!r}",
+                         key="seed_sets")
+    return sets, None
+
+
+def _one_set(specs: Sequence[Any], seed: int, trials_at: Path | None, **options: Any
+             ) -> list[dict[str, Any]]:
+    """The verdict rows of every experiment of ``specs`` on seed set ``seed``: each one's
+    learning curve at its horizons, the experiments of the set sharing their runs."""
+    from tavc_sched.simulation.experiments.curves import learning_curve
+
+    cache: dict[tuple, list[Any]] = {}  # one set's runs; the next set shares none
+    these: list[dict[str, Any]] = []
+    for spec in specs:
+        curve = learning_curve(
+            spec, horizons=options["hs_of"][spec.name], parameters=options["parameters"],
+            seed=seed, trials=options["n_trials"][spec.name], backend=options["backend"],
+            jobs=options["jobs"], out=None if trials_at is None else trials_at / spec.name,
+            progress=options["progress"], cache=cache, executor=options["executor"],
+            scenario_dir=options["scenario_dir"])
+        these.extend(_set_rows(curve, seed))
+        del curve
+    return these
 
 
 def _read_set(path: Path | None, header: Mapping[str, Any]) -> list[dict[str, Any]] | None:
