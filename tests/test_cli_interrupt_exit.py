@@ -147,3 +147,29 @@ def test_ctrl_c_at_any_moment_of_an_experiment_ends_with_130_while_it_runs(tmp_p
                              f"{tmp_path / f'run{i}'}, run the same command again to resume")
         assert sum("interrupted" in line for line in lines) == 1, err
     assert sum(alive for _, alive, _ in outcomes) >= 15, outcomes
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_ctrl_c_the_garbage_collector_swallowed_is_raised_at_the_next_safe_point():
+    # A soak found a run that printed "Exception ignored in: <function
+    # WeakKeyDictionary...remove>" with the KeyboardInterrupt, then ran to its end and
+    # exited 0: the handler had raised inside a weakref callback, where Python drops
+    # exceptions, and ignored every later Ctrl-C. Here a __del__ stands for the callback.
+    from tavc_sched.simulation.batch import _interrupt
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _interrupt.install_handler()
+
+        class Drop:
+            def __del__(self):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)  # the handler runs here, inside __del__
+
+        Drop()
+        assert _interrupt.swallowed()
+        with _interrupt.sigint_deferred() as stop, pytest.raises(KeyboardInterrupt):
+            stop.check()
+        assert not _interrupt.swallowed()
+    finally:
+        signal.signal(signal.SIGINT, previous)

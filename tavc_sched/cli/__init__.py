@@ -335,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
     global _ENDED
     command, args = "?", None
     from tavc_sched import _outlock
-    from tavc_sched.simulation.batch._interrupt import install_handler, stop_handling
+    from tavc_sched.simulation.batch._interrupt import install_handler, stop_handling, swallowed
 
     held_before = _outlock.held()
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -359,6 +359,12 @@ def main(argv: list[str] | None = None) -> int:
         command = args.command
         status = _run(args)
         _ENDED = (command, args)
+        if swallowed() and status != 130:
+            # The Ctrl-C's KeyboardInterrupt was dropped where it could not propagate
+            # (the garbage collector's callbacks) and no safe point came after it.
+            stop_handling()
+            _say(command, _interrupted(args))
+            return 130
         return status
     except KeyboardInterrupt:
         stop_handling()

@@ -151,7 +151,7 @@ def _store_kept(args: argparse.Namespace) -> str:
 
 @interruptible(_store_kept)
 def _sweep(args: argparse.Namespace) -> int:
-    from tavc_sched.simulation.batch._interrupt import sigint_ignored
+    from tavc_sched.simulation.batch._interrupt import sigint_deferred
     from tavc_sched.sweeps.run import default_out, local_client, run_sweep
     from tavc_sched.sweeps.spec import load_sweep
 
@@ -161,6 +161,7 @@ def _sweep(args: argparse.Namespace) -> int:
         spec = spec.with_trials(args.trials)
     out = args.store = args.out or default_out(spec)
     client = None
+    finished = False
     try:
         if args.scheduler:
             client = _connect(args.scheduler)
@@ -168,13 +169,18 @@ def _sweep(args: argparse.Namespace) -> int:
             # Its workers never take a Ctrl-C; this process does (local_client).
             client = local_client(args.jobs)
         run = run_sweep(spec, out, client=client, progress=not args.quiet)
+        finished = True
     finally:
         if client is not None:
-            with sigint_ignored():  # a second Ctrl-C must not leave the cluster running
+            # A Ctrl-C during the close must not leave the cluster running, nor be lost:
+            # it is held back until the cluster is closed, then ends the command (130).
+            with sigint_deferred() as stop:
                 cluster = getattr(client, "cluster", None) if not args.scheduler else None
                 client.close()
                 if cluster is not None:
                     cluster.close()
+            if finished:
+                stop.check()
     rate = (f", {run.throughput:.2f} trials/s on {_args.plural(run.workers, 'worker')}"
             if run.ran else "")
     print(f"{spec.name}: {_args.plural(run.ran, 'trial')} run, {run.skipped} already done, "

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from tavc_sched._errors import ModelError
-from tavc_sched.simulation.batch._interrupt import sigint_blocked, sigint_ignored
+from tavc_sched.simulation.batch._interrupt import sigint_blocked, sigint_deferred, sigint_ignored
 from tavc_sched.simulation.batch.runner import Progress
 from tavc_sched.sweeps.outcomes import Prediction, predict, trial_outcomes
 from tavc_sched.sweeps.spec import (
@@ -309,12 +309,14 @@ def run_sweep(
     bar = (Progress(spec.n_trials, done=skipped, label=spec.name, stream=stream)
            if progress is not False and tasks else None)
     written = [0]   # trials written in this run, counted as they land (also on interrupt)
+    finished = False
     try:
         if tasks:
             workers = len(client.scheduler_info().get("workers", {}))
             address = str(client.scheduler.address)
             _drive(client, tasks, store, bar, written, retries=retries,
                    limit=max_in_flight or 8 * max(1, _threads(client)), on_trial=on_trial)
+        finished = True
     finally:
         ran = written[0]
         if bar is not None:
@@ -327,11 +329,15 @@ def run_sweep(
             "scheduler": address, "complete": ran + skipped == spec.n_trials,
         })
         if own is not None:
-            with sigint_ignored():  # a second Ctrl-C must not leave the cluster running
+            # A Ctrl-C during the close must not leave the cluster running, nor be lost:
+            # held back until the cluster is closed, then raised (after a finished run).
+            with sigint_deferred() as stop:
                 cluster = getattr(own, "cluster", None)
                 own.close()
                 if cluster is not None and scheduler is None:
                     cluster.close()
+            if finished:
+                stop.check()
     return run
 
 

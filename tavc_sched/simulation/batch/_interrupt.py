@@ -179,8 +179,12 @@ class _Deferred:
         self.caught = False
 
     def check(self) -> None:
-        """Raise ``KeyboardInterrupt`` here if a Ctrl-C came since the block began."""
+        """Raise ``KeyboardInterrupt`` here if a Ctrl-C came since the block began, or
+        if the command's first Ctrl-C was swallowed (see :func:`_first_interrupt`)."""
         if self.caught:
+            raise KeyboardInterrupt
+        if _SWALLOWED:
+            _SWALLOWED.clear()
             raise KeyboardInterrupt
 
 
@@ -284,10 +288,26 @@ def stop_pool(pool: ProcessPoolExecutor, timeout: float = 5.0) -> None:
         manager.join(timeout)
 
 
+#: Set when the command's first Ctrl-C raised its ``KeyboardInterrupt``, until the command
+#: takes it (:func:`stop_handling`). Python drops an exception raised where it cannot propagate
+#: (a weakref callback or ``__del__`` run by the garbage collector: "Exception ignored
+#: in ..."), and the later Ctrl-Cs are ignored: the command then ran to its end and
+#: exited 0 (seen in a soak of group interrupts). The next safe point of a long wait
+#: (:meth:`_Deferred.check`) raises it again.
+_SWALLOWED: list[bool] = []
+
+
 def _first_interrupt(signum: int, frame: Any) -> None:
     # Ignore the next ones before raising: nothing can interrupt the clean-up.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _SWALLOWED[:] = [True]
     raise KeyboardInterrupt
+
+
+def swallowed() -> bool:
+    """Whether a Ctrl-C raised its ``KeyboardInterrupt`` and nothing took it (dropped
+    where it could not propagate): the command must still end as interrupted."""
+    return bool(_SWALLOWED)
 
 
 def install_handler() -> None:
@@ -304,12 +324,14 @@ def install_handler() -> None:
     True
     >>> _ = signal.signal(signal.SIGINT, previous)
     """
+    _SWALLOWED.clear()  # a new command (main() called again in one process)
     if _main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _first_interrupt)
 
 
 def stop_handling() -> None:
     """Ignore SIGINT from now on (the command is stopping; called when it was interrupted)."""
+    _SWALLOWED.clear()  # the interrupt was taken
     if _main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
