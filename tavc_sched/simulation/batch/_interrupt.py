@@ -304,6 +304,15 @@ def _first_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
+def _quiet_unraisable(unraisable: Any) -> None:
+    """``sys.unraisablehook`` of a command: a dropped ``KeyboardInterrupt`` is the
+    Ctrl-C :data:`_SWALLOWED` keeps (no "Exception ignored" traceback for it); any other
+    dropped exception is reported as Python reports it."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def swallowed() -> bool:
     """Whether a Ctrl-C raised its ``KeyboardInterrupt`` and nothing took it (dropped
     where it could not propagate): the command must still end as interrupted."""
@@ -327,6 +336,8 @@ def install_handler() -> None:
     _SWALLOWED.clear()  # a new command (main() called again in one process)
     if _main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _first_interrupt)
+        if sys.unraisablehook is sys.__unraisablehook__:
+            sys.unraisablehook = _quiet_unraisable
 
 
 def stop_handling() -> None:
