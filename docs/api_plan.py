@@ -8,11 +8,15 @@ that the built site has every name); it imports the toolkit, nothing of MkDocs.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import pkgutil
 import sys
 import warnings
 
-PACKAGES = ("model", "scheduling", "games", "simulation", "sweeps")
+#: The documented packages; ``envs`` needs the ``rl`` extra (PettingZoo), which the
+#: documentation build installs (.ci/run), and is left out where it is missing.
+PACKAGES = ("model", "scheduling", "games", "simulation", "sweeps") + (
+    ("envs",) if importlib.util.find_spec("pettingzoo") is not None else ())
 
 
 def public_modules(package: str) -> list[str]:

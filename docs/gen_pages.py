@@ -42,6 +42,7 @@ GUIDES = (
     ("The paper's experiments", "experiments.md"),
     ("The spatial backend", "spatial.md"),
     ("Parameter sweeps", "sweeps.md"),
+    ("Learning environments (PettingZoo)", "envs.md"),
     ("Architecture", "architecture.md"),
 )
 #: Help text is wrapped at this width whatever the terminal (a stable page).

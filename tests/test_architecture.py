@@ -171,6 +171,8 @@ LAYERS = {
     "games": {"model"},
     "simulation": {"model", "games"},
     "sweeps": {"model", "games", "simulation"},
+    # The PettingZoo and Gymnasium environments drive the simulation's trial core.
+    "envs": {"model", "games", "simulation"},
     "cli": {"model", "scheduling", "games", "simulation", "sweeps"},
 }
 

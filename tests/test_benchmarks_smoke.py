@@ -34,7 +34,7 @@ BENCH = REPO / "benchmarks"
 SCRIPTS = sorted(BENCH.glob("*.py"))
 #: Optional extras a script may need: top-level module -> how to install it.
 OPTIONAL = {"ortools": ".[bench]", "simpy": ".[bench]", "pygambit": ".[gambit]",
-            "openpyxl": ".[benchmarks]"}
+            "openpyxl": ".[benchmarks]", "pettingzoo": ".[rl]", "gymnasium": ".[rl]"}
 UPMSP = REPO.parent / "shared" / "benchmarks" / "upmsp-twct"
 TIMEOUT_S = 240  # a cold numba cache compiles the kernels first
 _MISSING = re.compile(r"^ModuleNotFoundError: No module named '([\w.]+)'", re.M)

@@ -80,7 +80,7 @@ def episode_seed(base: RngLike, episode: int) -> RngLike:
     >>> episode_seed(7, 0), episode_seed(7, 2).spawn_key
     (7, (2,))
     """
-    if episode == 0:
+    if episode == 0 or base is None:  # None: fresh entropy for every episode
         return base
     if isinstance(base, np.random.SeedSequence):
         return np.random.SeedSequence(base.entropy, spawn_key=(*base.spawn_key, episode))
@@ -191,6 +191,10 @@ class TavcAECEnv(AECEnv):
     def agent(self, robot: int) -> str:
         """The agent name of robot id ``robot``."""
         return self._names[robot]
+
+    def learner_state(self, agent: str) -> int:
+        """``agent``'s learner state: its last traversal's circuit, ``-1`` before the first."""
+        return self._state[self._ids[agent]]
 
     @property
     def learner(self) -> Any:
