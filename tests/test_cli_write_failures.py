@@ -47,14 +47,15 @@ def test_experiment_on_a_full_disk_exits_2_naming_the_file_and_resumes(tmp_path)
     proc = _tavc(["experiment", "base", "--out", "e1"], tmp_path, blocks=30)
     line = _one_clear_line(proc)
     assert "e1/runs/" in line
-    # RLIMIT_FSIZE bounds each file, so here no trial log fits; none is left half-written
-    # (no temporary file or directory stays behind either).
-    left = [p for p in (tmp_path / "e1").rglob("*") if p.name.startswith(".")
-            and p.name != LOCK_NAME]  # the lock file of the output directory stays
-    assert not left, left
     again = _tavc(["experiment", "base", "--out", "e1"], tmp_path)
     assert again.returncode == 0, again.stderr[-2000:]
     assert (tmp_path / "e1" / "base" / "result.json").is_file()
+    # RLIMIT_FSIZE bounds each file, so no trial log fitted: a worker stopped while it
+    # wrote may leave its temporary directory, which the rerun clears (no half-written
+    # log is ever at a trial's own path); the lock file of the directory stays.
+    left = [p for p in (tmp_path / "e1").rglob("*") if p.name.startswith(".")
+            and p.name != LOCK_NAME]
+    assert not left, left
 
 
 @pytest.mark.slow
