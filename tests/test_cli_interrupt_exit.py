@@ -173,3 +173,23 @@ def test_a_ctrl_c_the_garbage_collector_swallowed_is_raised_at_the_next_safe_poi
         assert not _interrupt.swallowed()
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_an_error_after_a_ctrl_c_is_the_interrupt_not_a_bug(monkeypatch, capsys):
+    # The soak's one bad run of 200: a Ctrl-C 0.08 s into `tavc experiment` broke an
+    # import half-way, and the next import of that module raised ImportError, reported
+    # as "internal error: ImportError ... this is a bug in tavc" (exit 3).
+    import tavc_sched.cli as cli
+    from tavc_sched.simulation.batch import _interrupt
+
+    def broken(args):
+        _interrupt._RECEIVED[:] = [True]   # the Ctrl-C came, its interrupt went astray
+        raise ImportError
+
+    monkeypatch.setattr(cli, "_run", broken)
+    assert cli.main(["validate", "x.toml"]) == 130
+    err = capsys.readouterr().err
+    assert "internal error" not in err and "interrupted" in err
+    monkeypatch.setattr(cli, "_run", lambda args: (_ for _ in ()).throw(ImportError("x")))
+    assert cli.main(["validate", "x.toml"]) == 3   # without a Ctrl-C it is a bug
+    capsys.readouterr()

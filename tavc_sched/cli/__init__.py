@@ -335,7 +335,12 @@ def main(argv: list[str] | None = None) -> int:
     global _ENDED
     command, args = "?", None
     from tavc_sched import _outlock
-    from tavc_sched.simulation.batch._interrupt import install_handler, stop_handling, swallowed
+    from tavc_sched.simulation.batch._interrupt import (
+        install_handler,
+        received,
+        stop_handling,
+        swallowed,
+    )
 
     held_before = _outlock.held()
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -374,6 +379,12 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as exc:  # a bug: one line and a way to report it, not a traceback
+        if _CAUGHT or received():
+            # A Ctrl-C broke an import half-way (a partly initialised module then fails
+            # to import): the error is the interrupt's doing, not a bug.
+            stop_handling()
+            _say(command, _interrupted(args))
+            return 130
         if os.environ.get("TAVC_DEBUG") == "1":
             import traceback
 

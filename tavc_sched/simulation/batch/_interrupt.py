@@ -295,12 +295,16 @@ def stop_pool(pool: ProcessPoolExecutor, timeout: float = 5.0) -> None:
 #: exited 0 (seen in a soak of group interrupts). The next safe point of a long wait
 #: (:meth:`_Deferred.check`) raises it again.
 _SWALLOWED: list[bool] = []
+#: Set when the command's first Ctrl-C came (cleared when a command starts): an error
+#: raised after it, by an import it broke half-way, is the interrupt's, not a bug.
+_RECEIVED: list[bool] = []
 
 
 def _first_interrupt(signum: int, frame: Any) -> None:
     # Ignore the next ones before raising: nothing can interrupt the clean-up.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _SWALLOWED[:] = [True]
+    _RECEIVED[:] = [True]
     raise KeyboardInterrupt
 
 
@@ -311,6 +315,11 @@ def _quiet_unraisable(unraisable: Any) -> None:
     if isinstance(unraisable.exc_value, KeyboardInterrupt):
         return
     sys.__unraisablehook__(unraisable)
+
+
+def received() -> bool:
+    """Whether the command took a Ctrl-C (whatever became of its ``KeyboardInterrupt``)."""
+    return bool(_RECEIVED)
 
 
 def swallowed() -> bool:
@@ -334,6 +343,7 @@ def install_handler() -> None:
     >>> _ = signal.signal(signal.SIGINT, previous)
     """
     _SWALLOWED.clear()  # a new command (main() called again in one process)
+    _RECEIVED.clear()
     if _main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _first_interrupt)
         if sys.unraisablehook is sys.__unraisablehook__:
