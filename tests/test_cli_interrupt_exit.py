@@ -193,3 +193,29 @@ def test_an_error_after_a_ctrl_c_is_the_interrupt_not_a_bug(monkeypatch, capsys)
     monkeypatch.setattr(cli, "_run", lambda args: (_ for _ in ()).throw(ImportError("x")))
     assert cli.main(["validate", "x.toml"]) == 3   # without a Ctrl-C it is a bug
     capsys.readouterr()
+
+
+def test_a_finaliser_failing_after_a_ctrl_c_prints_no_traceback(capsys):
+    # The soak's one bad run in the second 200: after the interrupted line, llvmlite's
+    # ObjectRef.__del__ of an object the Ctrl-C left half-built printed "Exception
+    # ignored ... AttributeError: ... no attribute '_as_parameter_'".
+    import sys
+
+    from tavc_sched.simulation.batch import _interrupt
+
+    class HalfBuilt:
+        def __del__(self):
+            raise AttributeError("no attribute '_as_parameter_'")
+
+    previous = sys.unraisablehook
+    sys.unraisablehook = _interrupt._quiet_unraisable
+    try:
+        _interrupt._RECEIVED[:] = [True]
+        HalfBuilt()
+        assert "_as_parameter_" not in capsys.readouterr().err
+        _interrupt._RECEIVED.clear()
+        HalfBuilt()   # before any Ctrl-C: reported as Python reports it
+        assert "_as_parameter_" in capsys.readouterr().err
+    finally:
+        sys.unraisablehook = previous
+        _interrupt._RECEIVED.clear()

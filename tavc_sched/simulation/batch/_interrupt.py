@@ -310,9 +310,12 @@ def _first_interrupt(signum: int, frame: Any) -> None:
 
 def _quiet_unraisable(unraisable: Any) -> None:
     """``sys.unraisablehook`` of a command: a dropped ``KeyboardInterrupt`` is the
-    Ctrl-C :data:`_SWALLOWED` keeps (no "Exception ignored" traceback for it); any other
-    dropped exception is reported as Python reports it."""
-    if isinstance(unraisable.exc_value, KeyboardInterrupt):
+    Ctrl-C :data:`_SWALLOWED` keeps (no "Exception ignored" traceback for it), and so is
+    what a finaliser raises once a Ctrl-C came: an object the interrupt left half-built
+    fails in its ``__del__`` (llvmlite's ``ObjectRef``: "no attribute '_as_parameter_'",
+    found by the soak). Before any Ctrl-C, a dropped exception is reported as Python
+    reports it."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt) or _RECEIVED:
         return
     sys.__unraisablehook__(unraisable)
 
