@@ -71,7 +71,8 @@ def test_ctrl_c_prints_one_line_exits_130_and_the_rerun_resumes(tmp_path, moment
                   "--trials", "2")
     out, err = rerun.communicate(timeout=120)
     assert rerun.returncode == 0, err
-    assert re.search(rf"\b{4 - done_small} trials run, {done_small} already done, 4 in all", err), err
+    ran = 4 - done_small
+    assert re.search(rf"\b{ran} trials? run, {done_small} already done, 4 in all", err), err
     after = _trials(store)
     assert all(after[p] == data for p, data in before.items())
 

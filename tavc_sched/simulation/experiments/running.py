@@ -565,7 +565,7 @@ def run_experiment(
     --------
     >>> r = run_experiment("base", trials=2, hours=0.2, jobs=1, progress=False)
     >>> r.summary.columns.tolist()
-    ['run', 'state', 'mean', 'sd', 'n_trials']
+    ['run', 'state', 'mean', 'sd', 'n_trials', 'median', 'modal_trials', 'majority_trials']
     """
     spec = experiment_spec(name)
     n_trials = spec.trials if trials is None else int(trials)

@@ -123,14 +123,15 @@ KILL_SCRIPT = textwrap.dedent("""
 
 
 def test_interrupted_run_resumes_without_losing_finished_trials(tmp_path, scenario):
-    # Ten-hour trials take a noticeable time each, so the kill lands mid-run.
+    # 200-h trials (about 0.1 s each with a warm kernel, 20 times that of the old 10 h,
+    # which all finished between two polls in a fresh CI clone), so the kill lands mid-run.
     mapping = json.loads(json.dumps(MAPPING))
-    mapping["scenario"]["hours"] = 10.0
+    mapping["scenario"]["hours"] = 200.0
     sc = Scenario.from_mapping(mapping)
     out = tmp_path / "killed"
     script = tmp_path / "run.py"
     script.write_text(KILL_SCRIPT)
-    trials = 6  # about 0.3 s each: the poll (every 20 ms) sees the 2nd finish early
+    trials = 12  # the poll (every 20 ms) sees the 2nd finish long before the 12th
     proc = subprocess.Popen([sys.executable, str(script), json.dumps(mapping), str(out),
                              str(trials)], start_new_session=True, env=checkout_env(),
                             preexec_fn=default_sigint)
