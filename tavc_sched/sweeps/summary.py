@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from tavc_sched._errors import ModelError
 from tavc_sched._io import save_figure, write_with
 from tavc_sched._text import plural
+from tavc_sched.simulation.analysis.stats import t_interval as stats_t_interval
 from tavc_sched.sweeps.store import ResultStore, load_manifest
 
 __all__ = ["random_share", "t_interval", "point_table", "state_table", "plot_heatmaps",
@@ -40,28 +40,15 @@ _NUMERIC = ("optimal_share_pct", "equilibrium_share_pct", "robots_first", "value
 
 
 def t_interval(values: Sequence[float], level: float = 0.9) -> tuple[float, float, float, int]:
-    """Mean, lower and upper bound of the two-sided Student-t interval, and n.
-
-    NaNs are dropped; with fewer than two values the bounds are NaN.
+    """Mean, lower and upper bound of the two-sided Student-t interval, and n
+    (:func:`tavc_sched.simulation.analysis.stats.t_interval`, where it is defined).
 
     Examples
     --------
-    >>> m, lo, hi, n = t_interval([1.0, 2.0, 3.0], level=0.9)
-    >>> m, n, round(hi - m, 4)         # t(0.95, 2) = 2.919986 times 1 / sqrt(3)
-    (2.0, 3, 1.6859)
+    >>> t_interval([1.0, 2.0, 3.0], level=0.9)[3]
+    3
     """
-    if not 0 < level < 1:
-        raise ModelError(f"expected a confidence level in (0, 1), got {level!r}", key="level")
-    x = np.asarray(values, dtype=float)
-    x = x[np.isfinite(x)]
-    n = int(x.size)
-    if n == 0:
-        return math.nan, math.nan, math.nan, 0
-    mean = float(x.mean())
-    if n < 2:
-        return mean, math.nan, math.nan, n
-    half = float(stats.t.ppf((1 + level) / 2, n - 1) * x.std(ddof=1) / math.sqrt(n))
-    return mean, mean - half, mean + half, n
+    return stats_t_interval(values, level)
 
 
 def random_share(states: str) -> float:

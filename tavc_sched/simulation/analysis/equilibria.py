@@ -119,14 +119,12 @@ class Estimate:
 
 
 def _estimate(values: np.ndarray, confidence: float) -> Estimate:
-    from scipy import stats
+    from tavc_sched.simulation.analysis.stats import t_interval
 
-    v = np.asarray(values, dtype=float)
-    mean = float(v.mean())
-    if len(v) < 2:
-        return Estimate(mean, None, None, len(v))
-    half = float(stats.t.ppf(0.5 + confidence / 2, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
-    return Estimate(mean, mean - half, mean + half, len(v))
+    mean, low, high, n = t_interval(values, confidence)
+    if n < 2:
+        return Estimate(mean, None, None, n)
+    return Estimate(mean, low, high, n)
 
 
 @dataclass(frozen=True)

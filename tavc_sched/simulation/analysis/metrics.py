@@ -46,6 +46,7 @@ __all__ = [
     "state_time_distribution",
     "summarize_state_time",
     "share_text",
+    "trial_shares",
     "modal_state",
     "total_variation",
     "performance",
@@ -837,9 +838,7 @@ def summarize_state_time(distribution: pd.DataFrame) -> pd.DataFrame:
     """
     order = list(pd.unique(distribution["state"]))
     grouped = distribution.groupby("state", sort=False)["share_pct"]
-    wide = distribution.pivot_table(index="trial", columns="state", values="share_pct",
-                                    aggfunc="sum", fill_value=0.0).reindex(columns=order,
-                                                                           fill_value=0.0)
+    wide = trial_shares(distribution)
     modal = wide.eq(wide.max(axis=1), axis=0) if len(wide) else wide.astype(bool)
     out = pd.DataFrame(
         {
@@ -853,6 +852,26 @@ def summarize_state_time(distribution: pd.DataFrame) -> pd.DataFrame:
     ).reindex(order)
     out.index.name = "state"
     return out.reset_index()
+
+
+def trial_shares(distribution: pd.DataFrame) -> pd.DataFrame:
+    """The shares as a trial x state table (percent), states in their order, 0 where a
+    trial has no row for a state.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> d = pd.DataFrame({"trial": [0, 0, 1], "state": ["0:1", "1:0", "1:0"],
+    ...                   "share_pct": [80.0, 20.0, 100.0]})
+    >>> trial_shares(d).values.tolist()
+    [[80.0, 20.0], [0.0, 100.0]]
+    """
+    if not len(distribution):
+        return pd.DataFrame()
+    order = list(pd.unique(distribution["state"]))
+    return distribution.pivot_table(index="trial", columns="state", values="share_pct",
+                                    aggfunc="sum", fill_value=0.0).reindex(columns=order,
+                                                                           fill_value=0.0)
 
 
 def share_text(row: Mapping[str, Any]) -> str:

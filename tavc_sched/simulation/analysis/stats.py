@@ -17,6 +17,7 @@ verdict``. ``verdict`` reads as a sentence fragment about ``a`` versus ``b``:
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Sequence
 from contextlib import contextmanager
@@ -44,6 +45,7 @@ __all__ = [
     "holm",
     "benjamini_hochberg",
     "p_text",
+    "t_interval",
 ]
 
 #: The paper's significance level (90 % confidence).
@@ -194,6 +196,32 @@ def paired_test(
         res = sps.ttest_rel(x, y, alternative=alternative)
     return _frame([_result("paired", names, state, float(x.mean()), float(y.mean()), res, alpha,
                            alternative)])
+
+
+
+def t_interval(values: Sequence[float], level: float = 0.9) -> tuple[float, float, float, int]:
+    """Mean, lower and upper bound of the two-sided Student-t interval, and n.
+
+    NaNs are dropped; with fewer than two values the bounds are NaN.
+
+    Examples
+    --------
+    >>> m, lo, hi, n = t_interval([1.0, 2.0, 3.0], level=0.9)
+    >>> m, n, round(hi - m, 4)         # t(0.95, 2) = 2.919986 times 1 / sqrt(3)
+    (2.0, 3, 1.6859)
+    """
+    if not 0 < level < 1:
+        raise ModelError(f"expected a confidence level in (0, 1), got {level!r}", key="level")
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    if n == 0:
+        return math.nan, math.nan, math.nan, 0
+    mean = float(x.mean())
+    if n < 2:
+        return mean, math.nan, math.nan, n
+    half = float(sps.t.ppf((1 + level) / 2, n - 1) * x.std(ddof=1) / math.sqrt(n))
+    return mean, mean - half, mean + half, n
 
 
 def _wide(distribution: pd.DataFrame) -> pd.DataFrame:

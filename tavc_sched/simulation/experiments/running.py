@@ -139,8 +139,7 @@ def _summary_json(logs: Sequence[Any], window: tuple[float, float], summary: pd.
     per-trial state shares ``dist`` (``trial, state, share_pct``)."""
     start_h, end_h = window
     n_trav = [len(log.traversals) for log in logs]
-    wide = dist.pivot_table(index="trial", columns="state", values="share_pct",
-                            aggfunc="sum", fill_value=0.0) if len(dist) else pd.DataFrame()
+    wide = metrics.trial_shares(dist)
     return {
         "trials": len(logs),
         "window_hours": [start_h, end_h],
@@ -1209,12 +1208,12 @@ def _judge_largest_relative_increase(j: _Judged, c: ClaimSpec) -> None:
     predicted = j.spec.predicted
     main = metrics.summarize_state_time(j.dists[j.spec.main])
     control = metrics.summarize_state_time(j.dists[j.spec.control])
+    best, value = largest_relative_increase(main, control)
     diff = _differences(main, control).set_index("state")["relative"]
-    best = str(diff.idxmax())
     ours = float(diff.get(predicted, float("nan")))
     j.check(c.claim or f"{predicted} has the largest relative increase over random",
             f"{predicted} largest (mu_a - mu_r) / mu_r of the {len(diff)} states",
-            f"{predicted} {ours:+.2f}; largest {best} {float(diff[best]):+.2f}",
+            f"{predicted} {ours:+.2f}; largest {best} {value:+.2f}",
             best == predicted, j.effects.get("predicted_share"), state=predicted)
 
 
